@@ -1,0 +1,442 @@
+//! The planning problem and its cost: a weighted sum of path length, threat exposure and turning,
+//! plus a collision penalty that puts every path that violates the safety margin or leaves the map
+//! above every path that does neither.
+//!
+//! Threat exposure is the length of path flown inside a danger band of width `danger_band` around each
+//! threat (inflated by the safety margin), weighted by `(1 - e / band)^2` where `e` is the distance to
+//! the inflated boundary: 1 at the boundary, falling smoothly to 0 at the band's outer edge. It is the
+//! integral form of the literature's per-segment threat cost (anchors section 4): it does not depend
+//! on how finely the path is divided, and for circles it has a closed form, so it is exact.
+
+use crate::error::{PlanError, Result, finite, positive};
+use crate::geometry::{Point, point_segment_distance, turn_angle};
+use crate::world::{MovingObstacle, Threat, World};
+
+/// Weights of the cost terms and the shape of the danger band.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CostWeights {
+    /// Per km of path.
+    pub length: f64,
+    /// Per km of exposure.
+    pub threat: f64,
+    /// Per radian of heading change at the control points.
+    pub turn: f64,
+    /// Width of the band, km beyond the safety margin, in which a threat costs exposure.
+    pub danger_band: f64,
+    /// Cost per km of violation depth, on top of the penalty floor.
+    pub penalty_slope: f64,
+}
+
+impl Default for CostWeights {
+    fn default() -> Self {
+        Self { length: 1.0, threat: 1.0, turn: 0.5, danger_band: 2.0, penalty_slope: 100.0 }
+    }
+}
+
+impl CostWeights {
+    pub fn validate(&self) -> Result<()> {
+        for (name, v) in [
+            ("weights.length", self.length),
+            ("weights.threat", self.threat),
+            ("weights.turn", self.turn),
+            ("weights.penalty_slope", self.penalty_slope),
+        ] {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(PlanError::config(name, v, "must be finite and >= 0"));
+            }
+        }
+        if !(self.danger_band.is_finite() && self.danger_band > 0.0) {
+            return Err(PlanError::config("weights.danger_band", self.danger_band, "must be finite and > 0"));
+        }
+        Ok(())
+    }
+}
+
+/// Everything that defines one planning query.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Problem {
+    pub world: World,
+    pub start: Point,
+    pub goal: Point,
+    /// Time at which the UAV is at `start`, s (moving obstacles are indexed by absolute time).
+    pub start_time: f64,
+    /// km/s.
+    pub speed: f64,
+    /// Minimum distance, km, a feasible path keeps from every threat boundary.
+    pub safety_margin: f64,
+    pub weights: CostWeights,
+}
+
+impl Problem {
+    pub fn new(
+        world: World,
+        start: Point,
+        goal: Point,
+        start_time: f64,
+        speed: f64,
+        safety_margin: f64,
+        weights: CostWeights,
+    ) -> Result<Self> {
+        for (name, p) in [("start", start), ("goal", goal)] {
+            finite(&format!("{name}[0]"), p.x)?;
+            finite(&format!("{name}[1]"), p.y)?;
+            if !world.bounds.contains(&p) {
+                return Err(PlanError::input(name, format!("({}, {})", p.x, p.y), "lies outside the map bounds"));
+            }
+            for (i, t) in world.threats.iter().enumerate() {
+                if t.point_clearance(&p) < 0.0 {
+                    return Err(PlanError::input(name, format!("({}, {})", p.x, p.y), format!("lies inside threats[{i}]")));
+                }
+            }
+        }
+        if start == goal {
+            return Err(PlanError::input("goal", format!("({}, {})", goal.x, goal.y), "must differ from start"));
+        }
+        finite("start_time", start_time)?;
+        positive("uav_speed", speed)?;
+        if !(safety_margin.is_finite() && safety_margin >= 0.0) {
+            return Err(PlanError::config("safety_margin", safety_margin, "must be finite and >= 0"));
+        }
+        weights.validate()?;
+        Ok(Self { world, start, goal, start_time, speed, safety_margin, weights })
+    }
+
+    fn obstacle_count(&self) -> usize {
+        self.world.threats.len() + self.world.moving.len()
+    }
+}
+
+/// The terms of one path's cost, unweighted.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct CostTerms {
+    pub length: f64,
+    pub exposure: f64,
+    pub turn: f64,
+    /// Total depth, km, by which segments come closer than the safety margin to obstacles, plus the
+    /// distance of vertices outside the map. Zero for a feasible path.
+    pub violation: f64,
+}
+
+impl CostTerms {
+    fn add(&mut self, other: &CostTerms) {
+        self.length += other.length;
+        self.exposure += other.exposure;
+        self.turn += other.turn;
+        self.violation += other.violation;
+    }
+}
+
+/// Polyline length.
+pub fn length(points: &[Point]) -> f64 {
+    points.windows(2).map(|w| (w[1] - w[0]).norm()).sum()
+}
+
+/// Sum of the unsigned heading changes at the interior vertices (zero-length segments ignored).
+pub fn turning(points: &[Point]) -> f64 {
+    let mut total = 0.0;
+    let mut heading: Option<Point> = None;
+    for w in points.windows(2) {
+        let d = w[1] - w[0];
+        if d.norm_squared() == 0.0 {
+            continue;
+        }
+        if let Some(h) = heading {
+            total += turn_angle(&h, &d);
+        }
+        heading = Some(d);
+    }
+    total
+}
+
+/// Closed-form exposure of segment `a`-`b` to a disc of radius `radius` (already inflated by the
+/// margin) about `center`: the integral of min(1, (1 - e / band)^2) over the part of the segment
+/// within `band` of the boundary, `e` the distance to the boundary.
+pub fn circle_exposure(a: &Point, b: &Point, center: &Point, radius: f64, band: f64) -> f64 {
+    let ab = b - a;
+    let len = ab.norm();
+    if len == 0.0 {
+        return 0.0;
+    }
+    let dir = ab / len;
+    let rel = center - a;
+    let s0 = rel.dot(&dir); // foot of the perpendicular, as distance along the segment from a
+    let h = (rel - dir * s0).norm();
+    let outer = radius + band;
+    if h >= outer {
+        return 0.0;
+    }
+    // In u = s - s0, the segment spans [ua, ub]; the band is band_inner <= |u| <= band_outer.
+    let (ua, ub) = (-s0, len - s0);
+    let band_outer = (outer * outer - h * h).sqrt();
+    let band_inner = if h < radius { (radius * radius - h * h).sqrt() } else { 0.0 };
+    let overlap = |lo: f64, hi: f64| (lo.max(ua), hi.min(ub));
+    let mut total = 0.0;
+    // Inside the inflated disc exposure is capped at 1 per km; the violation term handles the rest.
+    let (lo, hi) = overlap(-band_inner, band_inner);
+    if hi > lo {
+        total += hi - lo;
+    }
+    // F(u) = integral of (outer - rho)^2 du with rho = sqrt(h^2 + u^2).
+    let antiderivative = |u: f64| {
+        let rho = (h * h + u * u).sqrt();
+        let sqrt_integral = 0.5 * (u * rho + if h > 0.0 { h * h * (u / h).asinh() } else { 0.0 });
+        outer * outer * u - 2.0 * outer * sqrt_integral + h * h * u + u * u * u / 3.0
+    };
+    for (lo, hi) in [overlap(-band_outer, -band_inner), overlap(band_inner, band_outer)] {
+        if hi > lo {
+            total += (antiderivative(hi) - antiderivative(lo)) / (band * band);
+        }
+    }
+    total
+}
+
+/// Gauss-Legendre nodes and weights on [0, 1], 8 points.
+const GAUSS_8: [(f64, f64); 8] = [
+    (0.019_855_071_751_231_856, 0.050_614_268_145_188_13),
+    (0.101_666_761_293_186_63, 0.111_190_517_226_687_24),
+    (0.237_233_795_041_835_5, 0.156_853_322_938_943_64),
+    (0.408_282_678_752_175_1, 0.181_341_891_689_180_99),
+    (0.591_717_321_247_824_9, 0.181_341_891_689_180_99),
+    (0.762_766_204_958_164_5, 0.156_853_322_938_943_64),
+    (0.898_333_238_706_813_4, 0.111_190_517_226_687_24),
+    (0.980_144_928_248_768_1, 0.050_614_268_145_188_13),
+];
+
+#[inline]
+fn band_weight(e: f64, band: f64) -> f64 {
+    if e >= band {
+        0.0
+    } else if e <= 0.0 {
+        1.0
+    } else {
+        let x = 1.0 - e / band;
+        x * x
+    }
+}
+
+/// Exposure by 8-point Gauss-Legendre quadrature of the band weight of `clearance(s)`, s in [0, 1].
+/// Used where no closed form exists (ellipses, moving obstacles); the collision test stays exact.
+fn quadrature_exposure(len: f64, band: f64, clearance: impl Fn(f64) -> f64) -> f64 {
+    len * GAUSS_8.iter().map(|&(s, w)| w * band_weight(clearance(s), band)).sum::<f64>()
+}
+
+/// Exposure and violation of one segment against one static threat.
+fn static_segment_terms(t: &Threat, a: &Point, b: &Point, margin: f64, band: f64) -> (f64, f64) {
+    // Cheap rejection: no part of the threat can be within margin + band of the segment.
+    let reach = t.bounding_radius() + margin + band;
+    if point_segment_distance(&t.center(), a, b) >= reach {
+        return (0.0, 0.0);
+    }
+    let violation = (margin - t.segment_clearance(a, b)).max(0.0);
+    let exposure = match t {
+        Threat::Circle { center, r } => circle_exposure(a, b, center, r + margin, band),
+        Threat::Ellipse(e) => {
+            quadrature_exposure((b - a).norm(), band, |s| e.signed_distance(&(a + (b - a) * s)) - margin)
+        }
+    };
+    (exposure, violation)
+}
+
+fn moving_segment_terms(m: &MovingObstacle, a: &Point, ta: f64, b: &Point, tb: f64, margin: f64, band: f64) -> (f64, f64) {
+    let clearance = m.segment_clearance(a, ta, b, tb) - margin;
+    if clearance >= band {
+        return (0.0, 0.0);
+    }
+    let exposure = quadrature_exposure((b - a).norm(), band, |s| {
+        let t = ta + s * (tb - ta);
+        (a + (b - a) * s - m.position_at(t)).norm() - m.radius - margin
+    });
+    (exposure, (-clearance).max(0.0))
+}
+
+/// Evaluates polylines against a problem. Holds the penalty floor, which depends on how many segments
+/// the paths it scores may have and on the largest cost-to-go it may be asked to add.
+#[derive(Clone, Debug)]
+pub struct Evaluator<'a> {
+    pub problem: &'a Problem,
+    penalty_floor: f64,
+}
+
+impl<'a> Evaluator<'a> {
+    /// `max_segments`: the most segments any scored path has; `max_cost_to_go`: the largest value
+    /// (in km, weighted like length) that will be added to a feasible path's cost.
+    pub fn new(problem: &'a Problem, max_segments: usize, max_cost_to_go: f64) -> Self {
+        let w = &problem.weights;
+        let max_length = max_segments as f64 * problem.world.bounds.diagonal();
+        // Exposure is at most 1 per km of path per obstacle, turning at most pi per vertex.
+        let feasible_bound = w.length * (max_length + max_cost_to_go)
+            + w.threat * max_length * problem.obstacle_count() as f64
+            + w.turn * max_segments as f64 * std::f64::consts::PI;
+        Self { problem, penalty_floor: feasible_bound + 1.0 }
+    }
+
+    /// The cost floor of any infeasible path: larger than every feasible path's cost.
+    pub fn penalty_floor(&self) -> f64 {
+        self.penalty_floor
+    }
+
+    /// Terms of the polyline `points` with the UAV at `points[0]` at time `t0`; `heading` is the
+    /// direction it flew into `points[0]` (counts the first turn), if any.
+    pub fn terms(&self, points: &[Point], t0: f64, heading: Option<Point>) -> CostTerms {
+        let pb = self.problem;
+        let (margin, band) = (pb.safety_margin, pb.weights.danger_band);
+        let mut out = CostTerms::default();
+        let mut t = t0;
+        let mut prev_dir = heading;
+        for p in points {
+            out.violation += pb.world.bounds.outside_distance(p);
+        }
+        for w in points.windows(2) {
+            let (a, b) = (&w[0], &w[1]);
+            let d = b - a;
+            let len = d.norm();
+            let t1 = t + len / pb.speed;
+            let mut seg = CostTerms { length: len, ..CostTerms::default() };
+            if len > 0.0 {
+                if let Some(h) = prev_dir {
+                    seg.turn = turn_angle(&h, &d);
+                }
+                prev_dir = Some(d);
+            }
+            for threat in &pb.world.threats {
+                let (e, v) = static_segment_terms(threat, a, b, margin, band);
+                seg.exposure += e;
+                seg.violation += v;
+            }
+            for m in &pb.world.moving {
+                let (e, v) = moving_segment_terms(m, a, t, b, t1, margin, band);
+                seg.exposure += e;
+                seg.violation += v;
+            }
+            out.add(&seg);
+            t = t1;
+        }
+        out
+    }
+
+    /// Scalar cost of `terms` plus a feasible remainder `cost_to_go` (km, weighted like length).
+    #[inline]
+    pub fn total(&self, terms: &CostTerms, cost_to_go: f64) -> f64 {
+        let w = &self.problem.weights;
+        let base = w.length * (terms.length + cost_to_go) + w.threat * terms.exposure + w.turn * terms.turn;
+        if terms.violation > 0.0 { self.penalty_floor + w.penalty_slope * terms.violation + base } else { base }
+    }
+
+    /// Cost of a whole polyline from the problem's start time.
+    pub fn path_cost(&self, points: &[Point]) -> f64 {
+        self.total(&self.terms(points, self.problem.start_time, None), 0.0)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::world::Bounds;
+
+    fn p(x: f64, y: f64) -> Point {
+        Point::new(x, y)
+    }
+
+    fn numeric_circle_exposure(a: &Point, b: &Point, c: &Point, r: f64, band: f64) -> f64 {
+        let n = 400_000;
+        let len = (b - a).norm();
+        (0..n)
+            .map(|k| {
+                let s = (k as f64 + 0.5) / n as f64;
+                band_weight((a + (b - a) * s - c).norm() - r, band)
+            })
+            .sum::<f64>()
+            * len
+            / n as f64
+    }
+
+    #[test]
+    fn circle_exposure_matches_numeric_integration() {
+        let c = p(0.0, 0.0);
+        for &(a, b) in &[
+            (p(-10.0, 3.5), p(10.0, 3.5)), // grazes the band only
+            (p(-10.0, 1.0), p(10.0, 1.0)), // cuts the disc
+            (p(-10.0, 0.0), p(2.0, 0.0)),  // ends inside
+            (p(3.2, -1.0), p(4.1, 7.0)),   // partial band
+            (p(-8.0, -8.0), p(8.0, 8.0)),  // through the centre
+        ] {
+            let exact = circle_exposure(&a, &b, &c, 3.0, 2.0);
+            let numeric = numeric_circle_exposure(&a, &b, &c, 3.0, 2.0);
+            assert!((exact - numeric).abs() < 1e-6, "{a:?}-{b:?}: {exact} vs {numeric}");
+        }
+        assert_eq!(circle_exposure(&p(-10.0, 5.0), &p(10.0, 5.0), &c, 3.0, 2.0), 0.0);
+    }
+
+    #[test]
+    fn circle_exposure_hand_computed() {
+        // A segment along the band's inner edge tangent: h = r, from u = 0 to u = sqrt(K^2 - r^2), etc.
+        // Simplest hand case: a segment lying on a ray from the centre, from the boundary outwards:
+        // integral_0^band (1 - e/band)^2 de = band / 3.
+        let v = circle_exposure(&p(3.0, 0.0), &p(10.0, 0.0), &p(0.0, 0.0), 3.0, 2.0);
+        assert!((v - 2.0 / 3.0).abs() < 1e-12, "{v}");
+    }
+
+    fn paper_like_problem() -> Problem {
+        let world = World::new(
+            Bounds::new(0.0, 100.0, 0.0, 100.0).unwrap(),
+            vec![Threat::circle(0, 50.0, 50.0, 10.0).unwrap()],
+            vec![],
+        );
+        Problem::new(world, p(0.0, 50.0), p(100.0, 50.0), 0.0, 0.1, 0.0, CostWeights::default()).unwrap()
+    }
+
+    #[test]
+    fn hand_computed_cost_of_a_clear_path() {
+        let pb = paper_like_problem();
+        let ev = Evaluator::new(&pb, 3, 0.0);
+        // Up 20 km, across, down: the middle leg runs 20 km from the centre, beyond the band.
+        let path = [p(0.0, 50.0), p(0.0, 70.0), p(100.0, 70.0), p(100.0, 50.0)];
+        let terms = ev.terms(&path, 0.0, None);
+        assert!((terms.length - 140.0).abs() < 1e-12);
+        assert!((terms.turn - std::f64::consts::PI).abs() < 1e-12);
+        assert_eq!(terms.exposure, 0.0);
+        assert_eq!(terms.violation, 0.0);
+        let expected = 1.0 * 140.0 + 0.5 * std::f64::consts::PI;
+        assert!((ev.path_cost(&path) - expected).abs() < 1e-12);
+    }
+
+    #[test]
+    fn any_collision_costs_more_than_any_clear_path() {
+        let pb = paper_like_problem();
+        let ev = Evaluator::new(&pb, 2, 0.0);
+        // A barely colliding short path against the most expensive clear path we can build.
+        let colliding = [p(0.0, 50.0), p(50.0, 60.01), p(100.0, 50.0)];
+        let clear = [p(0.0, 50.0), p(0.0, 100.0), p(100.0, 50.0)];
+        assert!(ev.terms(&colliding, 0.0, None).violation > 0.0);
+        assert!(ev.path_cost(&colliding) > ev.path_cost(&clear));
+        assert!(ev.path_cost(&colliding) > ev.penalty_floor());
+        // Leaving the map is a violation too.
+        let outside = [p(0.0, 50.0), p(50.0, 101.0), p(100.0, 50.0)];
+        assert!((ev.terms(&outside, 0.0, None).violation - 1.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn moving_obstacle_cost_uses_arrival_time() {
+        // The obstacle sits on the route at x = 50 only between t = 400 and 600 s; the UAV at 0.1 km/s
+        // reaches x = 50 at t = 500 s from t0 = 0, but long after if it starts at t0 = 1000.
+        let positions = vec![p(50.0, 80.0), p(50.0, 50.0), p(50.0, 20.0)];
+        let m = MovingObstacle::new(0, positions, 2.0, 200.0, 300.0).unwrap();
+        let world = World::new(Bounds::new(0.0, 100.0, 0.0, 100.0).unwrap(), vec![], vec![m]);
+        let pb = Problem::new(world, p(0.0, 50.0), p(100.0, 50.0), 0.0, 0.1, 0.0, CostWeights::default()).unwrap();
+        let ev = Evaluator::new(&pb, 1, 0.0);
+        let path = [p(0.0, 50.0), p(100.0, 50.0)];
+        assert!(ev.terms(&path, 0.0, None).violation > 0.0);
+        assert_eq!(ev.terms(&path, 1000.0, None).violation, 0.0);
+    }
+
+    #[test]
+    fn problem_rejects_start_inside_a_threat() {
+        let world = World::new(
+            Bounds::new(0.0, 100.0, 0.0, 100.0).unwrap(),
+            vec![Threat::circle(0, 5.0, 5.0, 10.0).unwrap()],
+            vec![],
+        );
+        let err = Problem::new(world, p(0.0, 0.0), p(100.0, 50.0), 0.0, 0.1, 0.0, CostWeights::default()).unwrap_err();
+        assert!(err.to_string().contains("inside threats[0]"), "{err}");
+    }
+}

@@ -1,0 +1,296 @@
+//! Plane geometry: exact distances between segments and threat shapes, closest approach of moving points.
+//!
+//! Everything here is closed form or converges to machine precision; nothing samples a few points and
+//! hopes, because a segment that cuts a threat between samples is still a collision.
+
+use nalgebra::Vector2;
+
+/// A point or vector in the plane, in km.
+pub type Point = Vector2<f64>;
+
+/// Parameter in [0, 1] of the point of segment `a`-`b` closest to `p`.
+#[inline]
+pub fn closest_parameter(p: &Point, a: &Point, b: &Point) -> f64 {
+    let ab = b - a;
+    let len2 = ab.norm_squared();
+    if len2 <= f64::MIN_POSITIVE {
+        return 0.0;
+    }
+    ((p - a).dot(&ab) / len2).clamp(0.0, 1.0)
+}
+
+/// Euclidean distance from `p` to the segment `a`-`b`.
+#[inline]
+pub fn point_segment_distance(p: &Point, a: &Point, b: &Point) -> f64 {
+    let t = closest_parameter(p, a, b);
+    (a + (b - a) * t - p).norm()
+}
+
+/// Signed clearance of segment `a`-`b` from a disc: the smallest distance from the segment to the disc's
+/// boundary, negative when the segment enters the disc (then minus the deepest penetration).
+#[inline]
+pub fn segment_circle_clearance(a: &Point, b: &Point, center: &Point, radius: f64) -> f64 {
+    point_segment_distance(center, a, b) - radius
+}
+
+/// A rotated ellipse with semi-axes `a` along its own x-axis and `b` along its y-axis.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct EllipseShape {
+    pub center: Point,
+    pub a: f64,
+    pub b: f64,
+    pub angle: f64,
+    cos: f64,
+    sin: f64,
+}
+
+impl EllipseShape {
+    /// Caller guarantees finite centre and angle and positive semi-axes (checked in `world`).
+    pub fn new(center: Point, a: f64, b: f64, angle: f64) -> Self {
+        Self { center, a, b, angle, cos: angle.cos(), sin: angle.sin() }
+    }
+
+    /// `p` in the ellipse's own frame (centre at the origin, semi-axis `a` along +x).
+    #[inline]
+    pub fn to_local(&self, p: &Point) -> Point {
+        let d = p - self.center;
+        Point::new(self.cos * d.x + self.sin * d.y, -self.sin * d.x + self.cos * d.y)
+    }
+
+    /// `(x/a)^2 + (y/b)^2` in the local frame: below 1 inside, 1 on the boundary.
+    #[inline]
+    pub fn level(&self, p: &Point) -> f64 {
+        let q = self.to_local(p);
+        (q.x / self.a).powi(2) + (q.y / self.b).powi(2)
+    }
+
+    /// Signed Euclidean distance from `p` to the boundary: positive outside, negative inside.
+    pub fn signed_distance(&self, p: &Point) -> f64 {
+        let q = self.to_local(p);
+        // Eberly's reduction needs e0 >= e1 and a point in the first quadrant.
+        let (e0, e1, y0, y1) = if self.a >= self.b {
+            (self.a, self.b, q.x.abs(), q.y.abs())
+        } else {
+            (self.b, self.a, q.y.abs(), q.x.abs())
+        };
+        let d = distance_point_ellipse_first_quadrant(e0, e1, y0, y1);
+        if (y0 / e0).powi(2) + (y1 / e1).powi(2) < 1.0 { -d } else { d }
+    }
+
+    /// Radius of the smallest circle about the centre that contains the ellipse.
+    #[inline]
+    pub fn bounding_radius(&self) -> f64 {
+        self.a.max(self.b)
+    }
+}
+
+/// Distance from (y0, y1), y0, y1 >= 0, to the ellipse with semi-axes e0 >= e1 > 0 (D. Eberly,
+/// "Distance from a Point to an Ellipse, an Ellipsoid, or a Hyperellipsoid", robust bisection form).
+fn distance_point_ellipse_first_quadrant(e0: f64, e1: f64, y0: f64, y1: f64) -> f64 {
+    if y1 > 0.0 {
+        if y0 > 0.0 {
+            let z0 = y0 / e0;
+            let z1 = y1 / e1;
+            let g = z0 * z0 + z1 * z1 - 1.0;
+            if g == 0.0 {
+                return 0.0;
+            }
+            let r0 = (e0 / e1) * (e0 / e1);
+            let s = ellipse_root(r0, z0, z1, g);
+            let x0 = r0 * y0 / (s + r0);
+            let x1 = y1 / (s + 1.0);
+            ((x0 - y0).powi(2) + (x1 - y1).powi(2)).sqrt()
+        } else {
+            (y1 - e1).abs()
+        }
+    } else {
+        let numer0 = e0 * y0;
+        let denom0 = e0 * e0 - e1 * e1;
+        if numer0 < denom0 {
+            let xde0 = numer0 / denom0;
+            let x0 = e0 * xde0;
+            let x1 = e1 * (1.0 - xde0 * xde0).max(0.0).sqrt();
+            ((x0 - y0).powi(2) + x1 * x1).sqrt()
+        } else {
+            (y0 - e0).abs()
+        }
+    }
+}
+
+fn ellipse_root(r0: f64, z0: f64, z1: f64, g: f64) -> f64 {
+    let n0 = r0 * z0;
+    let mut s0 = z1 - 1.0;
+    let mut s1 = if g < 0.0 { 0.0 } else { n0.hypot(z1) - 1.0 };
+    let mut s = 0.0;
+    // Bisection halves a bracket of width < 2^11 on each step, so 1100 steps reach adjacent doubles.
+    for _ in 0..1100 {
+        s = 0.5 * (s0 + s1);
+        if s == s0 || s == s1 {
+            break;
+        }
+        let ratio0 = n0 / (s + r0);
+        let ratio1 = z1 / (s + 1.0);
+        let gs = ratio0 * ratio0 + ratio1 * ratio1 - 1.0;
+        if gs > 0.0 {
+            s0 = s;
+        } else if gs < 0.0 {
+            s1 = s;
+        } else {
+            break;
+        }
+    }
+    s
+}
+
+/// Does segment `a`-`b` meet the closed ellipse? Exact: in the frame scaled to a unit circle.
+pub fn segment_intersects_ellipse(a: &Point, b: &Point, e: &EllipseShape) -> bool {
+    let pa = e.to_local(a);
+    let pb = e.to_local(b);
+    let ua = Point::new(pa.x / e.a, pa.y / e.b);
+    let ub = Point::new(pb.x / e.a, pb.y / e.b);
+    point_segment_distance(&Point::zeros(), &ua, &ub) <= 1.0
+}
+
+/// Signed clearance of segment `a`-`b` from an ellipse (negative inside), to about 1e-9 km.
+///
+/// The signed distance to a convex set is a convex function of the point, hence of the segment
+/// parameter, so a golden-section search finds its minimum exactly (up to the tolerance).
+pub fn segment_ellipse_clearance(a: &Point, b: &Point, e: &EllipseShape) -> f64 {
+    let f = |t: f64| e.signed_distance(&(a + (b - a) * t));
+    let length = (b - a).norm();
+    let tolerance = if length > 0.0 { 1e-10 / length.max(1.0) } else { 1.0 };
+    let inv_phi = (5.0_f64.sqrt() - 1.0) / 2.0;
+    let (mut lo, mut hi) = (0.0_f64, 1.0_f64);
+    let mut x1 = hi - inv_phi * (hi - lo);
+    let mut x2 = lo + inv_phi * (hi - lo);
+    let mut f1 = f(x1);
+    let mut f2 = f(x2);
+    while hi - lo > tolerance {
+        if f1 <= f2 {
+            hi = x2;
+            x2 = x1;
+            f2 = f1;
+            x1 = hi - inv_phi * (hi - lo);
+            f1 = f(x1);
+        } else {
+            lo = x1;
+            x1 = x2;
+            f1 = f2;
+            x2 = lo + inv_phi * (hi - lo);
+            f2 = f(x2);
+        }
+    }
+    f1.min(f2).min(f(0.0)).min(f(1.0))
+}
+
+/// Smallest distance over `s` in [0, 1] between two points moving linearly: the first from `p0` to
+/// `p1`, the second from `q0` to `q1`, both over the same time interval. Closed form.
+#[inline]
+pub fn closest_approach(p0: &Point, p1: &Point, q0: &Point, q1: &Point) -> f64 {
+    let r0 = p0 - q0;
+    let dv = (p1 - p0) - (q1 - q0);
+    let dv2 = dv.norm_squared();
+    let s = if dv2 <= f64::MIN_POSITIVE { 0.0 } else { (-r0.dot(&dv) / dv2).clamp(0.0, 1.0) };
+    (r0 + dv * s).norm()
+}
+
+/// Unsigned turn angle in [0, pi] between direction `u` and direction `v`.
+#[inline]
+pub fn turn_angle(u: &Point, v: &Point) -> f64 {
+    let cross = u.x * v.y - u.y * v.x;
+    let dot = u.dot(v);
+    if cross == 0.0 && dot == 0.0 { 0.0 } else { cross.atan2(dot).abs() }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn p(x: f64, y: f64) -> Point {
+        Point::new(x, y)
+    }
+
+    #[test]
+    fn point_segment_distance_interior_and_endpoints() {
+        assert!((point_segment_distance(&p(1.0, 2.0), &p(0.0, 0.0), &p(3.0, 0.0)) - 2.0).abs() < 1e-15);
+        assert!((point_segment_distance(&p(-3.0, 4.0), &p(0.0, 0.0), &p(3.0, 0.0)) - 5.0).abs() < 1e-15);
+        assert!((point_segment_distance(&p(1.0, 1.0), &p(2.0, 2.0), &p(2.0, 2.0)) - 2f64.sqrt()).abs() < 1e-15);
+    }
+
+    #[test]
+    fn segment_cutting_a_circle_between_its_endpoints_is_negative() {
+        // Both endpoints are 10 km away from the disc; the middle passes 1 km from the centre.
+        let c = segment_circle_clearance(&p(-10.0, 1.0), &p(10.0, 1.0), &p(0.0, 0.0), 3.0);
+        assert!((c - (1.0 - 3.0)).abs() < 1e-15);
+    }
+
+    #[test]
+    fn ellipse_signed_distance_on_axes_and_inside() {
+        let e = EllipseShape::new(p(0.0, 0.0), 4.0, 2.0, 0.0);
+        assert!((e.signed_distance(&p(7.0, 0.0)) - 3.0).abs() < 1e-12);
+        assert!((e.signed_distance(&p(0.0, 5.0)) - 3.0).abs() < 1e-12);
+        assert!((e.signed_distance(&p(0.0, 0.0)) + 2.0).abs() < 1e-12);
+        assert!((e.signed_distance(&p(3.0, 0.0)) + 1.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn rotated_ellipse_matches_unrotated_after_rotation() {
+        let angle = 0.7_f64;
+        let e = EllipseShape::new(p(5.0, -2.0), 6.0, 1.5, angle);
+        let base = EllipseShape::new(p(0.0, 0.0), 6.0, 1.5, 0.0);
+        for &(x, y) in &[(9.0, 1.0), (-1.0, 4.0), (0.3, 0.2), (12.0, -7.0)] {
+            let q = p(x, y);
+            let world = e.center + nalgebra::Rotation2::new(angle) * q;
+            assert!((e.signed_distance(&world) - base.signed_distance(&q)).abs() < 1e-9);
+        }
+    }
+
+    #[test]
+    fn ellipse_distance_matches_dense_boundary_sampling() {
+        // Independent truth: the minimum over 200k boundary points.
+        let e = EllipseShape::new(p(1.0, 2.0), 5.0, 2.0, 0.4);
+        let boundary: Vec<Point> = (0..200_000)
+            .map(|k| {
+                let th = k as f64 / 200_000.0 * std::f64::consts::TAU;
+                e.center + nalgebra::Rotation2::new(0.4) * p(5.0 * th.cos(), 2.0 * th.sin())
+            })
+            .collect();
+        for &(x, y) in &[(9.0, 6.0), (-6.0, 0.5), (2.0, 2.5), (1.0, -3.0)] {
+            let q = p(x, y);
+            let sampled = boundary.iter().map(|b| (b - q).norm()).fold(f64::INFINITY, f64::min);
+            assert!((e.signed_distance(&q).abs() - sampled).abs() < 1e-6, "{q:?}");
+        }
+    }
+
+    #[test]
+    fn segment_ellipse_clearance_closed_forms() {
+        let e = EllipseShape::new(p(0.0, 0.0), 4.0, 2.0, 0.0);
+        // A horizontal segment above the ellipse: nearest approach is at the top vertex.
+        assert!((segment_ellipse_clearance(&p(-10.0, 3.0), &p(10.0, 3.0), &e) - 1.0).abs() < 1e-9);
+        // Passing through the centre: deepest point is the centre, at depth b.
+        assert!((segment_ellipse_clearance(&p(-10.0, 0.0), &p(10.0, 0.0), &e) + 2.0).abs() < 1e-9);
+        // A vertical segment to the right ending short of the ellipse.
+        assert!((segment_ellipse_clearance(&p(6.0, -1.0), &p(6.0, 1.0), &e) - 2.0).abs() < 1e-9);
+        assert!(segment_intersects_ellipse(&p(-10.0, 1.9), &p(10.0, 1.9), &e));
+        assert!(!segment_intersects_ellipse(&p(-10.0, 2.1), &p(10.0, 2.1), &e));
+    }
+
+    #[test]
+    fn closest_approach_head_on_and_parallel() {
+        // Head-on: they meet in the middle.
+        assert!(closest_approach(&p(0.0, 0.0), &p(10.0, 0.0), &p(10.0, 1.0), &p(0.0, 1.0)) - 1.0 < 1e-15);
+        // Same velocity: constant separation.
+        let d = closest_approach(&p(0.0, 0.0), &p(10.0, 0.0), &p(0.0, 3.0), &p(10.0, 3.0));
+        assert!((d - 3.0).abs() < 1e-15);
+        // Closest approach at the end of the interval.
+        let d = closest_approach(&p(0.0, 0.0), &p(1.0, 0.0), &p(5.0, 0.0), &p(5.0, 0.0));
+        assert!((d - 4.0).abs() < 1e-15);
+    }
+
+    #[test]
+    fn turn_angles() {
+        assert!((turn_angle(&p(1.0, 0.0), &p(0.0, 1.0)) - std::f64::consts::FRAC_PI_2).abs() < 1e-15);
+        assert!((turn_angle(&p(1.0, 0.0), &p(0.0, -1.0)) - std::f64::consts::FRAC_PI_2).abs() < 1e-15);
+        assert!(turn_angle(&p(2.0, 2.0), &p(1.0, 1.0)).abs() < 1e-15);
+    }
+}

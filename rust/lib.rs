@@ -1,0 +1,28 @@
+//! uavpso_rs: real-time UAV path planning with the improved PSO of Cheng et al. ("Real-time Path
+//! Planning Strategy for UAV Based on Improved PSO"): adaptive inertia (eq. 3), adaptive learning
+//! factors (eq. 4), logistic-map chaos (eq. 5) and a chain ("variable structure") search over
+//! blocks of control points, against static threats and moving obstacles.
+//!
+//! The crate is plain Rust; the Python binding lives in `python` behind the `python` feature.
+
+pub mod chain;
+pub mod chaos;
+pub mod cost;
+pub mod encoding;
+pub mod error;
+pub mod geometry;
+pub mod swarm;
+pub mod termination;
+pub mod world;
+
+#[cfg(feature = "python")]
+mod python;
+
+pub use chain::{CostToGo, Outcome, PlannerConfig, plan, plan_in_frame};
+pub use cost::{CostTerms, CostWeights, Evaluator, Problem};
+pub use encoding::Frame;
+pub use error::{PlanError, Result};
+pub use geometry::Point;
+pub use swarm::{Algorithm, BoundaryPolicy, PsoParams};
+pub use termination::{Status, Termination};
+pub use world::{Bounds, MovingObstacle, Threat, World};

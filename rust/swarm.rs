@@ -1,0 +1,480 @@
+//! Particle swarm state and its update rules: velocity and position (paper eq. 1-2), the inertia and
+//! learning-factor schedules (eq. 3-4) and the per-algorithm choice among them.
+
+use rand::RngExt;
+use rand::rngs::Xoshiro256PlusPlus;
+use std::time::Instant;
+
+use crate::chaos::LogisticMap;
+use crate::error::{PlanError, Result};
+use crate::termination::{BlockBudget, Status, Termination};
+
+/// Which PSO the planner runs.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Algorithm {
+    /// Constant inertia `inertia`, c1 = c2 = `c_standard`: the paper's baseline.
+    Standard,
+    /// Inertia falling linearly from `w_max` to `w_min` (the paper's ref. [2]), c1 = c2 = `c_standard`.
+    Linear,
+    /// The paper's improved PSO: eq. 3 inertia, eq. 4 learning factors, eq. 5 chaos; each switchable.
+    Improved,
+}
+
+impl Algorithm {
+    pub fn parse(name: &str) -> Result<Self> {
+        match name {
+            "standard" => Ok(Self::Standard),
+            "linear" => Ok(Self::Linear),
+            "improved" => Ok(Self::Improved),
+            other => Err(PlanError::config("algorithm", other, "must be one of standard, linear, improved")),
+        }
+    }
+
+    pub fn as_str(&self) -> &'static str {
+        match self {
+            Self::Standard => "standard",
+            Self::Linear => "linear",
+            Self::Improved => "improved",
+        }
+    }
+}
+
+/// What happens to a particle that steps outside the search box.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum BoundaryPolicy {
+    /// Put it on the bound and zero that velocity component.
+    Clamp,
+    /// Mirror it back inside and reverse that velocity component.
+    Reflect,
+    /// Redraw that coordinate uniformly inside the bounds.
+    Random,
+}
+
+impl BoundaryPolicy {
+    pub fn parse(name: &str) -> Result<Self> {
+        match name {
+            "clamp" => Ok(Self::Clamp),
+            "reflect" => Ok(Self::Reflect),
+            "random" => Ok(Self::Random),
+            other => Err(PlanError::config("boundary", other, "must be one of clamp, reflect, random")),
+        }
+    }
+}
+
+/// Swarm parameters. Defaults follow the paper where it gives values and the usual literature values
+/// where it does not (time-varying acceleration coefficients 2.5 -> 0.5 and 0.5 -> 2.5).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PsoParams {
+    pub particles: usize,
+    /// Inertia of the `standard` algorithm ("can be seen as 1" in the paper).
+    pub inertia: f64,
+    pub w_max: f64,
+    pub w_min: f64,
+    /// Eq. 3 smoothing factor.
+    pub lambda: f64,
+    pub c1_max: f64,
+    pub c1_min: f64,
+    pub c2_max: f64,
+    pub c2_min: f64,
+    /// Learning factors of `standard`, `linear` and of `improved` without adaptive learning.
+    pub c_standard: f64,
+    /// Velocity clamp as a fraction of each dimension's range.
+    pub velocity_fraction: f64,
+    pub boundary: BoundaryPolicy,
+    /// `improved` only: eq. 3 inertia; off means the linear schedule.
+    pub adaptive_inertia: bool,
+    /// `improved` only: eq. 4 learning factors; off means c1 = c2 = `c_standard`.
+    pub adaptive_learning: bool,
+    /// `improved` only: logistic-map perturbation of the global best (see `chaos`).
+    pub chaos: bool,
+    pub chaos_candidates: usize,
+    /// Initial chaos radius as a fraction of each dimension's range.
+    pub chaos_radius: f64,
+    /// Logistic map control parameter (eq. 5).
+    pub mu: f64,
+}
+
+impl Default for PsoParams {
+    fn default() -> Self {
+        Self {
+            particles: 30,
+            inertia: 1.0,
+            w_max: 0.9,
+            w_min: 0.4,
+            lambda: 3.0,
+            c1_max: 2.5,
+            c1_min: 0.5,
+            c2_max: 2.5,
+            c2_min: 0.5,
+            c_standard: 2.0,
+            velocity_fraction: 0.2,
+            boundary: BoundaryPolicy::Clamp,
+            adaptive_inertia: true,
+            adaptive_learning: true,
+            chaos: true,
+            chaos_candidates: 2,
+            chaos_radius: 0.1,
+            mu: 4.0,
+        }
+    }
+}
+
+impl PsoParams {
+    pub fn validate(&self) -> Result<()> {
+        if self.particles == 0 {
+            return Err(PlanError::config("particles", self.particles, "must be >= 1"));
+        }
+        for (name, v) in [
+            ("inertia", self.inertia),
+            ("w_max", self.w_max),
+            ("w_min", self.w_min),
+            ("lambda", self.lambda),
+            ("c1_max", self.c1_max),
+            ("c1_min", self.c1_min),
+            ("c2_max", self.c2_max),
+            ("c2_min", self.c2_min),
+            ("c_standard", self.c_standard),
+            ("chaos_radius", self.chaos_radius),
+        ] {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(PlanError::config(name, v, "must be finite and >= 0"));
+            }
+        }
+        if self.w_min > self.w_max {
+            return Err(PlanError::config("w_min", self.w_min, format!("must not exceed w_max = {}", self.w_max)));
+        }
+        if !(self.velocity_fraction.is_finite() && self.velocity_fraction > 0.0) {
+            return Err(PlanError::config("velocity_fraction", self.velocity_fraction, "must be finite and > 0"));
+        }
+        if !(self.mu.is_finite() && self.mu > 0.0 && self.mu <= 4.0) {
+            return Err(PlanError::config("mu", self.mu, "must be in (0, 4]"));
+        }
+        Ok(())
+    }
+}
+
+/// Inertia at iteration `t` of `t_max` (eq. 3).
+#[inline]
+pub fn adaptive_inertia(w_min: f64, w_max: f64, lambda: f64, t: f64, t_max: f64) -> f64 {
+    let x = if t_max > 0.0 { t / t_max } else { 1.0 };
+    w_min + (w_max - w_min) * (-lambda * x * x).exp()
+}
+
+/// Inertia falling linearly from `w_max` at t = 0 to `w_min` at t_max (ref. [2]).
+#[inline]
+pub fn linear_inertia(w_min: f64, w_max: f64, t: f64, t_max: f64) -> f64 {
+    let x = if t_max > 0.0 { t / t_max } else { 1.0 };
+    w_max - (w_max - w_min) * x
+}
+
+/// Learning factors (c1, c2) at iteration `t` of `t_max` (eq. 4).
+#[inline]
+pub fn adaptive_learning(p: &PsoParams, t: f64, t_max: f64) -> (f64, f64) {
+    let x = if t_max > 0.0 { t / t_max } else { 1.0 };
+    ((p.c1_min - p.c1_max) * x + p.c1_max, (p.c2_max - p.c2_min) * x + p.c2_min)
+}
+
+/// (w, c1, c2, chaos on?) for `algorithm` at iteration `t` of `t_max`.
+pub fn coefficients(algorithm: Algorithm, p: &PsoParams, t: f64, t_max: f64) -> (f64, f64, f64, bool) {
+    match algorithm {
+        Algorithm::Standard => (p.inertia, p.c_standard, p.c_standard, false),
+        Algorithm::Linear => (linear_inertia(p.w_min, p.w_max, t, t_max), p.c_standard, p.c_standard, false),
+        Algorithm::Improved => {
+            let w = if p.adaptive_inertia {
+                adaptive_inertia(p.w_min, p.w_max, p.lambda, t, t_max)
+            } else {
+                linear_inertia(p.w_min, p.w_max, t, t_max)
+            };
+            let (c1, c2) = if p.adaptive_learning { adaptive_learning(p, t, t_max) } else { (p.c_standard, p.c_standard) };
+            (w, c1, c2, p.chaos)
+        }
+    }
+}
+
+/// The swarm as plain data, particle-major: coordinate `d` of particle `i` is at `i * dim + d`.
+#[derive(Clone, Debug)]
+pub struct Swarm {
+    pub dim: usize,
+    pub position: Vec<f64>,
+    pub velocity: Vec<f64>,
+    pub cost: Vec<f64>,
+    pub best_position: Vec<f64>,
+    pub best_cost: Vec<f64>,
+    pub global_position: Vec<f64>,
+    pub global_cost: f64,
+}
+
+/// The result of optimising one block.
+#[derive(Clone, Debug)]
+pub struct BlockOutcome {
+    pub best: Vec<f64>,
+    pub cost: f64,
+    pub iterations: usize,
+    pub evaluations: u64,
+    pub status: Status,
+}
+
+/// Everything a block search needs besides the objective.
+pub struct BlockSearch<'a> {
+    pub algorithm: Algorithm,
+    pub params: &'a PsoParams,
+    pub termination: &'a Termination,
+    pub lower: &'a [f64],
+    pub upper: &'a [f64],
+    /// Positions placed in the initial swarm before the random ones (at most `particles`).
+    pub seeds: &'a [Vec<f64>],
+    pub budget: BlockBudget,
+}
+
+impl BlockSearch<'_> {
+    /// Minimises `objective` over the box; appends the best cost after each iteration to `convergence`.
+    pub fn run(
+        &self,
+        objective: &mut dyn FnMut(&[f64]) -> f64,
+        rng: &mut Xoshiro256PlusPlus,
+        convergence: &mut Vec<f64>,
+    ) -> BlockOutcome {
+        let dim = self.lower.len();
+        let m = self.params.particles;
+        let range: Vec<f64> = self.lower.iter().zip(self.upper).map(|(l, u)| u - l).collect();
+        let vmax: Vec<f64> = range.iter().map(|r| r * self.params.velocity_fraction).collect();
+        let mut evaluations = 0u64;
+        let mut swarm = Swarm {
+            dim,
+            position: Vec::with_capacity(m * dim),
+            velocity: Vec::with_capacity(m * dim),
+            cost: Vec::with_capacity(m),
+            best_position: Vec::new(),
+            best_cost: Vec::new(),
+            global_position: vec![0.0; dim],
+            global_cost: f64::INFINITY,
+        };
+        for i in 0..m {
+            match self.seeds.get(i) {
+                Some(seed) => swarm.position.extend(seed.iter().zip(self.lower.iter().zip(self.upper)).map(|(x, (l, u))| x.clamp(*l, *u))),
+                None => swarm.position.extend((0..dim).map(|d| self.lower[d] + rng.random::<f64>() * range[d])),
+            }
+            swarm.velocity.extend((0..dim).map(|d| (2.0 * rng.random::<f64>() - 1.0) * vmax[d]));
+        }
+        let mut status = None;
+        for i in 0..m {
+            let now = Instant::now();
+            // Always score at least one particle, so every block has a real best.
+            if i > 0 && let Some(s) = self.budget.expired(now, evaluations) {
+                status = Some(s);
+                // Unscored particles never become a best.
+                swarm.cost.extend(std::iter::repeat_n(f64::INFINITY, m - i));
+                break;
+            }
+            let f = objective(&swarm.position[i * dim..(i + 1) * dim]);
+            evaluations += 1;
+            swarm.cost.push(f);
+        }
+        swarm.best_position = swarm.position.clone();
+        swarm.best_cost = swarm.cost.clone();
+        for i in 0..m {
+            if swarm.cost[i] < swarm.global_cost {
+                swarm.global_cost = swarm.cost[i];
+                swarm.global_position.copy_from_slice(&swarm.position[i * dim..(i + 1) * dim]);
+            }
+        }
+        if let Some(s) = status {
+            return BlockOutcome { best: swarm.global_position, cost: swarm.global_cost, iterations: 0, evaluations, status: s };
+        }
+
+        let t_max = self.termination.iterations as f64;
+        let mut chaos = LogisticMap::new(dim, self.params.mu, || rng.random::<f64>());
+        let mut candidate = vec![0.0; dim];
+        let mut stall = 0usize;
+        let mut iterations = 0usize;
+        let mut status = Status::MaxIterations;
+        'outer: for t in 0..self.termination.iterations {
+            if let Some(target) = self.termination.target_cost
+                && swarm.global_cost <= target
+            {
+                status = Status::TargetCost;
+                break;
+            }
+            let before = swarm.global_cost;
+            let (w, c1, c2, use_chaos) = coefficients(self.algorithm, self.params, t as f64, t_max);
+            for i in 0..m {
+                if let Some(s) = self.budget.expired(Instant::now(), evaluations) {
+                    status = s;
+                    break 'outer;
+                }
+                let row = i * dim..(i + 1) * dim;
+                for d in 0..dim {
+                    let k = i * dim + d;
+                    let (r1, r2) = (rng.random::<f64>(), rng.random::<f64>());
+                    let x = swarm.position[k];
+                    let mut v = w * swarm.velocity[k]
+                        + c1 * r1 * (swarm.best_position[k] - x)
+                        + c2 * r2 * (swarm.global_position[d] - x);
+                    v = v.clamp(-vmax[d], vmax[d]);
+                    let mut nx = x + v;
+                    let (lo, hi) = (self.lower[d], self.upper[d]);
+                    if nx < lo || nx > hi {
+                        match self.params.boundary {
+                            BoundaryPolicy::Clamp => {
+                                nx = nx.clamp(lo, hi);
+                                v = 0.0;
+                            }
+                            BoundaryPolicy::Reflect => {
+                                nx = if nx < lo { lo + (lo - nx) } else { hi - (nx - hi) };
+                                nx = nx.clamp(lo, hi);
+                                v = -v;
+                            }
+                            BoundaryPolicy::Random => nx = lo + rng.random::<f64>() * range[d],
+                        }
+                    }
+                    swarm.position[k] = nx;
+                    swarm.velocity[k] = v;
+                }
+                let f = objective(&swarm.position[row.clone()]);
+                evaluations += 1;
+                swarm.cost[i] = f;
+                if f < swarm.best_cost[i] {
+                    swarm.best_cost[i] = f;
+                    swarm.best_position[row.clone()].copy_from_slice(&swarm.position[row.clone()]);
+                    if f < swarm.global_cost {
+                        swarm.global_cost = f;
+                        swarm.global_position.copy_from_slice(&swarm.position[row]);
+                    }
+                }
+            }
+            if use_chaos {
+                let radius = self.params.chaos_radius * (1.0 - t as f64 / t_max);
+                for _ in 0..self.params.chaos_candidates {
+                    if let Some(s) = self.budget.expired(Instant::now(), evaluations) {
+                        status = s;
+                        break 'outer;
+                    }
+                    chaos.step(|| rng.random::<f64>());
+                    for d in 0..dim {
+                        let c = swarm.global_position[d] + radius * (2.0 * chaos.state[d] - 1.0) * range[d];
+                        candidate[d] = c.clamp(self.lower[d], self.upper[d]);
+                    }
+                    let f = objective(&candidate);
+                    evaluations += 1;
+                    if f < swarm.global_cost {
+                        swarm.global_cost = f;
+                        swarm.global_position.copy_from_slice(&candidate);
+                        let worst = (0..m).max_by(|&a, &b| swarm.cost[a].total_cmp(&swarm.cost[b])).unwrap_or(0);
+                        let row = worst * dim..(worst + 1) * dim;
+                        swarm.position[row.clone()].copy_from_slice(&candidate);
+                        swarm.cost[worst] = f;
+                        if f < swarm.best_cost[worst] {
+                            swarm.best_cost[worst] = f;
+                            swarm.best_position[row].copy_from_slice(&candidate);
+                        }
+                    }
+                }
+            }
+            iterations = t + 1;
+            convergence.push(swarm.global_cost);
+            let improved = before - swarm.global_cost > self.termination.stall_tolerance * before.abs().max(1.0);
+            stall = if improved { 0 } else { stall + 1 };
+            if self.termination.stall_iterations.is_some_and(|s| stall >= s) {
+                status = Status::Stalled;
+                break;
+            }
+        }
+        if status == Status::MaxIterations
+            && let Some(target) = self.termination.target_cost
+            && swarm.global_cost <= target
+        {
+            status = Status::TargetCost;
+        }
+        BlockOutcome { best: swarm.global_position, cost: swarm.global_cost, iterations, evaluations, status }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::SeedableRng;
+
+    fn params() -> PsoParams {
+        PsoParams::default()
+    }
+
+    #[test]
+    fn eq3_inertia_at_start_middle_end() {
+        // w(0) = w_max; w(t_max/2) = w_min + (w_max - w_min) e^{-3/4}; w(t_max) = w_min + 0.5 e^{-3}.
+        assert!((adaptive_inertia(0.4, 0.9, 3.0, 0.0, 100.0) - 0.9).abs() < 1e-15);
+        let mid = 0.4 + 0.5 * (-0.75f64).exp();
+        assert!((adaptive_inertia(0.4, 0.9, 3.0, 50.0, 100.0) - mid).abs() < 1e-15);
+        assert!((adaptive_inertia(0.4, 0.9, 3.0, 100.0, 100.0) - (0.4 + 0.5 * (-3.0f64).exp())).abs() < 1e-15);
+    }
+
+    #[test]
+    fn eq4_learning_factors_at_start_middle_end() {
+        let p = params();
+        assert_eq!(adaptive_learning(&p, 0.0, 100.0), (2.5, 0.5));
+        assert_eq!(adaptive_learning(&p, 50.0, 100.0), (1.5, 1.5));
+        assert_eq!(adaptive_learning(&p, 100.0, 100.0), (0.5, 2.5));
+    }
+
+    #[test]
+    fn variants_pick_their_coefficients() {
+        let p = params();
+        assert_eq!(coefficients(Algorithm::Standard, &p, 10.0, 100.0), (1.0, 2.0, 2.0, false));
+        let (w, ..) = coefficients(Algorithm::Linear, &p, 50.0, 100.0);
+        assert!((w - 0.65).abs() < 1e-15);
+        let ablated = PsoParams { adaptive_inertia: false, adaptive_learning: false, chaos: false, ..p };
+        let (w, c1, c2, chaos) = coefficients(Algorithm::Improved, &ablated, 50.0, 100.0);
+        assert!((w - 0.65).abs() < 1e-15 && c1 == 2.0 && c2 == 2.0 && !chaos);
+    }
+
+    fn sphere_search(algorithm: Algorithm, seed: u64) -> BlockOutcome {
+        let p = params();
+        let term = Termination { iterations: 200, stall_iterations: None, ..Termination::default() };
+        let lower = vec![-5.0; 4];
+        let upper = vec![5.0; 4];
+        let search = BlockSearch {
+            algorithm,
+            params: &p,
+            termination: &term,
+            lower: &lower,
+            upper: &upper,
+            seeds: &[],
+            budget: BlockBudget { deadline: None, max_evaluations: None },
+        };
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
+        let mut conv = Vec::new();
+        let mut f = |x: &[f64]| x.iter().map(|v| (v - 1.0) * (v - 1.0)).sum::<f64>();
+        search.run(&mut f, &mut rng, &mut conv)
+    }
+
+    #[test]
+    fn improved_pso_finds_the_sphere_minimum_and_is_deterministic() {
+        let a = sphere_search(Algorithm::Improved, 7);
+        assert!(a.cost < 1e-6, "{}", a.cost);
+        assert!(a.best.iter().all(|x| (x - 1.0).abs() < 1e-3));
+        let b = sphere_search(Algorithm::Improved, 7);
+        assert_eq!(a.best, b.best);
+        assert_eq!(a.evaluations, 200 * (30 + 2) + 30);
+    }
+
+    #[test]
+    fn evaluation_budget_stops_the_block() {
+        let p = params();
+        let term = Termination::default();
+        let lower = vec![-1.0; 2];
+        let upper = vec![1.0; 2];
+        let search = BlockSearch {
+            algorithm: Algorithm::Improved,
+            params: &p,
+            termination: &term,
+            lower: &lower,
+            upper: &upper,
+            seeds: &[vec![0.5, 0.5]],
+            budget: BlockBudget { deadline: None, max_evaluations: Some(45) },
+        };
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(1);
+        let mut f = |x: &[f64]| x[0] * x[0] + x[1] * x[1];
+        let out = search.run(&mut f, &mut rng, &mut Vec::new());
+        assert_eq!(out.status, Status::EvaluationBudget);
+        assert_eq!(out.evaluations, 45);
+    }
+}

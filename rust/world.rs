@@ -1,0 +1,308 @@
+//! The world a plan lives in: map bounds, static threats and moving obstacles, with exact clearance
+//! queries for straight segments flown at constant speed.
+
+use crate::error::{PlanError, Result, finite, positive};
+use crate::geometry::{EllipseShape, Point, closest_approach, segment_circle_clearance, segment_ellipse_clearance};
+
+/// Axis-aligned map rectangle, km.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Bounds {
+    pub xmin: f64,
+    pub xmax: f64,
+    pub ymin: f64,
+    pub ymax: f64,
+}
+
+impl Bounds {
+    pub fn new(xmin: f64, xmax: f64, ymin: f64, ymax: f64) -> Result<Self> {
+        for (name, v) in [("bounds.xmin", xmin), ("bounds.xmax", xmax), ("bounds.ymin", ymin), ("bounds.ymax", ymax)] {
+            finite(name, v)?;
+        }
+        if xmax <= xmin {
+            return Err(PlanError::input("bounds.xmax", xmax, format!("must exceed bounds.xmin = {xmin}")));
+        }
+        if ymax <= ymin {
+            return Err(PlanError::input("bounds.ymax", ymax, format!("must exceed bounds.ymin = {ymin}")));
+        }
+        Ok(Self { xmin, xmax, ymin, ymax })
+    }
+
+    #[inline]
+    pub fn contains(&self, p: &Point) -> bool {
+        p.x >= self.xmin && p.x <= self.xmax && p.y >= self.ymin && p.y <= self.ymax
+    }
+
+    /// Distance from `p` to the rectangle (0 inside).
+    #[inline]
+    pub fn outside_distance(&self, p: &Point) -> f64 {
+        let dx = (self.xmin - p.x).max(0.0).max(p.x - self.xmax);
+        let dy = (self.ymin - p.y).max(0.0).max(p.y - self.ymax);
+        dx.hypot(dy)
+    }
+
+    /// Signed distance from `p` to the rectangle's edges: positive inside, negative outside.
+    #[inline]
+    pub fn inside_margin(&self, p: &Point) -> f64 {
+        if self.contains(p) {
+            (p.x - self.xmin).min(self.xmax - p.x).min(p.y - self.ymin).min(self.ymax - p.y)
+        } else {
+            -self.outside_distance(p)
+        }
+    }
+
+    pub fn diagonal(&self) -> f64 {
+        (self.xmax - self.xmin).hypot(self.ymax - self.ymin)
+    }
+}
+
+/// A static threat: a disc or a rotated ellipse.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Threat {
+    Circle { center: Point, r: f64 },
+    Ellipse(EllipseShape),
+}
+
+impl Threat {
+    /// A disc of radius `r` km about (x, y); `index` names it in errors.
+    pub fn circle(index: usize, x: f64, y: f64, r: f64) -> Result<Self> {
+        finite(&format!("threats[{index}].x"), x)?;
+        finite(&format!("threats[{index}].y"), y)?;
+        positive(&format!("threats[{index}].r"), r)?;
+        Ok(Self::Circle { center: Point::new(x, y), r })
+    }
+
+    /// An ellipse with semi-axes `a`, `b` km, its `a` axis at `angle` rad counter-clockwise from +x.
+    pub fn ellipse(index: usize, x: f64, y: f64, a: f64, b: f64, angle: f64) -> Result<Self> {
+        finite(&format!("threats[{index}].x"), x)?;
+        finite(&format!("threats[{index}].y"), y)?;
+        positive(&format!("threats[{index}].a"), a)?;
+        positive(&format!("threats[{index}].b"), b)?;
+        finite(&format!("threats[{index}].angle"), angle)?;
+        Ok(Self::Ellipse(EllipseShape::new(Point::new(x, y), a, b, angle)))
+    }
+
+    #[inline]
+    pub fn center(&self) -> Point {
+        match self {
+            Self::Circle { center, .. } => *center,
+            Self::Ellipse(e) => e.center,
+        }
+    }
+
+    /// Radius of a circle about `center()` that contains the threat.
+    #[inline]
+    pub fn bounding_radius(&self) -> f64 {
+        match self {
+            Self::Circle { r, .. } => *r,
+            Self::Ellipse(e) => e.bounding_radius(),
+        }
+    }
+
+    /// Signed distance from `p` to the threat's boundary (negative inside).
+    #[inline]
+    pub fn point_clearance(&self, p: &Point) -> f64 {
+        match self {
+            Self::Circle { center, r } => (p - center).norm() - r,
+            Self::Ellipse(e) => e.signed_distance(p),
+        }
+    }
+
+    /// Exact signed clearance of the segment `a`-`b`.
+    #[inline]
+    pub fn segment_clearance(&self, a: &Point, b: &Point) -> f64 {
+        match self {
+            Self::Circle { center, r } => segment_circle_clearance(a, b, center, *r),
+            Self::Ellipse(e) => segment_ellipse_clearance(a, b, e),
+        }
+    }
+}
+
+/// An obstacle moving through known (or predicted) positions at `t0 + k * dt`.
+///
+/// Between samples it moves in a straight line; after the last sample it keeps its last velocity;
+/// before the first sample it waits at the first position (it is known to be there, nothing more).
+#[derive(Clone, Debug, PartialEq)]
+pub struct MovingObstacle {
+    pub positions: Vec<Point>,
+    pub radius: f64,
+    pub t0: f64,
+    pub dt: f64,
+}
+
+impl MovingObstacle {
+    pub fn new(index: usize, positions: Vec<Point>, radius: f64, t0: f64, dt: f64) -> Result<Self> {
+        if positions.is_empty() {
+            return Err(PlanError::input(format!("moving[{index}].positions"), "[]", "needs at least one position"));
+        }
+        for (k, p) in positions.iter().enumerate() {
+            finite(&format!("moving[{index}].positions[{k}][0]"), p.x)?;
+            finite(&format!("moving[{index}].positions[{k}][1]"), p.y)?;
+        }
+        positive(&format!("moving[{index}].radius"), radius)?;
+        finite(&format!("moving[{index}].t0"), t0)?;
+        positive(&format!("moving[{index}].dt"), dt)?;
+        Ok(Self { positions, radius, t0, dt })
+    }
+
+    fn last_velocity(&self) -> Point {
+        match self.positions.len() {
+            0 | 1 => Point::zeros(),
+            k => (self.positions[k - 1] - self.positions[k - 2]) / self.dt,
+        }
+    }
+
+    /// Centre at time `t`.
+    pub fn position_at(&self, t: f64) -> Point {
+        let k = self.positions.len();
+        let s = (t - self.t0) / self.dt;
+        if s <= 0.0 || k == 1 {
+            return self.positions[0];
+        }
+        let last = (k - 1) as f64;
+        if s >= last {
+            return self.positions[k - 1] + self.last_velocity() * ((s - last) * self.dt);
+        }
+        let i = s.floor() as usize;
+        let f = s - i as f64;
+        self.positions[i] * (1.0 - f) + self.positions[i + 1] * f
+    }
+
+    /// Smallest distance from the obstacle's boundary to a UAV flying straight from `a` at time `ta`
+    /// to `b` at time `tb` (negative when it is inside the obstacle at some instant). Exact: the time
+    /// interval is split at the obstacle's sample times, where both motions are linear.
+    pub fn segment_clearance(&self, a: &Point, ta: f64, b: &Point, tb: f64) -> f64 {
+        if tb <= ta {
+            return (a - self.position_at(ta)).norm().min((b - self.position_at(ta)).norm()) - self.radius;
+        }
+        let at = |t: f64| a + (b - a) * ((t - ta) / (tb - ta));
+        let last_sample = self.t0 + (self.positions.len() - 1) as f64 * self.dt;
+        let mut best = f64::INFINITY;
+        let mut t_prev = ta;
+        // Breakpoints: the sample times strictly inside (ta, tb), then tb.
+        let first_k = (((ta - self.t0) / self.dt).floor() + 1.0).max(0.0);
+        let mut k = first_k;
+        loop {
+            let t_break = self.t0 + k * self.dt;
+            let t_next = if t_break < tb && t_break <= last_sample { t_break } else { tb };
+            if t_next > t_prev {
+                let d = closest_approach(&at(t_prev), &at(t_next), &self.position_at(t_prev), &self.position_at(t_next));
+                best = best.min(d);
+            }
+            if t_next >= tb {
+                break;
+            }
+            t_prev = t_next;
+            k += 1.0;
+        }
+        best - self.radius
+    }
+}
+
+/// Map bounds, static threats and moving obstacles.
+#[derive(Clone, Debug, PartialEq)]
+pub struct World {
+    pub bounds: Bounds,
+    pub threats: Vec<Threat>,
+    pub moving: Vec<MovingObstacle>,
+}
+
+impl World {
+    pub fn new(bounds: Bounds, threats: Vec<Threat>, moving: Vec<MovingObstacle>) -> Self {
+        Self { bounds, threats, moving }
+    }
+
+    /// Smallest signed clearance of the segment from any static threat.
+    pub fn static_clearance(&self, a: &Point, b: &Point) -> f64 {
+        self.threats.iter().map(|t| t.segment_clearance(a, b)).fold(f64::INFINITY, f64::min)
+    }
+
+    /// Smallest signed clearance of the segment flown from `a` at `ta` to `b` at `tb` from anything
+    /// (static threats and moving obstacles); `INFINITY` in an empty world.
+    pub fn segment_clearance(&self, a: &Point, ta: f64, b: &Point, tb: f64) -> f64 {
+        let moving = self.moving.iter().map(|m| m.segment_clearance(a, ta, b, tb)).fold(f64::INFINITY, f64::min);
+        self.static_clearance(a, b).min(moving)
+    }
+
+    /// Smallest clearance along a polyline flown at `speed` from `start_time`.
+    pub fn path_clearance(&self, points: &[Point], start_time: f64, speed: f64) -> f64 {
+        let mut t = start_time;
+        let mut best = f64::INFINITY;
+        for w in points.windows(2) {
+            let dt = (w[1] - w[0]).norm() / speed;
+            best = best.min(self.segment_clearance(&w[0], t, &w[1], t + dt));
+            t += dt;
+        }
+        best
+    }
+
+    /// Smallest signed margin of the polyline's vertices inside the map (negative outside). The map is
+    /// convex, so a segment stays inside whenever both its ends do.
+    pub fn path_bounds_margin(&self, points: &[Point]) -> f64 {
+        points.iter().map(|p| self.bounds.inside_margin(p)).fold(f64::INFINITY, f64::min)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn p(x: f64, y: f64) -> Point {
+        Point::new(x, y)
+    }
+
+    #[test]
+    fn constructors_name_the_field() {
+        let err = Threat::circle(3, 1.0, 2.0, -1.0).unwrap_err();
+        assert!(err.to_string().starts_with("threats[3].r = -1"), "{err}");
+        let err = Threat::ellipse(0, f64::NAN, 2.0, 1.0, 1.0, 0.0).unwrap_err();
+        assert!(err.to_string().starts_with("threats[0].x = NaN"), "{err}");
+        let err = Bounds::new(0.0, -1.0, 0.0, 1.0).unwrap_err();
+        assert!(err.to_string().contains("bounds.xmax"), "{err}");
+        let err = MovingObstacle::new(1, vec![], 1.0, 0.0, 1.0).unwrap_err();
+        assert!(err.to_string().contains("moving[1].positions"), "{err}");
+    }
+
+    #[test]
+    fn moving_obstacle_interpolates_and_extrapolates() {
+        let m = MovingObstacle::new(0, vec![p(0.0, 0.0), p(2.0, 0.0), p(2.0, 4.0)], 1.0, 10.0, 2.0).unwrap();
+        assert_eq!(m.position_at(0.0), p(0.0, 0.0));
+        assert!((m.position_at(11.0) - p(1.0, 0.0)).norm() < 1e-15);
+        assert!((m.position_at(13.0) - p(2.0, 2.0)).norm() < 1e-15);
+        // Last velocity is (0, 2) per second.
+        assert!((m.position_at(16.0) - p(2.0, 8.0)).norm() < 1e-15);
+    }
+
+    #[test]
+    fn moving_clearance_catches_a_crossing_between_samples() {
+        // The obstacle crosses the UAV's line at t = 5, halfway between its samples at t = 0 and t = 10.
+        let m = MovingObstacle::new(0, vec![p(5.0, -5.0), p(5.0, 5.0)], 0.5, 0.0, 10.0).unwrap();
+        let c = m.segment_clearance(&p(0.0, 0.0), 0.0, &p(10.0, 0.0), 10.0);
+        assert!((c + 0.5).abs() < 1e-12, "{c}");
+        // The same flight 5 s later passes well behind it (obstacle keeps going up at 1 km/s).
+        let c = m.segment_clearance(&p(0.0, 0.0), 5.0, &p(10.0, 0.0), 15.0);
+        assert!(c > 1.0, "{c}");
+    }
+
+    #[test]
+    fn moving_clearance_with_piecewise_motion_matches_dense_sampling() {
+        let m = MovingObstacle::new(0, vec![p(0.0, 10.0), p(6.0, 3.0), p(9.0, 8.0), p(3.0, 1.0)], 1.0, 0.5, 1.5)
+            .unwrap();
+        let (a, ta, b, tb) = (p(-2.0, 0.0), 0.0, p(12.0, 9.0), 7.0);
+        let exact = m.segment_clearance(&a, ta, &b, tb);
+        let sampled = (0..=200_000)
+            .map(|k| {
+                let s = k as f64 / 200_000.0;
+                let t = ta + s * (tb - ta);
+                (a + (b - a) * s - m.position_at(t)).norm() - 1.0
+            })
+            .fold(f64::INFINITY, f64::min);
+        assert!(exact <= sampled + 1e-12 && sampled - exact < 1e-6, "{exact} {sampled}");
+    }
+
+    #[test]
+    fn bounds_margins() {
+        let b = Bounds::new(0.0, 100.0, 0.0, 50.0).unwrap();
+        assert_eq!(b.inside_margin(&p(10.0, 20.0)), 10.0);
+        assert!((b.inside_margin(&p(103.0, 54.0)) + 5.0).abs() < 1e-15);
+    }
+}
