@@ -9,6 +9,7 @@
 //! - who changes: a candidate better than the global best becomes the global best and replaces the
 //!   position (and personal best) of the swarm's worst particle; worse candidates are discarded, so
 //!   chaos never makes the swarm's best worse ("update particles with higher values are saved").
+//!
 //! Why: the logistic map at mu = 4 is ergodic on (0, 1), so the candidates cover the neighbourhood of
 //! the best without the clustering of repeated uniform draws, and re-injecting the best candidate into
 //! the worst particle restores diversity exactly where the swarm has converged.
@@ -44,7 +45,11 @@ impl LogisticMap {
     pub fn step(&mut self, mut fresh: impl FnMut() -> f64) {
         for z in &mut self.state {
             let next = logistic(*z, self.mu);
-            *z = if degenerate(next) { draw(&mut fresh) } else { next };
+            *z = if degenerate(next) {
+                draw(&mut fresh)
+            } else {
+                next
+            };
         }
     }
 }
@@ -80,7 +85,9 @@ mod tests {
         // The invariant density of the mu = 4 map is 1 / (pi sqrt(z (1 - z))); its CDF at 1/4 is 1/3.
         let mut counter = 0u64;
         let mut lcg = move || {
-            counter = counter.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            counter = counter
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
             (counter >> 11) as f64 / (1u64 << 53) as f64
         };
         let mut map = LogisticMap::new(1, 4.0, &mut lcg);
@@ -108,7 +115,10 @@ mod tests {
 
     #[test]
     fn degenerate_states_are_reseeded() {
-        let mut map = LogisticMap { state: vec![0.5], mu: 4.0 };
+        let mut map = LogisticMap {
+            state: vec![0.5],
+            mu: 4.0,
+        };
         map.step(|| 0.3);
         assert_eq!(map.state[0], 0.3);
     }

@@ -24,11 +24,17 @@ impl Frame {
         let axis = goal - start;
         let length = axis.norm();
         if length <= 0.0 {
-            return Err(PlanError::input("goal", format!("({}, {})", goal.x, goal.y), "must differ from start"));
+            return Err(PlanError::input(
+                "goal",
+                format!("({}, {})", goal.x, goal.y),
+                "must differ from start",
+            ));
         }
         let u = axis / length;
         let normal = Point::new(-u.y, u.x);
-        let stations: Vec<Point> = (1..=n).map(|i| start + axis * (i as f64 / (n + 1) as f64)).collect();
+        let stations: Vec<Point> = (1..=n)
+            .map(|i| start + axis * (i as f64 / (n + 1) as f64))
+            .collect();
         let normals = vec![normal; n];
         Self::from_stations(start, goal, stations, normals, bounds)
     }
@@ -44,12 +50,24 @@ impl Frame {
         let mut lower = Vec::with_capacity(stations.len());
         let mut upper = Vec::with_capacity(stations.len());
         for (i, (s, nrm)) in stations.iter().zip(&normals).enumerate() {
-            let (lo, hi) = line_in_bounds(s, nrm, bounds)
-                .ok_or_else(|| PlanError::input(format!("stations[{i}]"), format!("({}, {})", s.x, s.y), "lies outside the map"))?;
+            let (lo, hi) = line_in_bounds(s, nrm, bounds).ok_or_else(|| {
+                PlanError::input(
+                    format!("stations[{i}]"),
+                    format!("({}, {})", s.x, s.y),
+                    "lies outside the map",
+                )
+            })?;
             lower.push(lo);
             upper.push(hi);
         }
-        Ok(Self { start, goal, stations, normals, lower, upper })
+        Ok(Self {
+            start,
+            goal,
+            stations,
+            normals,
+            lower,
+            upper,
+        })
     }
 
     pub fn len(&self) -> usize {
@@ -77,7 +95,9 @@ impl Frame {
 
     /// Offset at station `i` of the point of the station's normal line nearest to `p`.
     pub fn offset_of(&self, i: usize, p: &Point) -> f64 {
-        (p - self.stations[i]).dot(&self.normals[i]).clamp(self.lower[i], self.upper[i])
+        (p - self.stations[i])
+            .dot(&self.normals[i])
+            .clamp(self.lower[i], self.upper[i])
     }
 }
 

@@ -10,6 +10,7 @@ pub mod chaos;
 pub mod cost;
 pub mod encoding;
 pub mod error;
+pub mod field;
 pub mod geometry;
 pub mod swarm;
 pub mod termination;

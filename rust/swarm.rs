@@ -26,7 +26,11 @@ impl Algorithm {
             "standard" => Ok(Self::Standard),
             "linear" => Ok(Self::Linear),
             "improved" => Ok(Self::Improved),
-            other => Err(PlanError::config("algorithm", other, "must be one of standard, linear, improved")),
+            other => Err(PlanError::config(
+                "algorithm",
+                other,
+                "must be one of standard, linear, improved",
+            )),
         }
     }
 
@@ -56,7 +60,11 @@ impl BoundaryPolicy {
             "clamp" => Ok(Self::Clamp),
             "reflect" => Ok(Self::Reflect),
             "random" => Ok(Self::Random),
-            other => Err(PlanError::config("boundary", other, "must be one of clamp, reflect, random")),
+            other => Err(PlanError::config(
+                "boundary",
+                other,
+                "must be one of clamp, reflect, random",
+            )),
         }
     }
 }
@@ -97,7 +105,7 @@ pub struct PsoParams {
 impl Default for PsoParams {
     fn default() -> Self {
         Self {
-            particles: 30,
+            particles: 20,
             inertia: 1.0,
             w_max: 0.9,
             w_min: 0.4,
@@ -122,7 +130,11 @@ impl Default for PsoParams {
 impl PsoParams {
     pub fn validate(&self) -> Result<()> {
         if self.particles == 0 {
-            return Err(PlanError::config("particles", self.particles, "must be >= 1"));
+            return Err(PlanError::config(
+                "particles",
+                self.particles,
+                "must be >= 1",
+            ));
         }
         for (name, v) in [
             ("inertia", self.inertia),
@@ -141,10 +153,18 @@ impl PsoParams {
             }
         }
         if self.w_min > self.w_max {
-            return Err(PlanError::config("w_min", self.w_min, format!("must not exceed w_max = {}", self.w_max)));
+            return Err(PlanError::config(
+                "w_min",
+                self.w_min,
+                format!("must not exceed w_max = {}", self.w_max),
+            ));
         }
         if !(self.velocity_fraction.is_finite() && self.velocity_fraction > 0.0) {
-            return Err(PlanError::config("velocity_fraction", self.velocity_fraction, "must be finite and > 0"));
+            return Err(PlanError::config(
+                "velocity_fraction",
+                self.velocity_fraction,
+                "must be finite and > 0",
+            ));
         }
         if !(self.mu.is_finite() && self.mu > 0.0 && self.mu <= 4.0) {
             return Err(PlanError::config("mu", self.mu, "must be in (0, 4]"));
@@ -171,21 +191,38 @@ pub fn linear_inertia(w_min: f64, w_max: f64, t: f64, t_max: f64) -> f64 {
 #[inline]
 pub fn adaptive_learning(p: &PsoParams, t: f64, t_max: f64) -> (f64, f64) {
     let x = if t_max > 0.0 { t / t_max } else { 1.0 };
-    ((p.c1_min - p.c1_max) * x + p.c1_max, (p.c2_max - p.c2_min) * x + p.c2_min)
+    (
+        (p.c1_min - p.c1_max) * x + p.c1_max,
+        (p.c2_max - p.c2_min) * x + p.c2_min,
+    )
 }
 
 /// (w, c1, c2, chaos on?) for `algorithm` at iteration `t` of `t_max`.
-pub fn coefficients(algorithm: Algorithm, p: &PsoParams, t: f64, t_max: f64) -> (f64, f64, f64, bool) {
+pub fn coefficients(
+    algorithm: Algorithm,
+    p: &PsoParams,
+    t: f64,
+    t_max: f64,
+) -> (f64, f64, f64, bool) {
     match algorithm {
         Algorithm::Standard => (p.inertia, p.c_standard, p.c_standard, false),
-        Algorithm::Linear => (linear_inertia(p.w_min, p.w_max, t, t_max), p.c_standard, p.c_standard, false),
+        Algorithm::Linear => (
+            linear_inertia(p.w_min, p.w_max, t, t_max),
+            p.c_standard,
+            p.c_standard,
+            false,
+        ),
         Algorithm::Improved => {
             let w = if p.adaptive_inertia {
                 adaptive_inertia(p.w_min, p.w_max, p.lambda, t, t_max)
             } else {
                 linear_inertia(p.w_min, p.w_max, t, t_max)
             };
-            let (c1, c2) = if p.adaptive_learning { adaptive_learning(p, t, t_max) } else { (p.c_standard, p.c_standard) };
+            let (c1, c2) = if p.adaptive_learning {
+                adaptive_learning(p, t, t_max)
+            } else {
+                (p.c_standard, p.c_standard)
+            };
             (w, c1, c2, p.chaos)
         }
     }
@@ -236,8 +273,16 @@ impl BlockSearch<'_> {
     ) -> BlockOutcome {
         let dim = self.lower.len();
         let m = self.params.particles;
-        let range: Vec<f64> = self.lower.iter().zip(self.upper).map(|(l, u)| u - l).collect();
-        let vmax: Vec<f64> = range.iter().map(|r| r * self.params.velocity_fraction).collect();
+        let range: Vec<f64> = self
+            .lower
+            .iter()
+            .zip(self.upper)
+            .map(|(l, u)| u - l)
+            .collect();
+        let vmax: Vec<f64> = range
+            .iter()
+            .map(|r| r * self.params.velocity_fraction)
+            .collect();
         let mut evaluations = 0u64;
         let mut swarm = Swarm {
             dim,
@@ -251,16 +296,26 @@ impl BlockSearch<'_> {
         };
         for i in 0..m {
             match self.seeds.get(i) {
-                Some(seed) => swarm.position.extend(seed.iter().zip(self.lower.iter().zip(self.upper)).map(|(x, (l, u))| x.clamp(*l, *u))),
-                None => swarm.position.extend((0..dim).map(|d| self.lower[d] + rng.random::<f64>() * range[d])),
+                Some(seed) => swarm.position.extend(
+                    seed.iter()
+                        .zip(self.lower.iter().zip(self.upper))
+                        .map(|(x, (l, u))| x.clamp(*l, *u)),
+                ),
+                None => swarm
+                    .position
+                    .extend((0..dim).map(|d| self.lower[d] + rng.random::<f64>() * range[d])),
             }
-            swarm.velocity.extend((0..dim).map(|d| (2.0 * rng.random::<f64>() - 1.0) * vmax[d]));
+            swarm
+                .velocity
+                .extend((0..dim).map(|d| (2.0 * rng.random::<f64>() - 1.0) * vmax[d]));
         }
         let mut status = None;
         for i in 0..m {
             let now = Instant::now();
             // Always score at least one particle, so every block has a real best.
-            if i > 0 && let Some(s) = self.budget.expired(now, evaluations) {
+            if i > 0
+                && let Some(s) = self.budget.expired(now, evaluations)
+            {
                 status = Some(s);
                 // Unscored particles never become a best.
                 swarm.cost.extend(std::iter::repeat_n(f64::INFINITY, m - i));
@@ -275,11 +330,19 @@ impl BlockSearch<'_> {
         for i in 0..m {
             if swarm.cost[i] < swarm.global_cost {
                 swarm.global_cost = swarm.cost[i];
-                swarm.global_position.copy_from_slice(&swarm.position[i * dim..(i + 1) * dim]);
+                swarm
+                    .global_position
+                    .copy_from_slice(&swarm.position[i * dim..(i + 1) * dim]);
             }
         }
         if let Some(s) = status {
-            return BlockOutcome { best: swarm.global_position, cost: swarm.global_cost, iterations: 0, evaluations, status: s };
+            return BlockOutcome {
+                best: swarm.global_position,
+                cost: swarm.global_cost,
+                iterations: 0,
+                evaluations,
+                status: s,
+            };
         }
 
         let t_max = self.termination.iterations as f64;
@@ -320,7 +383,11 @@ impl BlockSearch<'_> {
                                 v = 0.0;
                             }
                             BoundaryPolicy::Reflect => {
-                                nx = if nx < lo { lo + (lo - nx) } else { hi - (nx - hi) };
+                                nx = if nx < lo {
+                                    lo + (lo - nx)
+                                } else {
+                                    hi - (nx - hi)
+                                };
                                 nx = nx.clamp(lo, hi);
                                 v = -v;
                             }
@@ -351,7 +418,8 @@ impl BlockSearch<'_> {
                     }
                     chaos.step(|| rng.random::<f64>());
                     for d in 0..dim {
-                        let c = swarm.global_position[d] + radius * (2.0 * chaos.state[d] - 1.0) * range[d];
+                        let c = swarm.global_position[d]
+                            + radius * (2.0 * chaos.state[d] - 1.0) * range[d];
                         candidate[d] = c.clamp(self.lower[d], self.upper[d]);
                     }
                     let f = objective(&candidate);
@@ -359,7 +427,9 @@ impl BlockSearch<'_> {
                     if f < swarm.global_cost {
                         swarm.global_cost = f;
                         swarm.global_position.copy_from_slice(&candidate);
-                        let worst = (0..m).max_by(|&a, &b| swarm.cost[a].total_cmp(&swarm.cost[b])).unwrap_or(0);
+                        let worst = (0..m)
+                            .max_by(|&a, &b| swarm.cost[a].total_cmp(&swarm.cost[b]))
+                            .unwrap_or(0);
                         let row = worst * dim..(worst + 1) * dim;
                         swarm.position[row.clone()].copy_from_slice(&candidate);
                         swarm.cost[worst] = f;
@@ -372,9 +442,14 @@ impl BlockSearch<'_> {
             }
             iterations = t + 1;
             convergence.push(swarm.global_cost);
-            let improved = before - swarm.global_cost > self.termination.stall_tolerance * before.abs().max(1.0);
+            let improved = before - swarm.global_cost
+                > self.termination.stall_tolerance * before.abs().max(1.0);
             stall = if improved { 0 } else { stall + 1 };
-            if self.termination.stall_iterations.is_some_and(|s| stall >= s) {
+            if self
+                .termination
+                .stall_iterations
+                .is_some_and(|s| stall >= s)
+            {
                 status = Status::Stalled;
                 break;
             }
@@ -385,7 +460,13 @@ impl BlockSearch<'_> {
         {
             status = Status::TargetCost;
         }
-        BlockOutcome { best: swarm.global_position, cost: swarm.global_cost, iterations, evaluations, status }
+        BlockOutcome {
+            best: swarm.global_position,
+            cost: swarm.global_cost,
+            iterations,
+            evaluations,
+            status,
+        }
     }
 }
 
@@ -404,7 +485,10 @@ mod tests {
         assert!((adaptive_inertia(0.4, 0.9, 3.0, 0.0, 100.0) - 0.9).abs() < 1e-15);
         let mid = 0.4 + 0.5 * (-0.75f64).exp();
         assert!((adaptive_inertia(0.4, 0.9, 3.0, 50.0, 100.0) - mid).abs() < 1e-15);
-        assert!((adaptive_inertia(0.4, 0.9, 3.0, 100.0, 100.0) - (0.4 + 0.5 * (-3.0f64).exp())).abs() < 1e-15);
+        assert!(
+            (adaptive_inertia(0.4, 0.9, 3.0, 100.0, 100.0) - (0.4 + 0.5 * (-3.0f64).exp())).abs()
+                < 1e-15
+        );
     }
 
     #[test]
@@ -418,17 +502,29 @@ mod tests {
     #[test]
     fn variants_pick_their_coefficients() {
         let p = params();
-        assert_eq!(coefficients(Algorithm::Standard, &p, 10.0, 100.0), (1.0, 2.0, 2.0, false));
+        assert_eq!(
+            coefficients(Algorithm::Standard, &p, 10.0, 100.0),
+            (1.0, 2.0, 2.0, false)
+        );
         let (w, ..) = coefficients(Algorithm::Linear, &p, 50.0, 100.0);
         assert!((w - 0.65).abs() < 1e-15);
-        let ablated = PsoParams { adaptive_inertia: false, adaptive_learning: false, chaos: false, ..p };
+        let ablated = PsoParams {
+            adaptive_inertia: false,
+            adaptive_learning: false,
+            chaos: false,
+            ..p
+        };
         let (w, c1, c2, chaos) = coefficients(Algorithm::Improved, &ablated, 50.0, 100.0);
         assert!((w - 0.65).abs() < 1e-15 && c1 == 2.0 && c2 == 2.0 && !chaos);
     }
 
     fn sphere_search(algorithm: Algorithm, seed: u64) -> BlockOutcome {
         let p = params();
-        let term = Termination { iterations: 200, stall_iterations: None, ..Termination::default() };
+        let term = Termination {
+            iterations: 200,
+            stall_iterations: None,
+            ..Termination::default()
+        };
         let lower = vec![-5.0; 4];
         let upper = vec![5.0; 4];
         let search = BlockSearch {
@@ -438,7 +534,10 @@ mod tests {
             lower: &lower,
             upper: &upper,
             seeds: &[],
-            budget: BlockBudget { deadline: None, max_evaluations: None },
+            budget: BlockBudget {
+                deadline: None,
+                max_evaluations: None,
+            },
         };
         let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
         let mut conv = Vec::new();
@@ -469,7 +568,10 @@ mod tests {
             lower: &lower,
             upper: &upper,
             seeds: &[vec![0.5, 0.5]],
-            budget: BlockBudget { deadline: None, max_evaluations: Some(45) },
+            budget: BlockBudget {
+                deadline: None,
+                max_evaluations: Some(45),
+            },
         };
         let mut rng = Xoshiro256PlusPlus::seed_from_u64(1);
         let mut f = |x: &[f64]| x[0] * x[0] + x[1] * x[1];

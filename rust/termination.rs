@@ -52,8 +52,8 @@ pub struct Termination {
 impl Default for Termination {
     fn default() -> Self {
         Self {
-            iterations: 100,
-            stall_iterations: Some(30),
+            iterations: 50,
+            stall_iterations: Some(10),
             stall_tolerance: 1e-9,
             target_cost: None,
             deadline: None,
@@ -71,11 +71,19 @@ pub struct BlockBudget {
 
 impl BlockBudget {
     /// Splits what is left of the plan's budgets evenly over `blocks_left` blocks.
-    pub fn share(plan_deadline: Option<Instant>, evaluations_left: Option<u64>, blocks_left: usize, now: Instant) -> Self {
+    pub fn share(
+        plan_deadline: Option<Instant>,
+        evaluations_left: Option<u64>,
+        blocks_left: usize,
+        now: Instant,
+    ) -> Self {
         let k = blocks_left.max(1) as u32;
         let deadline = plan_deadline.map(|d| now + d.saturating_duration_since(now) / k);
         let max_evaluations = evaluations_left.map(|e| e / u64::from(k));
-        Self { deadline, max_evaluations }
+        Self {
+            deadline,
+            max_evaluations,
+        }
     }
 
     pub fn expired(&self, now: Instant, evaluations: u64) -> Option<Status> {
@@ -101,6 +109,9 @@ mod tests {
         assert_eq!(b.deadline.map(|d| d - now), Some(Duration::from_millis(30)));
         assert_eq!(b.expired(now, 299), None);
         assert_eq!(b.expired(now, 300), Some(Status::EvaluationBudget));
-        assert_eq!(b.expired(now + Duration::from_millis(31), 0), Some(Status::Deadline));
+        assert_eq!(
+            b.expired(now + Duration::from_millis(31), 0),
+            Some(Status::Deadline)
+        );
     }
 }

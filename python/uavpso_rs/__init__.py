@@ -1,0 +1,30 @@
+"""uavpso_rs: real-time UAV path planning with the improved PSO of Cheng et al., Rust inside.
+
+>>> import uavpso_rs as up
+>>> result = up.plan(up.Scenario.paper(), up.PlannerConfig(seed=1))
+>>> result.feasible
+True
+"""
+
+from . import reference
+from .config import PlannerConfig
+from .errors import InvalidConfigError, InvalidScenarioError, UavPsoError
+from .planner import PlanResult, path_cost, plan
+from .scenario import CircleThreat, EllipseThreat, MovingObstacle, Scenario, scenario_names
+
+__all__ = [
+    "CircleThreat",
+    "EllipseThreat",
+    "InvalidConfigError",
+    "InvalidScenarioError",
+    "MovingObstacle",
+    "PlanResult",
+    "PlannerConfig",
+    "Scenario",
+    "UavPsoError",
+    "path_cost",
+    "plan",
+    "reference",
+    "scenario_names",
+]
+__version__ = "0.1.0"

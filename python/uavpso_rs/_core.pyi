@@ -1,0 +1,49 @@
+"""Type stubs for the Rust extension ``uavpso_rs._core`` (see ``rust/python.rs``)."""
+
+from typing import Any
+
+import numpy as np
+import numpy.typing as npt
+
+_F64 = npt.NDArray[np.float64]
+_Weights = tuple[float, float, float, float, float]
+
+class World:
+    def __new__(
+        cls,
+        bounds: tuple[float, float, float, float],
+        threats: _F64,
+        moving: list[tuple[_F64, float, float, float]],
+    ) -> World: ...
+    def path_clearance(self, points: _F64, start_time: float, speed: float) -> float: ...
+    def segment_clearances(self, points: _F64) -> _F64: ...
+    def bounds_margin(self, points: _F64) -> float: ...
+    def distance_field(
+        self, goal: tuple[float, float], margin: float, cells: int, points: _F64, start: tuple[float, float]
+    ) -> tuple[_F64, _F64 | None]: ...
+
+def default_config() -> dict[str, Any]: ...
+def check_problem(
+    world: World, start: tuple[float, float], goal: tuple[float, float], start_time: float, speed: float
+) -> None: ...
+def plan(
+    world: World,
+    start: tuple[float, float],
+    goal: tuple[float, float],
+    start_time: float,
+    speed: float,
+    safety_margin: float,
+    weights: _Weights,
+    config: dict[str, Any],
+    seed: int | None = None,
+) -> dict[str, Any]: ...
+def path_cost(
+    world: World,
+    start: tuple[float, float],
+    goal: tuple[float, float],
+    start_time: float,
+    speed: float,
+    safety_margin: float,
+    weights: _Weights,
+    points: _F64,
+) -> tuple[float, float, float, float, float]: ...

@@ -1,0 +1,127 @@
+"""Planner settings. Defaults come from the Rust core (``_core.default_config``), the one place they
+are kept; the core also checks every value and names the field it rejects."""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+from typing import Any, Literal
+
+from . import _core
+from .errors import InvalidConfigError
+
+_D = _core.default_config()
+
+Algorithm = Literal["standard", "linear", "improved"]
+CostToGo = Literal["field", "straight"]
+Boundary = Literal["clamp", "reflect", "random"]
+
+
+@dataclass(frozen=True)
+class PlannerConfig:
+    """How to plan.
+
+    ``algorithm``: ``"improved"`` (the paper's: eq. 3 inertia, eq. 4 learning factors, eq. 5 chaos),
+    ``"linear"`` (inertia 0.9 -> 0.4) or ``"standard"`` (inertia 1, c1 = c2 = 2).
+    ``control_points`` (n) are searched in chain blocks of ``block_size`` (N); ``iterations`` and
+    ``stall_iterations`` bound each block; ``deadline_ms`` and ``max_evaluations`` bound the whole plan
+    (shared among blocks), after which the best path so far is returned. ``cost_to_go`` is how a block
+    values the rest of the route: ``"field"`` (obstacle-aware distance to the goal, the default) or
+    ``"straight"`` (the paper's straight line). ``safety_margin`` (km) is the clearance a feasible path
+    keeps from every threat. Ablations: ``adaptive_inertia``, ``adaptive_learning``, ``chaos``, ``chain``.
+    """
+
+    algorithm: Algorithm = _D["algorithm"]
+    particles: int = _D["particles"]
+    iterations: int = _D["iterations"]
+    control_points: int = _D["control_points"]
+    block_size: int = _D["block_size"]
+    seed: int | None = None
+    deadline_ms: float | None = None
+    safety_margin: float = 0.0
+    stall_iterations: int | None = _D["stall_iterations"]
+    stall_tolerance: float = _D["stall_tolerance"]
+    target_cost: float | None = None
+    max_evaluations: int | None = None
+    chain: bool = True
+    adaptive_inertia: bool = True
+    adaptive_learning: bool = True
+    chaos: bool = True
+    cost_to_go: CostToGo = "field"
+    field_cells: int = _D["field_cells"]
+    seed_guess: bool = True
+    boundary: Boundary = "clamp"
+    inertia: float = _D["inertia"]
+    w_max: float = _D["w_max"]
+    w_min: float = _D["w_min"]
+    lambda_: float = _D["lambda"]
+    c1_max: float = _D["c1_max"]
+    c1_min: float = _D["c1_min"]
+    c2_max: float = _D["c2_max"]
+    c2_min: float = _D["c2_min"]
+    c_standard: float = _D["c_standard"]
+    velocity_fraction: float = _D["velocity_fraction"]
+    chaos_candidates: int = _D["chaos_candidates"]
+    chaos_radius: float = _D["chaos_radius"]
+    mu: float = _D["mu"]
+    weight_length: float = _D["weight_length"]
+    weight_threat: float = _D["weight_threat"]
+    weight_turn: float = _D["weight_turn"]
+    danger_band: float = _D["danger_band"]
+    penalty_slope: float = _D["penalty_slope"]
+
+    def __post_init__(self) -> None:
+        for f in dataclasses.fields(self):
+            value = getattr(self, f.name)
+            kind = f.type if isinstance(f.type, str) else str(f.type)
+            if value is None:
+                if "None" not in kind:
+                    raise InvalidConfigError(f"{f.name} = None: a value is required")
+                continue
+            if "bool" in kind:
+                if not isinstance(value, bool):
+                    raise InvalidConfigError(f"{f.name} = {value!r}: must be True or False")
+            elif kind.startswith("int"):
+                if isinstance(value, bool) or not isinstance(value, int):
+                    raise InvalidConfigError(f"{f.name} = {value!r}: must be an integer")
+                if value < 0 or (f.name != "seed" and value == 0 and f.name != "chaos_candidates"):
+                    raise InvalidConfigError(f"{f.name} = {value!r}: must be >= 1")
+                if f.name == "seed" and value >= 2**64:
+                    raise InvalidConfigError(f"seed = {value!r}: must be below 2**64")
+            elif kind.startswith("float"):
+                if isinstance(value, bool) or not isinstance(value, (int, float)):
+                    raise InvalidConfigError(f"{f.name} = {value!r}: must be a number")
+                object.__setattr__(self, f.name, float(value))
+        for name, allowed in (
+            ("algorithm", ("standard", "linear", "improved")),
+            ("cost_to_go", ("field", "straight")),
+            ("boundary", ("clamp", "reflect", "random")),
+        ):
+            if getattr(self, name) not in allowed:
+                raise InvalidConfigError(f"{name} = {getattr(self, name)!r}: must be one of {', '.join(allowed)}")
+        if self.block_size > self.control_points and self.chain:
+            raise InvalidConfigError(
+                f"block_size = {self.block_size}: must not exceed control_points = {self.control_points}"
+            )
+
+    @classmethod
+    def paper(cls, **changes: Any) -> PlannerConfig:
+        """The paper's algorithm as written: blocks scored by their polyline plus the straight-line
+        distance to the goal, swarms initialised at random (no guide)."""
+        return cls(**{"cost_to_go": "straight", "seed_guess": False, **changes})
+
+    def replace(self, **changes: Any) -> PlannerConfig:
+        """A copy with some fields changed."""
+        return dataclasses.replace(self, **changes)
+
+    def weights(self) -> tuple[float, float, float, float, float]:
+        """Cost weights in the core's order."""
+        return (self.weight_length, self.weight_threat, self.weight_turn, self.danger_band, self.penalty_slope)
+
+    def core_dict(self) -> dict[str, Any]:
+        """The settings the core's planner reads."""
+        skip = {"seed", "safety_margin", "weight_length", "weight_threat", "weight_turn", "danger_band",
+                "penalty_slope"}
+        d = {f.name: getattr(self, f.name) for f in dataclasses.fields(self) if f.name not in skip}
+        d["lambda"] = d.pop("lambda_")
+        return d

@@ -1,0 +1,115 @@
+"""``plan``: one call from a scenario to a checked path."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import numpy.typing as npt
+
+from . import _core
+from .config import PlannerConfig
+from .scenario import Scenario
+
+FloatArray = npt.NDArray[np.float64]
+
+
+@dataclass(frozen=True, eq=False)
+class PlanResult:
+    """A planned path and how it was found.
+
+    ``control_points`` (n + 2, 2) runs from start to goal; ``path`` (M, 2) is the track to fly (the
+    control-point polyline). ``min_clearance_km`` is the smallest exact distance from the path to any
+    threat boundary or moving obstacle (negative inside one); ``feasible`` means the path stays in the
+    map and never comes closer than the safety margin to anything, checked exactly. ``status`` says
+    why the search stopped: ``max_iterations``, ``stalled``, ``target_cost``, ``evaluation_budget`` or
+    ``deadline`` (the last two return the best path found so far).
+    """
+
+    control_points: FloatArray
+    path: FloatArray
+    length_km: float
+    min_clearance_km: float
+    bounds_margin_km: float
+    feasible: bool
+    cost: float
+    exposure_km: float
+    turn_rad: float
+    evaluations: int
+    iterations: int
+    elapsed_ms: float
+    convergence: FloatArray
+    status: str
+    block_status: tuple[str, ...]
+    seed: int
+    safety_margin_km: float
+
+    def gap(self, reference_length_km: float) -> float:
+        """Relative excess length over a reference (e.g. the exact shortest path): 0.02 is 2%."""
+        return self.length_km / reference_length_km - 1.0
+
+    def summary(self) -> dict[str, object]:
+        """Scalars only, for printing or JSON."""
+        return {
+            "length_km": self.length_km,
+            "min_clearance_km": self.min_clearance_km,
+            "feasible": self.feasible,
+            "cost": self.cost,
+            "status": self.status,
+            "evaluations": self.evaluations,
+            "iterations": self.iterations,
+            "elapsed_ms": self.elapsed_ms,
+            "seed": self.seed,
+        }
+
+
+def plan(scenario: Scenario, config: PlannerConfig | None = None) -> PlanResult:
+    """Plans a path across ``scenario`` with ``config`` (defaults if ``None``).
+
+    The GIL is released while the Rust core searches. The same ``config.seed`` gives the same path.
+    """
+    config = config or PlannerConfig()
+    out = _core.plan(
+        scenario.world,
+        scenario.start,
+        scenario.goal,
+        scenario.start_time,
+        scenario.uav_speed,
+        config.safety_margin,
+        config.weights(),
+        config.core_dict(),
+        config.seed,
+    )
+    points = out["control_points"]
+    points.setflags(write=False)
+    return PlanResult(
+        control_points=points,
+        path=points,
+        length_km=float(out["length"]),
+        min_clearance_km=float(out["min_clearance"]),
+        bounds_margin_km=float(out["bounds_margin"]),
+        feasible=bool(out["feasible"]),
+        cost=float(out["cost"]),
+        exposure_km=float(out["exposure"]),
+        turn_rad=float(out["turn"]),
+        evaluations=int(out["evaluations"]),
+        iterations=int(out["iterations"]),
+        elapsed_ms=float(out["elapsed_ms"]),
+        convergence=out["convergence"],
+        status=str(out["status"]),
+        block_status=tuple(out["block_status"]),
+        seed=int(out["seed"]),
+        safety_margin_km=config.safety_margin,
+    )
+
+
+def path_cost(scenario: Scenario, points: npt.ArrayLike, config: PlannerConfig | None = None) -> dict[str, float]:
+    """The core's cost terms of any polyline flown from ``scenario.start_time``: ``length``,
+    ``exposure``, ``turn``, ``violation`` and the weighted ``cost``."""
+    config = config or PlannerConfig()
+    pts = np.ascontiguousarray(points, dtype=np.float64)
+    length, exposure, turn, violation, cost = _core.path_cost(
+        scenario.world, scenario.start, scenario.goal, scenario.start_time, scenario.uav_speed,
+        config.safety_margin, config.weights(), pts,
+    )
+    return {"length": length, "exposure": exposure, "turn": turn, "violation": violation, "cost": cost}

@@ -1,0 +1,216 @@
+"""Scenarios: the map, its static threats and moving obstacles, the start, the goal and the UAV.
+
+Value rules (finite, positive radii, start inside the map and outside every threat, ...) live in the
+Rust core, which names the offending field; this module converts types and shapes and builds the
+core's ``World`` once per scenario.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from functools import cached_property
+from typing import Any
+
+import numpy as np
+import numpy.typing as npt
+
+from . import _core
+from .errors import InvalidScenarioError
+
+FloatArray = npt.NDArray[np.float64]
+
+
+def _number(field_name: str, value: object) -> float:
+    """``value`` as a float, or an error naming ``field_name``. Range checks are the core's."""
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
+        raise InvalidScenarioError(f"{field_name} = {value!r}: must be a real number")
+    return float(value)
+
+
+def _point(field_name: str, value: object) -> tuple[float, float]:
+    try:
+        x, y = value  # type: ignore[misc]
+    except (TypeError, ValueError):
+        raise InvalidScenarioError(f"{field_name} = {value!r}: must be a pair (x, y)") from None
+    return (_number(f"{field_name}[0]", x), _number(f"{field_name}[1]", y))
+
+
+@dataclass(frozen=True)
+class CircleThreat:
+    """A circular threat zone: centre ``(x, y)`` and radius ``r``, km."""
+
+    x: float
+    y: float
+    r: float
+
+    def __post_init__(self) -> None:
+        for name in ("x", "y", "r"):
+            object.__setattr__(self, name, _number(f"threat.{name}", getattr(self, name)))
+
+    def row(self) -> list[float]:
+        """The core's row encoding ``[kind, x, y, p1, p2, p3]``."""
+        return [0.0, self.x, self.y, self.r, 0.0, 0.0]
+
+
+@dataclass(frozen=True)
+class EllipseThreat:
+    """An elliptical threat zone: centre, semi-axes ``a`` and ``b`` (km), ``angle`` (rad, CCW from +x)."""
+
+    x: float
+    y: float
+    a: float
+    b: float
+    angle: float = 0.0
+
+    def __post_init__(self) -> None:
+        for name in ("x", "y", "a", "b", "angle"):
+            object.__setattr__(self, name, _number(f"threat.{name}", getattr(self, name)))
+
+    def row(self) -> list[float]:
+        """The core's row encoding ``[kind, x, y, p1, p2, p3]``."""
+        return [1.0, self.x, self.y, self.a, self.b, self.angle]
+
+
+Threat = CircleThreat | EllipseThreat
+
+
+@dataclass(frozen=True, eq=False)
+class MovingObstacle:
+    """An obstacle at ``positions[k]`` at time ``t0 + k * dt`` (s), with a threat ``radius`` (km).
+
+    Between samples it moves in a straight line; after the last one it keeps its last velocity; before
+    the first it waits at the first position.
+    """
+
+    positions: FloatArray
+    radius: float
+    t0: float = 0.0
+    dt: float = 1.0
+
+    def __post_init__(self) -> None:
+        try:
+            pos = np.array(self.positions, dtype=np.float64)
+        except (TypeError, ValueError):
+            raise InvalidScenarioError(
+                f"moving.positions = {self.positions!r}: must be numbers of shape (K, 2)"
+            ) from None
+        if pos.ndim != 2 or pos.shape[1] != 2 or pos.shape[0] == 0:
+            raise InvalidScenarioError(f"moving.positions: shape {pos.shape}: must be (K, 2) with K >= 1")
+        pos.setflags(write=False)
+        object.__setattr__(self, "positions", pos)
+        for name in ("radius", "t0", "dt"):
+            object.__setattr__(self, name, _number(f"moving.{name}", getattr(self, name)))
+
+    def position_at(self, t: float) -> FloatArray:
+        """Centre at time ``t`` (the same motion model as the core)."""
+        s = (t - self.t0) / self.dt
+        k = len(self.positions)
+        if s <= 0 or k == 1:
+            return self.positions[0].copy()
+        if s >= k - 1:
+            v = (self.positions[-1] - self.positions[-2]) / self.dt
+            return self.positions[-1] + v * (s - (k - 1)) * self.dt
+        i = int(math.floor(s))
+        f = s - i
+        return self.positions[i] * (1 - f) + self.positions[i + 1] * f
+
+
+@dataclass(frozen=True, eq=False)
+class Scenario:
+    """A planning problem: map ``bounds`` (xmin, xmax, ymin, ymax) in km, threats, moving obstacles,
+    ``start`` and ``goal`` (km), the UAV's ``uav_speed`` (km/s) and the time it is at the start."""
+
+    start: tuple[float, float]
+    goal: tuple[float, float]
+    threats: Sequence[Threat] = ()
+    bounds: tuple[float, float, float, float] = (0.0, 100.0, 0.0, 100.0)
+    uav_speed: float = 0.1
+    moving: Sequence[MovingObstacle] = ()
+    start_time: float = 0.0
+    name: str = "custom"
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "start", _point("start", self.start))
+        object.__setattr__(self, "goal", _point("goal", self.goal))
+        try:
+            bounds = tuple(self.bounds)
+        except TypeError:
+            raise InvalidScenarioError(f"bounds = {self.bounds!r}: must be (xmin, xmax, ymin, ymax)") from None
+        if len(bounds) != 4:
+            raise InvalidScenarioError(f"bounds = {self.bounds!r}: must be (xmin, xmax, ymin, ymax)")
+        names = ("xmin", "xmax", "ymin", "ymax")
+        object.__setattr__(self, "bounds", tuple(_number(f"bounds.{n}", v) for n, v in zip(names, bounds)))
+        for i, t in enumerate(self.threats):
+            if not isinstance(t, (CircleThreat, EllipseThreat)):
+                raise InvalidScenarioError(f"threats[{i}] = {t!r}: must be a CircleThreat or EllipseThreat")
+        for i, m in enumerate(self.moving):
+            if not isinstance(m, MovingObstacle):
+                raise InvalidScenarioError(f"moving[{i}] = {m!r}: must be a MovingObstacle")
+        object.__setattr__(self, "threats", tuple(self.threats))
+        object.__setattr__(self, "moving", tuple(self.moving))
+        object.__setattr__(self, "uav_speed", _number("uav_speed", self.uav_speed))
+        object.__setattr__(self, "start_time", _number("start_time", self.start_time))
+        _core.check_problem(self.world, self.start, self.goal, self.start_time, self.uav_speed)
+
+    @cached_property
+    def world(self) -> _core.World:
+        """The validated core world (built once)."""
+        rows = np.array([t.row() for t in self.threats], dtype=np.float64).reshape(-1, 6)
+        moving = [(m.positions, m.radius, m.t0, m.dt) for m in self.moving]
+        return _core.World(self.bounds, rows, moving)
+
+    def replace(self, **changes: Any) -> Scenario:
+        """A copy with some fields changed (validated again)."""
+        values = {
+            "start": self.start,
+            "goal": self.goal,
+            "threats": self.threats,
+            "bounds": self.bounds,
+            "uav_speed": self.uav_speed,
+            "moving": self.moving,
+            "start_time": self.start_time,
+            "name": self.name,
+        }
+        values.update(changes)
+        return Scenario(**values)
+
+    @classmethod
+    def paper(cls) -> Scenario:
+        """The paper's simulation: 100 x 100 km, eight circular threats, (0, 0) to (100, 100)."""
+        centres = [(23, 70), (25, 20), (45, 55), (75, 70), (75, 25), (47, 25), (55, 80), (85, 45)]
+        radii = [12, 12, 11, 11, 9, 7, 8, 7]
+        threats = [CircleThreat(x, y, r) for (x, y), r in zip(centres, radii)]
+        return cls(start=(0.0, 0.0), goal=(100.0, 100.0), threats=threats, name="paper")
+
+    @classmethod
+    def named(cls, name: str) -> Scenario:
+        """A shipped scenario by name (see :func:`scenario_names`)."""
+        try:
+            factory = _NAMED[name]
+        except KeyError:
+            raise InvalidScenarioError(
+                f"scenario = {name!r}: unknown; choose one of {', '.join(sorted(_NAMED))}"
+            ) from None
+        return factory()
+
+
+def _paper_margin() -> Scenario:
+    return Scenario.paper().replace(name="paper-axis", start=(0.0, 50.0), goal=(100.0, 50.0))
+
+
+_NAMED: dict[str, Callable[[], Scenario]] = {
+    "paper": Scenario.paper,
+    "paper-axis": _paper_margin,
+}
+
+SCENARIO_DESCRIPTIONS: dict[str, str] = {
+    "paper": "the paper's 100 x 100 km map with 8 circular threats, (0, 0) -> (100, 100)",
+    "paper-axis": "the paper's map crossed left to right, (0, 50) -> (100, 50)",
+}
+
+
+def scenario_names() -> list[str]:
+    """Names accepted by :meth:`Scenario.named`."""
+    return sorted(_NAMED)

@@ -1,0 +1,324 @@
+//! An obstacle-aware cost-to-go: the distance to the goal over a grid laid on the map, around the
+//! static threats inflated by the safety margin, read with bilinear interpolation in O(1).
+//!
+//! The field is built once per world and goal by a Dijkstra sweep from the goal with any-angle
+//! relaxation (Basic Theta*): a node may take its neighbour's parent as its own parent when it sees
+//! it, so values are lengths of taut polylines, not of 8-connected staircases (whose error reaches
+//! 8%). Nodes inside a threat receive a value from their free neighbours but never propagate one, so
+//! the interpolation stays finite right up to and across the boundary. Moving obstacles are not in
+//! the field: they stay in the swarm's time-indexed cost, so the same field serves every re-plan.
+
+use std::cmp::Reverse;
+use std::collections::BinaryHeap;
+
+use crate::geometry::{Point, point_segment_distance};
+use crate::world::{Threat, World};
+
+const GOAL: u32 = u32::MAX;
+
+#[derive(Clone, Debug)]
+pub struct DistanceField {
+    origin: Point,
+    hx: f64,
+    hy: f64,
+    nx: usize,
+    ny: usize,
+    values: Vec<f64>,
+    parent: Vec<u32>,
+    goal: Point,
+    /// The value given to points from which the goal cannot be reached.
+    pub unreachable: f64,
+}
+
+struct Clearance<'a> {
+    threats: &'a [Threat],
+    margin: f64,
+}
+
+impl Clearance<'_> {
+    fn blocked(&self, p: &Point) -> bool {
+        self.threats
+            .iter()
+            .any(|t| t.point_clearance(p) < self.margin)
+    }
+
+    fn visible(&self, a: &Point, b: &Point) -> bool {
+        self.threats.iter().all(|t| {
+            // Cheap rejection before the exact test.
+            point_segment_distance(&t.center(), a, b) >= t.bounding_radius() + self.margin
+                || t.segment_clearance(a, b) >= self.margin
+        })
+    }
+}
+
+impl DistanceField {
+    /// Builds the field over `world.bounds` with about `cells` cells along the longer side.
+    pub fn build(world: &World, goal: Point, margin: f64, cells: usize) -> Self {
+        let b = &world.bounds;
+        let (w, h) = (b.xmax - b.xmin, b.ymax - b.ymin);
+        let step = w.max(h) / cells.max(2) as f64;
+        let nx = ((w / step).round() as usize).max(1) + 1;
+        let ny = ((h / step).round() as usize).max(1) + 1;
+        let (hx, hy) = (w / (nx - 1) as f64, h / (ny - 1) as f64);
+        let origin = Point::new(b.xmin, b.ymin);
+        let count = nx * ny;
+        let mut field = Self {
+            origin,
+            hx,
+            hy,
+            nx,
+            ny,
+            values: vec![f64::INFINITY; count],
+            parent: vec![GOAL; count],
+            goal,
+            unreachable: f64::INFINITY,
+        };
+        let env = Clearance {
+            threats: &world.threats,
+            margin,
+        };
+        let blocked: Vec<bool> = (0..count).map(|k| env.blocked(&field.node(k))).collect();
+        let mut closed = vec![false; count];
+        let mut heap = BinaryHeap::new();
+        // Seed with the corners of the goal's cell that see the goal (all four if none does, so a
+        // goal within the margin of a threat still gets a field).
+        let corners = field.cell_corners(&goal);
+        let visible: Vec<usize> = corners
+            .iter()
+            .copied()
+            .filter(|&k| !blocked[k] && env.visible(&goal, &field.node(k)))
+            .collect();
+        for &k in if visible.is_empty() {
+            &corners[..]
+        } else {
+            &visible[..]
+        } {
+            let g = (field.node(k) - goal).norm();
+            if g < field.values[k] {
+                field.values[k] = g;
+                field.parent[k] = GOAL;
+                heap.push((Reverse(g.to_bits()), k));
+            }
+        }
+        while let Some((Reverse(bits), k)) = heap.pop() {
+            if closed[k] || f64::from_bits(bits) > field.values[k] {
+                continue;
+            }
+            closed[k] = true;
+            let pk = field.node(k);
+            let (ik, jk) = (k % nx, k / nx);
+            for (di, dj) in [
+                (-1i64, -1i64),
+                (0, -1),
+                (1, -1),
+                (-1, 0),
+                (1, 0),
+                (-1, 1),
+                (0, 1),
+                (1, 1),
+            ] {
+                let (i, j) = (ik as i64 + di, jk as i64 + dj);
+                if i < 0 || j < 0 || i >= nx as i64 || j >= ny as i64 {
+                    continue;
+                }
+                let n = j as usize * nx + i as usize;
+                if closed[n] {
+                    continue;
+                }
+                let pn = field.node(n);
+                if blocked[n] {
+                    let g = field.values[k] + (pn - pk).norm();
+                    if g < field.values[n] {
+                        field.values[n] = g;
+                        field.parent[n] = k as u32;
+                    }
+                    continue;
+                }
+                let par = field.parent[k];
+                let (pp, gp) = field.parent_point(par);
+                let (g, p) = if env.visible(&pp, &pn) {
+                    (gp + (pn - pp).norm(), par)
+                } else if env.visible(&pk, &pn) {
+                    (field.values[k] + (pn - pk).norm(), k as u32)
+                } else {
+                    continue;
+                };
+                if g < field.values[n] {
+                    field.values[n] = g;
+                    field.parent[n] = p;
+                    heap.push((Reverse(g.to_bits()), n));
+                }
+            }
+        }
+        let max_finite = field
+            .values
+            .iter()
+            .copied()
+            .filter(|v| v.is_finite())
+            .fold(0.0, f64::max);
+        field.unreachable = 2.0 * (max_finite + b.diagonal());
+        for v in &mut field.values {
+            if !v.is_finite() {
+                *v = field.unreachable;
+            }
+        }
+        field
+    }
+
+    #[inline]
+    fn node(&self, k: usize) -> Point {
+        Point::new(
+            self.origin.x + (k % self.nx) as f64 * self.hx,
+            self.origin.y + (k / self.nx) as f64 * self.hy,
+        )
+    }
+
+    fn parent_point(&self, par: u32) -> (Point, f64) {
+        if par == GOAL {
+            (self.goal, 0.0)
+        } else {
+            (self.node(par as usize), self.values[par as usize])
+        }
+    }
+
+    /// Cell indices (i, j) of the cell containing `p` (clamped to the grid) and the fractions in it.
+    #[inline]
+    fn locate(&self, p: &Point) -> (usize, usize, f64, f64) {
+        let fx = ((p.x - self.origin.x) / self.hx).clamp(0.0, (self.nx - 1) as f64);
+        let fy = ((p.y - self.origin.y) / self.hy).clamp(0.0, (self.ny - 1) as f64);
+        let i = (fx.floor() as usize).min(self.nx - 2);
+        let j = (fy.floor() as usize).min(self.ny - 2);
+        (i, j, fx - i as f64, fy - j as f64)
+    }
+
+    fn cell_corners(&self, p: &Point) -> [usize; 4] {
+        let (i, j, ..) = self.locate(p);
+        let k = j * self.nx + i;
+        [k, k + 1, k + self.nx, k + self.nx + 1]
+    }
+
+    /// Distance to the goal from `p`, km (bilinear between grid nodes).
+    #[inline]
+    pub fn value(&self, p: &Point) -> f64 {
+        let (i, j, fx, fy) = self.locate(p);
+        let k = j * self.nx + i;
+        let v = &self.values;
+        let bottom = v[k] * (1.0 - fx) + v[k + 1] * fx;
+        let top = v[k + self.nx] * (1.0 - fx) + v[k + self.nx + 1] * fx;
+        bottom * (1.0 - fy) + top * fy
+    }
+
+    /// The taut route from `start` to the goal through the field's parents (start and goal included),
+    /// or `None` when no cell corner around `start` both sees it and reaches the goal.
+    pub fn guide(&self, world: &World, start: Point, margin: f64) -> Option<Vec<Point>> {
+        let env = Clearance {
+            threats: &world.threats,
+            margin,
+        };
+        if env.visible(&start, &self.goal) {
+            return Some(vec![start, self.goal]);
+        }
+        // Any node that sees the start may be its parent; the nearby ones are the candidates.
+        let (i0, j0, ..) = self.locate(&start);
+        let mut best: Option<(f64, usize)> = None;
+        for j in j0.saturating_sub(1)..(j0 + 3).min(self.ny) {
+            for i in i0.saturating_sub(1)..(i0 + 3).min(self.nx) {
+                let k = j * self.nx + i;
+                if self.values[k] >= self.unreachable {
+                    continue;
+                }
+                let p = self.node(k);
+                let g = (p - start).norm() + self.values[k];
+                if best.is_none_or(|(b, _)| g < b) && env.visible(&start, &p) {
+                    best = Some((g, k));
+                }
+            }
+        }
+        let (_, mut k) = best?;
+        let mut route = vec![start];
+        for _ in 0..self.values.len() {
+            route.push(self.node(k));
+            let par = self.parent[k];
+            if par == GOAL {
+                route.push(self.goal);
+                return Some(route);
+            }
+            k = par as usize;
+        }
+        None
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::world::Bounds;
+
+    fn world(threats: Vec<Threat>) -> World {
+        World::new(
+            Bounds::new(0.0, 100.0, 0.0, 100.0).unwrap(),
+            threats,
+            vec![],
+        )
+    }
+
+    #[test]
+    fn empty_world_field_is_euclidean_distance() {
+        let goal = Point::new(100.0, 100.0);
+        let f = DistanceField::build(&world(vec![]), goal, 0.0, 50);
+        for &(x, y) in &[(0.0, 0.0), (13.0, 71.0), (99.0, 1.0), (50.5, 50.5)] {
+            let p = Point::new(x, y);
+            let exact = (goal - p).norm();
+            // Bilinear interpolation of a cone: error below h / 2 at worst, far less away from the apex.
+            assert!(
+                (f.value(&p) - exact).abs() < 0.05,
+                "{p:?}: {} vs {exact}",
+                f.value(&p)
+            );
+        }
+    }
+
+    #[test]
+    fn one_circle_field_matches_tangent_and_arc() {
+        // Goal at (90, 50), circle r = 20 at (50, 50), query at (10, 50): two tangents and an arc.
+        let goal = Point::new(90.0, 50.0);
+        let f = DistanceField::build(
+            &world(vec![Threat::circle(0, 50.0, 50.0, 20.0).unwrap()]),
+            goal,
+            0.0,
+            100,
+        );
+        let (half, r) = (40.0_f64, 20.0_f64);
+        let exact = 2.0 * (half * half - r * r).sqrt()
+            + r * (std::f64::consts::PI - 2.0 * (r / half).acos());
+        let v = f.value(&Point::new(10.0, 50.0));
+        assert!(v >= exact - 1e-6 && v < exact * 1.01, "{v} vs {exact}");
+    }
+
+    #[test]
+    fn guide_avoids_the_threat() {
+        let w = world(vec![Threat::circle(0, 50.0, 50.0, 20.0).unwrap()]);
+        let goal = Point::new(90.0, 50.0);
+        let f = DistanceField::build(&w, goal, 1.0, 100);
+        let route = f
+            .guide(&w, Point::new(10.0, 50.0), 1.0)
+            .expect("a route exists");
+        assert!(w.path_clearance(&route, 0.0, 1.0) >= 1.0);
+        assert_eq!(route.last(), Some(&goal));
+    }
+
+    #[test]
+    fn enclosed_goal_is_unreachable() {
+        // A ring of discs around the start region: no route from (50, 50) to the corner.
+        let threats: Vec<Threat> = (0..24)
+            .map(|k| {
+                let a = k as f64 / 24.0 * std::f64::consts::TAU;
+                Threat::circle(k, 50.0 + 20.0 * a.cos(), 50.0 + 20.0 * a.sin(), 4.0).unwrap()
+            })
+            .collect();
+        let w = world(threats);
+        let f = DistanceField::build(&w, Point::new(95.0, 95.0), 0.0, 100);
+        assert_eq!(f.value(&Point::new(50.0, 50.0)), f.unreachable);
+        assert!(f.guide(&w, Point::new(50.0, 50.0), 0.0).is_none());
+    }
+}

@@ -1,0 +1,439 @@
+//! The Python binding: converts numpy arrays and Python values into owned core types, runs the core
+//! with the GIL released, and maps core errors to the package's exception classes. No algorithm here.
+
+use numpy::prelude::*;
+use numpy::{PyArray1, PyArray2, PyReadonlyArray2};
+use pyo3::exceptions::PyValueError;
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+use std::time::Duration;
+
+use crate::chain::{CostToGo, PlannerConfig};
+use crate::cost::{CostWeights, Evaluator, Problem};
+use crate::error::PlanError;
+use crate::field::DistanceField;
+use crate::geometry::Point;
+use crate::swarm::{Algorithm, BoundaryPolicy};
+use crate::termination::Status;
+use crate::world::{Bounds, MovingObstacle, Threat};
+
+/// Raises the `uavpso_rs.errors` class for `err` (plain `ValueError` if that module is missing).
+fn to_py(py: Python<'_>, err: PlanError) -> PyErr {
+    let class = match err {
+        PlanError::InvalidInput { .. } => "InvalidScenarioError",
+        PlanError::InvalidConfig { .. } => "InvalidConfigError",
+    };
+    let message = err.to_string();
+    match py
+        .import("uavpso_rs.errors")
+        .and_then(|m| m.getattr(class))
+        .and_then(|c| c.call1((message.clone(),)))
+    {
+        Ok(exc) => PyErr::from_value(exc),
+        Err(_) => PyValueError::new_err(message),
+    }
+}
+
+fn points_from(array: &PyReadonlyArray2<'_, f64>, field: &str) -> PyResult<Vec<Point>> {
+    let view = array.as_array();
+    if view.ncols() != 2 {
+        return Err(PyValueError::new_err(format!(
+            "{field}: expected shape (K, 2), got {:?}",
+            view.shape()
+        )));
+    }
+    Ok(view
+        .rows()
+        .into_iter()
+        .map(|r| Point::new(r[0], r[1]))
+        .collect())
+}
+
+fn points_to<'py>(py: Python<'py>, points: &[Point]) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    let flat: Vec<f64> = points.iter().flat_map(|p| [p.x, p.y]).collect();
+    PyArray1::from_vec(py, flat).reshape([points.len(), 2])
+}
+
+/// A validated world: bounds, static threats (rows `[kind, x, y, p1, p2, p3]`, kind 0 a circle with
+/// radius p1, kind 1 an ellipse with semi-axes p1, p2 and angle p3) and moving obstacles.
+#[pyclass(frozen, module = "uavpso_rs._core")]
+pub struct World {
+    inner: crate::world::World,
+}
+
+#[pymethods]
+impl World {
+    #[new]
+    fn new(
+        py: Python<'_>,
+        bounds: (f64, f64, f64, f64),
+        threats: PyReadonlyArray2<'_, f64>,
+        moving: Vec<(PyReadonlyArray2<'_, f64>, f64, f64, f64)>,
+    ) -> PyResult<Self> {
+        let bounds =
+            Bounds::new(bounds.0, bounds.1, bounds.2, bounds.3).map_err(|e| to_py(py, e))?;
+        let rows = threats.as_array();
+        if rows.nrows() > 0 && rows.ncols() != 6 {
+            return Err(PyValueError::new_err(format!(
+                "threats: expected shape (K, 6), got {:?}",
+                rows.shape()
+            )));
+        }
+        let mut list = Vec::with_capacity(rows.nrows());
+        for (i, r) in rows.rows().into_iter().enumerate() {
+            let threat = match r[0] {
+                0.0 => Threat::circle(i, r[1], r[2], r[3]),
+                1.0 => Threat::ellipse(i, r[1], r[2], r[3], r[4], r[5]),
+                k => Err(PlanError::input(
+                    format!("threats[{i}].kind"),
+                    k,
+                    "must be 0 (circle) or 1 (ellipse)",
+                )),
+            };
+            list.push(threat.map_err(|e| to_py(py, e))?);
+        }
+        let mut tracks = Vec::with_capacity(moving.len());
+        for (i, (positions, radius, t0, dt)) in moving.iter().enumerate() {
+            let pts = points_from(positions, &format!("moving[{i}].positions"))?;
+            tracks.push(MovingObstacle::new(i, pts, *radius, *t0, *dt).map_err(|e| to_py(py, e))?);
+        }
+        Ok(Self {
+            inner: crate::world::World::new(bounds, list, tracks),
+        })
+    }
+
+    /// Smallest exact clearance of the polyline flown at `speed` from `start_time` (km, negative
+    /// inside a threat or moving obstacle; `inf` in an empty world).
+    fn path_clearance(
+        &self,
+        points: PyReadonlyArray2<'_, f64>,
+        start_time: f64,
+        speed: f64,
+    ) -> PyResult<f64> {
+        let pts = points_from(&points, "points")?;
+        if !(speed.is_finite() && speed > 0.0) {
+            return Err(PyValueError::new_err(format!(
+                "speed = {speed}: must be finite and > 0"
+            )));
+        }
+        Ok(self.inner.path_clearance(&pts, start_time, speed))
+    }
+
+    /// Exact clearance of each segment from the static threats alone.
+    fn segment_clearances<'py>(
+        &self,
+        py: Python<'py>,
+        points: PyReadonlyArray2<'_, f64>,
+    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        let pts = points_from(&points, "points")?;
+        let out: Vec<f64> = pts
+            .windows(2)
+            .map(|w| self.inner.static_clearance(&w[0], &w[1]))
+            .collect();
+        Ok(PyArray1::from_vec(py, out))
+    }
+
+    /// Smallest margin of the polyline's vertices inside the map (negative outside).
+    fn bounds_margin(&self, points: PyReadonlyArray2<'_, f64>) -> PyResult<f64> {
+        Ok(self
+            .inner
+            .path_bounds_margin(&points_from(&points, "points")?))
+    }
+
+    /// Values of the obstacle-aware distance-to-goal field at `points`, and the field's guide route
+    /// from `start` (`None` when the goal cannot be reached).
+    #[allow(clippy::type_complexity)]
+    fn distance_field<'py>(
+        &self,
+        py: Python<'py>,
+        goal: (f64, f64),
+        margin: f64,
+        cells: usize,
+        points: PyReadonlyArray2<'_, f64>,
+        start: (f64, f64),
+    ) -> PyResult<(Bound<'py, PyArray1<f64>>, Option<Bound<'py, PyArray2<f64>>>)> {
+        if !(2..=4096).contains(&cells) {
+            return Err(to_py(
+                py,
+                PlanError::config("field_cells", cells, "must be between 2 and 4096"),
+            ));
+        }
+        let query = points_from(&points, "points")?;
+        let world = self.inner.clone();
+        let (values, guide) = py.detach(move || {
+            let f = DistanceField::build(&world, Point::new(goal.0, goal.1), margin, cells);
+            let values: Vec<f64> = query.iter().map(|p| f.value(p)).collect();
+            (
+                values,
+                f.guide(&world, Point::new(start.0, start.1), margin),
+            )
+        });
+        let guide = guide.map(|g| points_to(py, &g)).transpose()?;
+        Ok((PyArray1::from_vec(py, values), guide))
+    }
+}
+
+fn get<'py, T: for<'a> FromPyObject<'a, 'py>>(
+    dict: &Bound<'py, PyDict>,
+    key: &str,
+) -> PyResult<Option<T>> {
+    match dict.get_item(key)? {
+        Some(v) if !v.is_none() => v.extract::<T>().map(Some).map_err(|_| {
+            PyValueError::new_err(format!(
+                "config.{key} = {}: has the wrong type",
+                v.repr().map_or_else(|_| "?".into(), |r| r.to_string())
+            ))
+        }),
+        _ => Ok(None),
+    }
+}
+
+fn config_from(py: Python<'_>, d: &Bound<'_, PyDict>) -> PyResult<PlannerConfig> {
+    let mut c = PlannerConfig::default();
+    let err = |e: PlanError| to_py(py, e);
+    if let Some(a) = get::<String>(d, "algorithm")? {
+        c.algorithm = Algorithm::parse(&a).map_err(err)?;
+    }
+    if let Some(b) = get::<String>(d, "boundary")? {
+        c.pso.boundary = BoundaryPolicy::parse(&b).map_err(err)?;
+    }
+    macro_rules! set {
+        ($($key:literal => $place:expr),* $(,)?) => { $( if let Some(v) = get(d, $key)? { $place = v; } )* };
+    }
+    set!(
+        "particles" => c.pso.particles, "inertia" => c.pso.inertia, "w_max" => c.pso.w_max, "w_min" => c.pso.w_min,
+        "lambda" => c.pso.lambda, "c1_max" => c.pso.c1_max, "c1_min" => c.pso.c1_min, "c2_max" => c.pso.c2_max,
+        "c2_min" => c.pso.c2_min, "c_standard" => c.pso.c_standard, "velocity_fraction" => c.pso.velocity_fraction,
+        "adaptive_inertia" => c.pso.adaptive_inertia, "adaptive_learning" => c.pso.adaptive_learning,
+        "chaos" => c.pso.chaos, "chaos_candidates" => c.pso.chaos_candidates, "chaos_radius" => c.pso.chaos_radius,
+        "mu" => c.pso.mu, "control_points" => c.control_points, "block_size" => c.block_size, "chain" => c.chain,
+        "iterations" => c.termination.iterations, "stall_tolerance" => c.termination.stall_tolerance,
+        "seed_guess" => c.seed_guess,
+    );
+    // Keys that may be explicitly None mean "no limit".
+    c.termination.stall_iterations = get(d, "stall_iterations")?;
+    c.termination.target_cost = get(d, "target_cost")?;
+    c.termination.max_evaluations = get(d, "max_evaluations")?;
+    if let Some(ms) = get::<f64>(d, "deadline_ms")? {
+        if !(ms.is_finite() && ms >= 0.0) {
+            return Err(err(PlanError::config(
+                "deadline_ms",
+                ms,
+                "must be finite and >= 0",
+            )));
+        }
+        c.termination.deadline = Some(Duration::from_secs_f64(ms / 1e3));
+    }
+    match get::<String>(d, "cost_to_go")?.as_deref() {
+        None | Some("field") => {
+            c.cost_to_go = CostToGo::Field {
+                cells: get(d, "field_cells")?.unwrap_or(64),
+            }
+        }
+        Some("straight") => c.cost_to_go = CostToGo::StraightLine,
+        Some(other) => {
+            return Err(err(PlanError::config(
+                "cost_to_go",
+                other,
+                "must be field or straight",
+            )));
+        }
+    }
+    c.validate().map_err(err)?;
+    Ok(c)
+}
+
+/// The core's defaults, so the Python layer shows them without keeping its own copy.
+#[pyfunction]
+fn default_config(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
+    let c = PlannerConfig::default();
+    let w = CostWeights::default();
+    let d = PyDict::new(py);
+    d.set_item("algorithm", c.algorithm.as_str())?;
+    d.set_item("particles", c.pso.particles)?;
+    d.set_item("iterations", c.termination.iterations)?;
+    d.set_item("control_points", c.control_points)?;
+    d.set_item("block_size", c.block_size)?;
+    d.set_item("stall_iterations", c.termination.stall_iterations)?;
+    d.set_item("stall_tolerance", c.termination.stall_tolerance)?;
+    d.set_item("inertia", c.pso.inertia)?;
+    d.set_item("w_max", c.pso.w_max)?;
+    d.set_item("w_min", c.pso.w_min)?;
+    d.set_item("lambda", c.pso.lambda)?;
+    d.set_item("c1_max", c.pso.c1_max)?;
+    d.set_item("c1_min", c.pso.c1_min)?;
+    d.set_item("c2_max", c.pso.c2_max)?;
+    d.set_item("c2_min", c.pso.c2_min)?;
+    d.set_item("c_standard", c.pso.c_standard)?;
+    d.set_item("velocity_fraction", c.pso.velocity_fraction)?;
+    d.set_item("chaos_candidates", c.pso.chaos_candidates)?;
+    d.set_item("chaos_radius", c.pso.chaos_radius)?;
+    d.set_item("mu", c.pso.mu)?;
+    d.set_item(
+        "field_cells",
+        if let CostToGo::Field { cells } = c.cost_to_go {
+            cells
+        } else {
+            64
+        },
+    )?;
+    d.set_item("weight_length", w.length)?;
+    d.set_item("weight_threat", w.threat)?;
+    d.set_item("weight_turn", w.turn)?;
+    d.set_item("danger_band", w.danger_band)?;
+    d.set_item("penalty_slope", w.penalty_slope)?;
+    Ok(d)
+}
+
+#[allow(clippy::too_many_arguments)]
+fn problem_from(
+    py: Python<'_>,
+    world: &World,
+    start: (f64, f64),
+    goal: (f64, f64),
+    start_time: f64,
+    speed: f64,
+    margin: f64,
+    weights: (f64, f64, f64, f64, f64),
+) -> PyResult<Problem> {
+    let weights = CostWeights {
+        length: weights.0,
+        threat: weights.1,
+        turn: weights.2,
+        danger_band: weights.3,
+        penalty_slope: weights.4,
+    };
+    Problem::new(
+        world.inner.clone(),
+        Point::new(start.0, start.1),
+        Point::new(goal.0, goal.1),
+        start_time,
+        speed,
+        margin,
+        weights,
+    )
+    .map_err(|e| to_py(py, e))
+}
+
+/// Checks start, goal, start time and speed against a world (raises the package's error if unusable).
+#[pyfunction]
+fn check_problem(
+    py: Python<'_>,
+    world: &World,
+    start: (f64, f64),
+    goal: (f64, f64),
+    start_time: f64,
+    speed: f64,
+) -> PyResult<()> {
+    let w = CostWeights::default();
+    problem_from(
+        py,
+        world,
+        start,
+        goal,
+        start_time,
+        speed,
+        0.0,
+        (w.length, w.threat, w.turn, w.danger_band, w.penalty_slope),
+    )?;
+    Ok(())
+}
+
+/// Plans a path; returns a dict of plain values and numpy arrays (the Python layer wraps it).
+#[pyfunction]
+#[pyo3(signature = (world, start, goal, start_time, speed, safety_margin, weights, config, seed=None))]
+#[allow(clippy::too_many_arguments)]
+fn plan<'py>(
+    py: Python<'py>,
+    world: &World,
+    start: (f64, f64),
+    goal: (f64, f64),
+    start_time: f64,
+    speed: f64,
+    safety_margin: f64,
+    weights: (f64, f64, f64, f64, f64),
+    config: &Bound<'py, PyDict>,
+    seed: Option<u64>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let problem = problem_from(
+        py,
+        world,
+        start,
+        goal,
+        start_time,
+        speed,
+        safety_margin,
+        weights,
+    )?;
+    let config = config_from(py, config)?;
+    let out = py
+        .detach(move || crate::chain::plan(&problem, &config, seed))
+        .map_err(|e| to_py(py, e))?;
+    let d = PyDict::new(py);
+    d.set_item("control_points", points_to(py, &out.control_points)?)?;
+    d.set_item("offsets", PyArray1::from_vec(py, out.offsets))?;
+    d.set_item("cost", out.cost)?;
+    d.set_item("length", out.terms.length)?;
+    d.set_item("exposure", out.terms.exposure)?;
+    d.set_item("turn", out.terms.turn)?;
+    d.set_item("violation", out.terms.violation)?;
+    d.set_item("min_clearance", out.min_clearance)?;
+    d.set_item("bounds_margin", out.bounds_margin)?;
+    d.set_item("feasible", out.feasible)?;
+    d.set_item("evaluations", out.evaluations)?;
+    d.set_item("iterations", out.iterations)?;
+    d.set_item("elapsed_ms", out.elapsed.as_secs_f64() * 1e3)?;
+    d.set_item("convergence", PyArray1::from_vec(py, out.convergence))?;
+    d.set_item("status", out.status.as_str())?;
+    d.set_item(
+        "block_status",
+        out.block_status
+            .iter()
+            .map(Status::as_str)
+            .collect::<Vec<_>>(),
+    )?;
+    d.set_item("seed", out.seed)?;
+    Ok(d)
+}
+
+/// Cost terms of a given polyline: `(length, exposure, turn, violation, cost)`.
+#[pyfunction]
+#[pyo3(signature = (world, start, goal, start_time, speed, safety_margin, weights, points))]
+#[allow(clippy::too_many_arguments)]
+fn path_cost(
+    py: Python<'_>,
+    world: &World,
+    start: (f64, f64),
+    goal: (f64, f64),
+    start_time: f64,
+    speed: f64,
+    safety_margin: f64,
+    weights: (f64, f64, f64, f64, f64),
+    points: PyReadonlyArray2<'_, f64>,
+) -> PyResult<(f64, f64, f64, f64, f64)> {
+    let problem = problem_from(
+        py,
+        world,
+        start,
+        goal,
+        start_time,
+        speed,
+        safety_margin,
+        weights,
+    )?;
+    let pts = points_from(&points, "points")?;
+    let ev = Evaluator::new(&problem, pts.len().saturating_sub(1), 0.0);
+    let t = ev.terms(&pts, start_time, None);
+    Ok((t.length, t.exposure, t.turn, t.violation, ev.total(&t, 0.0)))
+}
+
+#[pymodule(gil_used = false)]
+#[pyo3(name = "_core")]
+fn core_module(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_class::<World>()?;
+    m.add_function(wrap_pyfunction!(plan, m)?)?;
+    m.add_function(wrap_pyfunction!(path_cost, m)?)?;
+    m.add_function(wrap_pyfunction!(default_config, m)?)?;
+    m.add_function(wrap_pyfunction!(check_problem, m)?)?;
+    Ok(())
+}
