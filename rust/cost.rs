@@ -33,7 +33,7 @@ impl Default for CostWeights {
             length: 1.0,
             threat: 1.0,
             turn: 0.5,
-            danger_band: 2.0,
+            danger_band: 1.0,
             penalty_slope: 100.0,
         }
     }

@@ -100,6 +100,10 @@ pub struct PsoParams {
     pub chaos_radius: f64,
     /// Logistic map control parameter (eq. 5).
     pub mu: f64,
+    /// With seeds, this fraction of the random particles starts near the first seed (the rest span
+    /// the whole box), within `init_spread` of each dimension's range.
+    pub local_fraction: f64,
+    pub init_spread: f64,
 }
 
 impl Default for PsoParams {
@@ -123,6 +127,8 @@ impl Default for PsoParams {
             chaos_candidates: 2,
             chaos_radius: 0.1,
             mu: 4.0,
+            local_fraction: 0.5,
+            init_spread: 0.05,
         }
     }
 }
@@ -147,10 +153,18 @@ impl PsoParams {
             ("c2_min", self.c2_min),
             ("c_standard", self.c_standard),
             ("chaos_radius", self.chaos_radius),
+            ("init_spread", self.init_spread),
         ] {
             if !(v.is_finite() && v >= 0.0) {
                 return Err(PlanError::config(name, v, "must be finite and >= 0"));
             }
+        }
+        if !(0.0..=1.0).contains(&self.local_fraction) {
+            return Err(PlanError::config(
+                "local_fraction",
+                self.local_fraction,
+                "must be in [0, 1]",
+            ));
         }
         if self.w_min > self.w_max {
             return Err(PlanError::config(
@@ -294,20 +308,33 @@ impl BlockSearch<'_> {
             global_position: vec![0.0; dim],
             global_cost: f64::INFINITY,
         };
+        let clamp = |x: f64, d: usize| x.clamp(self.lower[d], self.upper[d]);
+        let n_seeds = self.seeds.len().min(m);
+        let n_local = ((m - n_seeds) as f64 * self.params.local_fraction).round() as usize;
         for i in 0..m {
-            match self.seeds.get(i) {
-                Some(seed) => swarm.position.extend(
-                    seed.iter()
-                        .zip(self.lower.iter().zip(self.upper))
-                        .map(|(x, (l, u))| x.clamp(*l, *u)),
-                ),
-                None => swarm
+            let mut spread = 1.0;
+            if let Some(seed) = self.seeds.get(i) {
+                // A seed starts at rest: it is a known good route, not a random guess.
+                spread = 0.0;
+                swarm
                     .position
-                    .extend((0..dim).map(|d| self.lower[d] + rng.random::<f64>() * range[d])),
+                    .extend(seed.iter().enumerate().map(|(d, &x)| clamp(x, d)));
+            } else if let Some(centre) = self.seeds.first().filter(|_| i < n_seeds + n_local) {
+                spread = self.params.init_spread;
+                swarm.position.extend((0..dim).map(|d| {
+                    clamp(
+                        centre[d] + (2.0 * rng.random::<f64>() - 1.0) * spread * range[d],
+                        d,
+                    )
+                }));
+            } else {
+                swarm
+                    .position
+                    .extend((0..dim).map(|d| self.lower[d] + rng.random::<f64>() * range[d]));
             }
             swarm
                 .velocity
-                .extend((0..dim).map(|d| (2.0 * rng.random::<f64>() - 1.0) * vmax[d]));
+                .extend((0..dim).map(|d| (2.0 * rng.random::<f64>() - 1.0) * vmax[d] * spread));
         }
         let mut status = None;
         for i in 0..m {
@@ -552,7 +579,9 @@ mod tests {
         assert!(a.best.iter().all(|x| (x - 1.0).abs() < 1e-3));
         let b = sphere_search(Algorithm::Improved, 7);
         assert_eq!(a.best, b.best);
-        assert_eq!(a.evaluations, 200 * (30 + 2) + 30);
+        // Initial swarm, then per iteration one update per particle plus the chaos candidates.
+        let p = params();
+        assert_eq!(a.evaluations as usize, p.particles + 200 * (p.particles + p.chaos_candidates));
     }
 
     #[test]
