@@ -1,1 +1,116 @@
-fn main() {}
+//! criterion benchmarks of the hot path: one cost evaluation, the distance field, one block search
+//! and one full plan of the paper's scenario at the default configuration.
+//! `cargo bench --bench planner`
+
+use std::hint::black_box;
+
+use criterion::{Criterion, criterion_group, criterion_main};
+use rand::SeedableRng;
+use rand::rngs::Xoshiro256PlusPlus;
+use uavpso_rs::field::DistanceField;
+use uavpso_rs::swarm::BlockSearch;
+use uavpso_rs::termination::BlockBudget;
+use uavpso_rs::{
+    Bounds, CostWeights, Evaluator, Frame, PlannerConfig, Point, Problem, Threat, World, plan,
+};
+
+fn paper_problem() -> Problem {
+    let threats = [
+        (23.0, 70.0, 12.0),
+        (25.0, 20.0, 12.0),
+        (45.0, 55.0, 11.0),
+        (75.0, 70.0, 11.0),
+        (75.0, 25.0, 9.0),
+        (47.0, 25.0, 7.0),
+        (55.0, 80.0, 8.0),
+        (85.0, 45.0, 7.0),
+    ];
+    let threats = threats
+        .iter()
+        .enumerate()
+        .map(|(i, &(x, y, r))| Threat::circle(i, x, y, r).expect("valid threat"))
+        .collect();
+    let world = World::new(
+        Bounds::new(0.0, 100.0, 0.0, 100.0).expect("valid bounds"),
+        threats,
+        vec![],
+    );
+    Problem::new(
+        world,
+        Point::new(0.0, 0.0),
+        Point::new(100.0, 100.0),
+        0.0,
+        0.1,
+        0.0,
+        CostWeights::default(),
+    )
+    .expect("valid problem")
+}
+
+fn benches(c: &mut Criterion) {
+    let problem = paper_problem();
+    let config = PlannerConfig::default();
+    let frame = Frame::straight(
+        problem.start,
+        problem.goal,
+        config.control_points,
+        &problem.world.bounds,
+    )
+    .expect("valid frame");
+    let offsets: Vec<f64> = (0..config.control_points)
+        .map(|i| 10.0 * ((i as f64) * 0.7).sin())
+        .collect();
+    let path = frame.polyline(&offsets);
+    let evaluator = Evaluator::new(&problem, path.len() - 1, 0.0);
+
+    c.bench_function("cost/full path (21 segments, 8 threats)", |b| {
+        b.iter(|| evaluator.path_cost(black_box(&path)))
+    });
+    let block = &path[..7];
+    c.bench_function("cost/one block (6 segments, 8 threats)", |b| {
+        b.iter(|| evaluator.terms(black_box(block), 0.0, None))
+    });
+    c.bench_function("field/build 64 cells", |b| {
+        b.iter(|| DistanceField::build(black_box(&problem.world), problem.goal, 0.5, 64))
+    });
+    let field = DistanceField::build(&problem.world, problem.goal, 0.5, 64);
+    c.bench_function("field/lookup", |b| {
+        b.iter(|| field.value(black_box(&Point::new(37.3, 61.7))))
+    });
+    c.bench_function("search/one block (N = 5)", |b| {
+        b.iter(|| {
+            let search = BlockSearch {
+                algorithm: config.algorithm,
+                params: &config.pso,
+                termination: &config.termination,
+                lower: &frame.lower[..5],
+                upper: &frame.upper[..5],
+                seeds: &[],
+                budget: BlockBudget {
+                    deadline: None,
+                    max_evaluations: None,
+                },
+            };
+            let mut rng = Xoshiro256PlusPlus::seed_from_u64(1);
+            let mut pts = Vec::with_capacity(7);
+            let mut objective = |x: &[f64]| {
+                pts.clear();
+                pts.push(problem.start);
+                pts.extend(x.iter().enumerate().map(|(k, &y)| frame.point(k, y)));
+                let end = pts[pts.len() - 1];
+                evaluator.total(&evaluator.terms(&pts, 0.0, None), field.value(&end))
+            };
+            search.run(&mut objective, &mut rng, &mut Vec::new())
+        })
+    });
+    c.bench_function("plan/paper scenario, default config", |b| {
+        let mut seed = 0;
+        b.iter(|| {
+            seed += 1;
+            plan(black_box(&problem), &config, Some(seed)).expect("plans")
+        })
+    });
+}
+
+criterion_group!(planner, benches);
+criterion_main!(planner);

@@ -581,7 +581,10 @@ mod tests {
         assert_eq!(a.best, b.best);
         // Initial swarm, then per iteration one update per particle plus the chaos candidates.
         let p = params();
-        assert_eq!(a.evaluations as usize, p.particles + 200 * (p.particles + p.chaos_candidates));
+        assert_eq!(
+            a.evaluations as usize,
+            p.particles + 200 * (p.particles + p.chaos_candidates)
+        );
     }
 
     #[test]

@@ -60,7 +60,10 @@ def _plan_command(args: argparse.Namespace) -> int:
         print(json.dumps(summary))
     else:
         print(f"scenario     {scenario.name} ({config.algorithm}, {args.mode} mode, seed {result.seed})")
-        print(f"length       {result.length_km:.3f} km (exact shortest {ref_length:.3f} km, gap {gap * 100:+.2f}%)")
+        print(
+            f"length       {result.length_km:.3f} km "
+            f"(exact shortest {ref_length:.3f} km, gap {gap * 100:+.2f}%)"
+        )
         print(f"clearance    {result.min_clearance_km:.3f} km (safety margin {config.safety_margin:g} km)")
         print(f"feasible     {'yes' if result.feasible else 'NO'}")
         print(f"status       {result.status}")
@@ -83,8 +86,12 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("plan", help="plan a path across a scenario")
     p.add_argument("--scenario", default="paper", help="scenario name (see `uavpso scenarios`)")
     p.add_argument("--algorithm", choices=["standard", "linear", "improved"])
-    p.add_argument("--mode", choices=["default", "paper"], default="default",
-                   help="paper: the paper's straight-line cost-to-go and random initial swarms")
+    p.add_argument(
+        "--mode",
+        choices=["default", "paper"],
+        default="default",
+        help="paper: the paper's straight-line cost-to-go and random initial swarms",
+    )
     p.add_argument("--seed", type=int)
     p.add_argument("--control-points", type=int)
     p.add_argument("--block-size", type=int)

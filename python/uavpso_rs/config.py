@@ -98,7 +98,9 @@ class PlannerConfig:
             ("boundary", ("clamp", "reflect", "random")),
         ):
             if getattr(self, name) not in allowed:
-                raise InvalidConfigError(f"{name} = {getattr(self, name)!r}: must be one of {', '.join(allowed)}")
+                raise InvalidConfigError(
+                    f"{name} = {getattr(self, name)!r}: must be one of {', '.join(allowed)}"
+                )
         if self.block_size > self.control_points and self.chain:
             raise InvalidConfigError(
                 f"block_size = {self.block_size}: must not exceed control_points = {self.control_points}"
@@ -116,12 +118,25 @@ class PlannerConfig:
 
     def weights(self) -> tuple[float, float, float, float, float]:
         """Cost weights in the core's order."""
-        return (self.weight_length, self.weight_threat, self.weight_turn, self.danger_band, self.penalty_slope)
+        return (
+            self.weight_length,
+            self.weight_threat,
+            self.weight_turn,
+            self.danger_band,
+            self.penalty_slope,
+        )
 
     def core_dict(self) -> dict[str, Any]:
         """The settings the core's planner reads."""
-        skip = {"seed", "safety_margin", "weight_length", "weight_threat", "weight_turn", "danger_band",
-                "penalty_slope"}
+        skip = {
+            "seed",
+            "safety_margin",
+            "weight_length",
+            "weight_threat",
+            "weight_turn",
+            "danger_band",
+            "penalty_slope",
+        }
         d = {f.name: getattr(self, f.name) for f in dataclasses.fields(self) if f.name not in skip}
         d["lambda"] = d.pop("lambda_")
         return d

@@ -103,13 +103,21 @@ def plan(scenario: Scenario, config: PlannerConfig | None = None) -> PlanResult:
     )
 
 
-def path_cost(scenario: Scenario, points: npt.ArrayLike, config: PlannerConfig | None = None) -> dict[str, float]:
+def path_cost(
+    scenario: Scenario, points: npt.ArrayLike, config: PlannerConfig | None = None
+) -> dict[str, float]:
     """The core's cost terms of any polyline flown from ``scenario.start_time``: ``length``,
     ``exposure``, ``turn``, ``violation`` and the weighted ``cost``."""
     config = config or PlannerConfig()
     pts = np.ascontiguousarray(points, dtype=np.float64)
     length, exposure, turn, violation, cost = _core.path_cost(
-        scenario.world, scenario.start, scenario.goal, scenario.start_time, scenario.uav_speed,
-        config.safety_margin, config.weights(), pts,
+        scenario.world,
+        scenario.start,
+        scenario.goal,
+        scenario.start_time,
+        scenario.uav_speed,
+        config.safety_margin,
+        config.weights(),
+        pts,
     )
     return {"length": length, "exposure": exposure, "turn": turn, "violation": violation, "cost": cost}

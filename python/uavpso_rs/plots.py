@@ -18,7 +18,7 @@ if TYPE_CHECKING:
     from .planner import PlanResult
 
 
-def _pyplot():  # noqa: ANN202 - returns the pyplot module
+def _pyplot():
     import matplotlib
 
     matplotlib.use("Agg")
@@ -68,7 +68,9 @@ def plot_plan(
     cp = result.control_points[1:-1]
     ax.plot(cp[:, 0], cp[:, 1], "o", color="tab:blue", ms=3.5, label="control points")
     ax.legend(loc="lower right", fontsize=8)
-    ax.set_title(title or f"{scenario.name}: {result.length_km:.2f} km, clearance {result.min_clearance_km:.2f} km")
+    ax.set_title(
+        title or f"{scenario.name}: {result.length_km:.2f} km, clearance {result.min_clearance_km:.2f} km"
+    )
     conv.plot(np.arange(len(result.convergence)), result.convergence, color="tab:blue")
     conv.set_xlabel("iteration (chain blocks in order)")
     conv.set_ylabel("best estimate of path cost")

@@ -194,7 +194,9 @@ def shortest_path(
     """Exact shortest path from ``scenario.start`` to ``scenario.goal`` keeping ``safety_margin``
     from every static threat. Returns ``(length_km, path)`` with arcs sampled every ``arc_step_km``;
     ``(inf, empty)`` when no path exists. Moving obstacles are ignored."""
-    circles = [_Circle(t.x, t.y, t.r + safety_margin) for t in scenario.threats if isinstance(t, CircleThreat)]
+    circles = [
+        _Circle(t.x, t.y, t.r + safety_margin) for t in scenario.threats if isinstance(t, CircleThreat)
+    ]
     polygons = [_polygon_of(t, safety_margin) for t in scenario.threats if isinstance(t, EllipseThreat)]
     g = _Graph(circles, polygons)
     s = g.add_node(*scenario.start, -1)
@@ -220,7 +222,9 @@ def shortest_path(
                     g.connect(a, b)
     for ci, members in g.on_circle.items():
         c = circles[ci]
-        ang = sorted(((math.atan2(g.nodes[k][1] - c.y, g.nodes[k][0] - c.x) % (2 * math.pi), k) for k in members))
+        ang = sorted(
+            (math.atan2(g.nodes[k][1] - c.y, g.nodes[k][0] - c.x) % (2 * math.pi), k) for k in members
+        )
         for idx, (a0, k0) in enumerate(ang):
             a1, k1 = ang[(idx + 1) % len(ang)]
             sweep = (a1 - a0) % (2 * math.pi)

@@ -112,7 +112,7 @@ class MovingObstacle:
         if s >= k - 1:
             v = (self.positions[-1] - self.positions[-2]) / self.dt
             return self.positions[-1] + v * (s - (k - 1)) * self.dt
-        i = int(math.floor(s))
+        i = math.floor(s)
         f = s - i
         return self.positions[i] * (1 - f) + self.positions[i + 1] * f
 
@@ -137,11 +137,14 @@ class Scenario:
         try:
             bounds = tuple(self.bounds)
         except TypeError:
-            raise InvalidScenarioError(f"bounds = {self.bounds!r}: must be (xmin, xmax, ymin, ymax)") from None
+            raise InvalidScenarioError(
+                f"bounds = {self.bounds!r}: must be (xmin, xmax, ymin, ymax)"
+            ) from None
         if len(bounds) != 4:
             raise InvalidScenarioError(f"bounds = {self.bounds!r}: must be (xmin, xmax, ymin, ymax)")
         names = ("xmin", "xmax", "ymin", "ymax")
-        object.__setattr__(self, "bounds", tuple(_number(f"bounds.{n}", v) for n, v in zip(names, bounds)))
+        checked = tuple(_number(f"bounds.{n}", v) for n, v in zip(names, bounds, strict=True))
+        object.__setattr__(self, "bounds", checked)
         for i, t in enumerate(self.threats):
             if not isinstance(t, (CircleThreat, EllipseThreat)):
                 raise InvalidScenarioError(f"threats[{i}] = {t!r}: must be a CircleThreat or EllipseThreat")
@@ -181,7 +184,7 @@ class Scenario:
         """The paper's simulation: 100 x 100 km, eight circular threats, (0, 0) to (100, 100)."""
         centres = [(23, 70), (25, 20), (45, 55), (75, 70), (75, 25), (47, 25), (55, 80), (85, 45)]
         radii = [12, 12, 11, 11, 9, 7, 8, 7]
-        threats = [CircleThreat(x, y, r) for (x, y), r in zip(centres, radii)]
+        threats = [CircleThreat(x, y, r) for (x, y), r in zip(centres, radii, strict=True)]
         return cls(start=(0.0, 0.0), goal=(100.0, 100.0), threats=threats, name="paper")
 
     @classmethod

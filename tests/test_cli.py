@@ -1,0 +1,40 @@
+"""The uavpso command as a user runs it."""
+
+from __future__ import annotations
+
+import json
+
+from uavpso_rs.cli import main
+
+
+def test_plan_json_reports_the_gap(capsys):
+    assert main(["plan", "--scenario", "paper", "--seed", "1", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["feasible"] is True
+    assert abs(out["reference_length_km"] - 146.2488) < 1e-3
+    assert 0 <= out["gap"] < 0.05
+    assert (
+        out["length_km"] == (1 + out["gap"]) * out["reference_length_km"]
+        or abs(out["length_km"] - (1 + out["gap"]) * out["reference_length_km"]) < 1e-9
+    )
+
+
+def test_plan_writes_csv_png_and_summary(tmp_path, capsys):
+    assert main(["plan", "--seed", "2", "--out", str(tmp_path)]) == 0
+    text = capsys.readouterr().out
+    assert "gap" in text and "feasible     yes" in text
+    lines = (tmp_path / "path.csv").read_text().splitlines()
+    assert lines[0] == "x_km,y_km" and len(lines) == 23
+    png = (tmp_path / "plan.png").read_bytes()
+    assert png[:8] == b"\x89PNG\r\n\x1a\n" and len(png) > 10_000
+    assert json.loads((tmp_path / "summary.json").read_text())["seed"] == 2
+
+
+def test_scenarios_lists_paper(capsys):
+    assert main(["scenarios"]) == 0
+    assert "paper" in capsys.readouterr().out
+
+
+def test_bad_input_exits_2_with_the_field(capsys):
+    assert main(["plan", "--particles", "0"]) == 2
+    assert "particles = 0" in capsys.readouterr().err

@@ -1,0 +1,140 @@
+"""The planner on the paper's scenario and on constructed maps."""
+
+from __future__ import annotations
+
+import threading
+
+import numpy as np
+import pytest
+from conftest import cup_scenario
+
+import uavpso_rs as up
+
+
+def test_twenty_seeds_feasible_within_five_percent(paper, paper_optimum):
+    for seed in range(20):
+        r = up.plan(paper, up.PlannerConfig(seed=seed))
+        assert r.feasible, seed
+        # Feasibility is re-checked here independently of the core's own flag.
+        assert paper.world.path_clearance(r.path, 0.0, paper.uav_speed) >= 0.0
+        assert paper.world.bounds_margin(r.path) >= 0.0
+        assert r.gap(paper_optimum) < 0.05, (seed, r.length_km)
+        assert r.control_points.shape == (22, 2)
+        assert np.allclose(r.control_points[0], paper.start) and np.allclose(r.control_points[-1], paper.goal)
+
+
+def _median_cost(scenario, config, seeds):
+    return float(np.median([up.plan(scenario, config.replace(seed=s)).cost for s in seeds]))
+
+
+@pytest.mark.parametrize("make", [up.PlannerConfig, up.PlannerConfig.paper])
+def test_standard_pso_is_measurably_worse_on_the_same_seeds(paper, make):
+    seeds = range(20)
+    improved = _median_cost(paper, make(algorithm="improved"), seeds)
+    standard = _median_cost(paper, make(algorithm="standard"), seeds)
+    assert improved < standard
+
+
+def test_same_seed_same_path_and_different_seeds_differ(paper):
+    a = up.plan(paper, up.PlannerConfig(seed=11))
+    b = up.plan(paper, up.PlannerConfig(seed=11))
+    c = up.plan(paper, up.PlannerConfig(seed=12))
+    assert np.array_equal(a.control_points, b.control_points) and a.evaluations == b.evaluations
+    assert not np.array_equal(a.control_points, c.control_points)
+    unseeded = up.plan(paper)
+    again = up.plan(paper, up.PlannerConfig(seed=unseeded.seed))
+    assert np.array_equal(unseeded.control_points, again.control_points)
+
+
+def test_threads_give_the_same_results_as_sequential_runs(paper):
+    seeds = list(range(8))
+    sequential = [up.plan(paper, up.PlannerConfig(seed=s)).control_points for s in seeds]
+    results: dict[int, np.ndarray] = {}
+
+    def work(s: int) -> None:
+        results[s] = up.plan(paper, up.PlannerConfig(seed=s)).control_points
+
+    threads = [threading.Thread(target=work, args=(s,)) for s in seeds]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    for s, expected in zip(seeds, sequential, strict=True):
+        assert np.array_equal(results[s], expected)
+
+
+def test_greedy_straight_line_cost_to_go_walks_into_the_cup_and_the_field_does_not():
+    sc = cup_scenario()
+    optimum, _ = up.reference.shortest_path(sc)
+    for seed in range(5):
+        paper_mode = up.plan(sc, up.PlannerConfig.paper(seed=seed))
+        assert not paper_mode.feasible or paper_mode.gap(optimum) > 0.2, seed
+        default = up.plan(sc, up.PlannerConfig(seed=seed))
+        assert default.feasible and default.gap(optimum) < 0.05, (seed, default.length_km, optimum)
+
+
+def test_evaluation_budget_returns_best_so_far_with_its_status(paper):
+    r = up.plan(paper, up.PlannerConfig(seed=1, max_evaluations=200))
+    assert r.status == "evaluation_budget"
+    assert r.evaluations <= 200
+    # Honest either way: the flag agrees with an independent exact check.
+    independent = paper.world.path_clearance(r.path, 0.0, paper.uav_speed) >= 0.0
+    assert r.feasible == independent
+
+
+def test_zero_deadline_still_returns_a_checked_path(paper):
+    r = up.plan(paper, up.PlannerConfig(seed=1, deadline_ms=0.0))
+    assert r.status == "deadline"
+    assert r.control_points.shape == (22, 2)
+    assert r.feasible == (paper.world.path_clearance(r.path, 0.0, paper.uav_speed) >= 0.0)
+
+
+def test_target_cost_stops_early(paper):
+    r = up.plan(paper, up.PlannerConfig(seed=1, target_cost=1e9))
+    assert r.status == "target_cost"
+    assert r.iterations == 0
+
+
+def test_convergence_never_worsens_within_a_block(paper):
+    cfg = up.PlannerConfig(seed=4, stall_iterations=None, iterations=30)
+    r = up.plan(paper, cfg)
+    blocks = r.convergence.reshape(-1, cfg.iterations)
+    assert np.all(np.diff(blocks, axis=1) <= 0)
+
+
+def test_ablations_and_variants_all_run(paper):
+    for change in (
+        {"algorithm": "linear"},
+        {"chaos": False},
+        {"adaptive_inertia": False},
+        {"adaptive_learning": False},
+        {"chain": False},
+        {"boundary": "reflect"},
+        {"boundary": "random"},
+    ):
+        r = up.plan(paper, up.PlannerConfig(seed=2, **change))
+        assert r.feasible, change
+
+
+def test_safety_margin_is_respected(paper):
+    r = up.plan(paper, up.PlannerConfig(seed=5, safety_margin=1.0))
+    assert r.feasible and r.min_clearance_km >= 1.0
+    optimum, _ = up.reference.shortest_path(paper, safety_margin=1.0)
+    assert r.gap(optimum) < 0.05
+
+
+def test_moving_obstacle_on_the_route_is_avoided_in_time(paper):
+    # An obstacle crossing the nominal route at right angles, at the place and time the UAV gets there.
+    base = up.plan(paper, up.PlannerConfig(seed=3))
+    k = 4
+    arrival = np.sum(np.linalg.norm(np.diff(base.path[: k + 1], axis=0), axis=1)) / paper.uav_speed
+    heading = base.path[k + 1] - base.path[k - 1]
+    across = np.array([-heading[1], heading[0]]) / np.linalg.norm(heading)
+    times = np.arange(0.0, 2 * arrival, 20.0)
+    positions = base.path[k] + np.outer(0.05 * (times - arrival), across)
+    obstacle = up.MovingObstacle(positions, radius=2.0, t0=0.0, dt=20.0)
+    sc = paper.replace(moving=[obstacle])
+    assert sc.world.path_clearance(base.path, 0.0, sc.uav_speed) < 0  # the old path would collide
+    r = up.plan(sc, up.PlannerConfig(seed=3))
+    assert r.feasible
+    assert sc.world.path_clearance(r.path, sc.start_time, sc.uav_speed) >= 0.0
