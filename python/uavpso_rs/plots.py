@@ -73,7 +73,9 @@ def plot_plan(
     )
     conv.plot(np.arange(len(result.convergence)), result.convergence, color="tab:blue")
     conv.set_xlabel("iteration (chain blocks in order)")
-    conv.set_ylabel("best estimate of path cost")
+    conv.set_ylabel("best estimate of path cost (log)")
+    # Infeasible estimates sit above the penalty floor, orders of magnitude up: a log axis shows both.
+    conv.set_yscale("log")
     conv.set_title(f"convergence ({result.status}, {result.evaluations} evaluations)")
     conv.grid(alpha=0.3)
     fig.tight_layout()
