@@ -10,9 +10,7 @@ use rand::rngs::Xoshiro256PlusPlus;
 use uavpso_rs::field::DistanceField;
 use uavpso_rs::swarm::BlockSearch;
 use uavpso_rs::termination::BlockBudget;
-use uavpso_rs::{
-    Bounds, CostWeights, Evaluator, Frame, PlannerConfig, Point, Problem, Threat, World, plan,
-};
+use uavpso_rs::{Bounds, CostWeights, Evaluator, Frame, PlannerConfig, Point, Problem, Threat, World, plan};
 
 fn paper_problem() -> Problem {
     let threats = [
@@ -25,47 +23,23 @@ fn paper_problem() -> Problem {
         (55.0, 80.0, 8.0),
         (85.0, 45.0, 7.0),
     ];
-    let threats = threats
-        .iter()
-        .enumerate()
-        .map(|(i, &(x, y, r))| Threat::circle(i, x, y, r).expect("valid threat"))
-        .collect();
-    let world = World::new(
-        Bounds::new(0.0, 100.0, 0.0, 100.0).expect("valid bounds"),
-        threats,
-        vec![],
-    );
-    Problem::new(
-        world,
-        Point::new(0.0, 0.0),
-        Point::new(100.0, 100.0),
-        0.0,
-        0.1,
-        0.0,
-        CostWeights::default(),
-    )
-    .expect("valid problem")
+    let threats =
+        threats.iter().enumerate().map(|(i, &(x, y, r))| Threat::circle(i, x, y, r).expect("valid threat")).collect();
+    let world = World::new(Bounds::new(0.0, 100.0, 0.0, 100.0).expect("valid bounds"), threats, vec![]);
+    Problem::new(world, Point::new(0.0, 0.0), Point::new(100.0, 100.0), 0.0, 0.1, 0.0, CostWeights::default())
+        .expect("valid problem")
 }
 
 fn benches(c: &mut Criterion) {
     let problem = paper_problem();
     let config = PlannerConfig::default();
-    let frame = Frame::straight(
-        problem.start,
-        problem.goal,
-        config.control_points,
-        &problem.world.bounds,
-    )
-    .expect("valid frame");
-    let offsets: Vec<f64> = (0..config.control_points)
-        .map(|i| 10.0 * ((i as f64) * 0.7).sin())
-        .collect();
+    let frame = Frame::straight(problem.start, problem.goal, config.control_points, &problem.world.bounds)
+        .expect("valid frame");
+    let offsets: Vec<f64> = (0..config.control_points).map(|i| 10.0 * ((i as f64) * 0.7).sin()).collect();
     let path = frame.polyline(&offsets);
     let evaluator = Evaluator::new(&problem, path.len() - 1, 0.0);
 
-    c.bench_function("cost/full path (21 segments, 8 threats)", |b| {
-        b.iter(|| evaluator.path_cost(black_box(&path)))
-    });
+    c.bench_function("cost/full path (21 segments, 8 threats)", |b| b.iter(|| evaluator.path_cost(black_box(&path))));
     let block = &path[..7];
     c.bench_function("cost/one block (6 segments, 8 threats)", |b| {
         b.iter(|| evaluator.terms(black_box(block), 0.0, None))
@@ -74,9 +48,7 @@ fn benches(c: &mut Criterion) {
         b.iter(|| DistanceField::build(black_box(&problem.world), problem.goal, 0.5, 64))
     });
     let field = DistanceField::build(&problem.world, problem.goal, 0.5, 64);
-    c.bench_function("field/lookup", |b| {
-        b.iter(|| field.value(black_box(&Point::new(37.3, 61.7))))
-    });
+    c.bench_function("field/lookup", |b| b.iter(|| field.value(black_box(&Point::new(37.3, 61.7)))));
     c.bench_function("search/one block (N = 5)", |b| {
         b.iter(|| {
             let search = BlockSearch {
@@ -86,10 +58,7 @@ fn benches(c: &mut Criterion) {
                 lower: &frame.lower[..5],
                 upper: &frame.upper[..5],
                 seeds: &[],
-                budget: BlockBudget {
-                    deadline: None,
-                    max_evaluations: None,
-                },
+                budget: BlockBudget { deadline: None, max_evaluations: None },
             };
             let mut rng = Xoshiro256PlusPlus::seed_from_u64(1);
             let mut pts = Vec::with_capacity(7);

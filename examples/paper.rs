@@ -1,8 +1,6 @@
 //! Plans the paper's scenario over a few seeds and prints length, clearance and time.
 //! `cargo run --release --example paper [algorithm] [seeds]`
-use uavpso_rs::{
-    Algorithm, Bounds, CostWeights, PlannerConfig, Point, Problem, Threat, World, plan,
-};
+use uavpso_rs::{Algorithm, Bounds, CostWeights, PlannerConfig, Point, Problem, Threat, World, plan};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let args: Vec<String> = std::env::args().collect();
@@ -18,25 +16,12 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         (55.0, 80.0, 8.0),
         (85.0, 45.0, 7.0),
     ];
-    let threats = threats
-        .iter()
-        .enumerate()
-        .map(|(i, &(x, y, r))| Threat::circle(i, x, y, r))
-        .collect::<Result<Vec<_>, _>>()?;
+    let threats =
+        threats.iter().enumerate().map(|(i, &(x, y, r))| Threat::circle(i, x, y, r)).collect::<Result<Vec<_>, _>>()?;
     let world = World::new(Bounds::new(0.0, 100.0, 0.0, 100.0)?, threats, vec![]);
-    let problem = Problem::new(
-        world,
-        Point::new(0.0, 0.0),
-        Point::new(100.0, 100.0),
-        0.0,
-        0.1,
-        0.0,
-        CostWeights::default(),
-    )?;
-    let mut config = PlannerConfig {
-        algorithm,
-        ..PlannerConfig::default()
-    };
+    let problem =
+        Problem::new(world, Point::new(0.0, 0.0), Point::new(100.0, 100.0), 0.0, 0.1, 0.0, CostWeights::default())?;
+    let mut config = PlannerConfig { algorithm, ..PlannerConfig::default() };
     if let Some(n) = args.get(3) {
         config.control_points = n.parse()?;
     }
@@ -60,11 +45,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     }
     let t = std::time::Instant::now();
     let f = uavpso_rs::field::DistanceField::build(&problem.world, problem.goal, 0.0, 64);
-    println!(
-        "field build {:.3} ms (value at start {:.3})",
-        t.elapsed().as_secs_f64() * 1e3,
-        f.value(&problem.start)
-    );
+    println!("field build {:.3} ms (value at start {:.3})", t.elapsed().as_secs_f64() * 1e3, f.value(&problem.start));
     for seed in 0..seeds {
         let out = plan(&problem, &config, Some(seed))?;
         let length = uavpso_rs::cost::length(&out.control_points);

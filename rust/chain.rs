@@ -25,11 +25,15 @@ use crate::field::DistanceField;
 use crate::geometry::Point;
 use crate::swarm::{Algorithm, BlockSearch, PsoParams};
 use crate::termination::{BlockBudget, Status, Termination};
+use crate::visibility::TangentGraph;
 
 /// The field and guide keep this fraction of the danger band clear on top of the safety margin: a
 /// taut guide touches the inflated threats, so chords between its station crossings would cut into
 /// them; the slack lets those chords, which seed the swarm, start feasible.
 const FIELD_SLACK: f64 = 0.5;
+
+/// Largest angle, rad, between the vertices that stand for an arc of the guide.
+const ARC_STEP: f64 = 0.1;
 
 /// How a chain block values the route beyond its last point.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -53,8 +57,20 @@ pub struct PlannerConfig {
     pub chain: bool,
     pub termination: Termination,
     pub cost_to_go: CostToGo,
-    /// Put the straight route from the block's start to the goal into each block's initial swarm.
+    /// Put the guide's offsets and the straight route from the block's start to the goal into each
+    /// block's initial swarm (and half the other particles around the guide).
     pub seed_guess: bool,
+    pub encoding: Encoding,
+}
+
+/// The axis the control points are spread along.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Encoding {
+    /// The paper's: the straight start-goal segment, offsets bounded by the map.
+    Straight,
+    /// The field's guide route (a curvilinear frame), offsets within `corridor` km of it; falls
+    /// back to `Straight` when no guide is found.
+    Guide { corridor: f64 },
 }
 
 impl Default for PlannerConfig {
@@ -68,6 +84,7 @@ impl Default for PlannerConfig {
             termination: Termination::default(),
             cost_to_go: CostToGo::Field { cells: 64 },
             seed_guess: true,
+            encoding: Encoding::Guide { corridor: 15.0 },
         }
     }
 }
@@ -76,35 +93,22 @@ impl PlannerConfig {
     pub fn validate(&self) -> Result<()> {
         self.pso.validate()?;
         if self.control_points == 0 {
-            return Err(PlanError::config(
-                "control_points",
-                self.control_points,
-                "must be >= 1",
-            ));
+            return Err(PlanError::config("control_points", self.control_points, "must be >= 1"));
         }
         if self.chain && (self.block_size == 0 || self.block_size > self.control_points) {
             return Err(PlanError::config(
                 "block_size",
                 self.block_size,
-                format!(
-                    "must be between 1 and control_points = {}",
-                    self.control_points
-                ),
+                format!("must be between 1 and control_points = {}", self.control_points),
             ));
         }
         if self.termination.iterations == 0 {
             return Err(PlanError::config("iterations", 0, "must be >= 1"));
         }
         if self.termination.stall_iterations == Some(0) {
-            return Err(PlanError::config(
-                "stall_iterations",
-                0,
-                "must be >= 1 (or None)",
-            ));
+            return Err(PlanError::config("stall_iterations", 0, "must be >= 1 (or None)"));
         }
-        if !(self.termination.stall_tolerance.is_finite()
-            && self.termination.stall_tolerance >= 0.0)
-        {
+        if !(self.termination.stall_tolerance.is_finite() && self.termination.stall_tolerance >= 0.0) {
             return Err(PlanError::config(
                 "stall_tolerance",
                 self.termination.stall_tolerance,
@@ -119,28 +123,21 @@ impl PlannerConfig {
         if let CostToGo::Field { cells } = self.cost_to_go
             && !(2..=4096).contains(&cells)
         {
-            return Err(PlanError::config(
-                "field_cells",
-                cells,
-                "must be between 2 and 4096",
-            ));
+            return Err(PlanError::config("field_cells", cells, "must be between 2 and 4096"));
+        }
+        if let Encoding::Guide { corridor } = self.encoding
+            && !(corridor.is_finite() && corridor > 0.0)
+        {
+            return Err(PlanError::config("corridor", corridor, "must be finite and > 0"));
         }
         if self.termination.max_evaluations == Some(0) {
-            return Err(PlanError::config(
-                "max_evaluations",
-                0,
-                "must be >= 1 (or None)",
-            ));
+            return Err(PlanError::config("max_evaluations", 0, "must be >= 1 (or None)"));
         }
         Ok(())
     }
 
     fn effective_block_size(&self) -> usize {
-        if self.chain {
-            self.block_size
-        } else {
-            self.control_points
-        }
+        if self.chain { self.block_size } else { self.control_points }
     }
 }
 
@@ -167,6 +164,58 @@ pub struct Outcome {
     pub block_status: Vec<Status>,
     /// The seed the run used (drawn from the system when none was given), to reproduce it.
     pub seed: u64,
+    /// Where the returned path came from.
+    pub source: Source,
+    /// The distance field's route from start to goal (clear of the static threats by the safety
+    /// margin, checked exactly), if it found one.
+    pub guide: Option<Vec<Point>>,
+}
+
+/// The origin of a returned path.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Source {
+    Swarm,
+    /// The guide route, feasible, cost less than the swarm's feasible path.
+    Guide,
+    /// The swarm's path was infeasible and the guide route was not: the guide is returned.
+    GuideFallback,
+}
+
+/// The field (cost-to-go) and guide route of one plan.
+struct Guidance {
+    field: Option<DistanceField>,
+    guide: Option<Vec<Point>>,
+}
+
+impl Guidance {
+    /// The exact tangent graph at the safety margin gives the field its anchors and a guide; the
+    /// graph at margin + slack gives a guide whose station chords stay clear, preferred unless the
+    /// slack closes a gap and costs more than 2% of length. Last resort: the field's own grid route.
+    fn build(problem: &Problem, config: &PlannerConfig) -> Self {
+        let cells = match (config.cost_to_go, config.encoding) {
+            (CostToGo::Field { cells }, _) => cells,
+            (CostToGo::StraightLine, Encoding::Guide { .. }) => 64,
+            (CostToGo::StraightLine, Encoding::Straight) => return Self { field: None, guide: None },
+        };
+        let (world, margin) = (&problem.world, problem.safety_margin);
+        let graph =
+            |inflation: f64| TangentGraph::build(&world.threats, inflation, problem.start, problem.goal, &world.bounds);
+        // A hair beyond the margin, so tangent segments that touch a disc clear it by rounding too.
+        let exact = graph(margin + 1e-6);
+        let slack = graph(margin + FIELD_SLACK * problem.weights.danger_band);
+        let anchors: Vec<(Point, f64)> = exact.anchors().collect();
+        let field = DistanceField::build_with_anchors(world, problem.goal, margin, cells, &anchors);
+        let clear = |g: &Vec<Point>| world.static_path_clearance(g) >= margin && world.path_bounds_margin(g) >= 0.0;
+        let mut candidates = Vec::with_capacity(3);
+        if slack.start_distance() <= 1.02 * exact.start_distance() {
+            candidates.push(slack.route(ARC_STEP));
+        }
+        candidates.push(exact.route(ARC_STEP));
+        candidates.push(field.guide(world, problem.start, margin));
+        let guide = candidates.into_iter().flatten().find(clear);
+        let field = (config.cost_to_go != CostToGo::StraightLine).then_some(field);
+        Self { field, guide }
+    }
 }
 
 /// Where the straight line `from`-`to` crosses station `i`'s normal line, as an offset.
@@ -197,65 +246,74 @@ fn offset_on_route(frame: &Frame, i: usize, route: &[Point]) -> f64 {
             return frame.offset_of(i, &(w[0] + (w[1] - w[0]) * t));
         }
     }
-    let nearest = route
-        .iter()
-        .min_by(|a, b| (*a - s).norm().total_cmp(&(*b - s).norm()))
-        .copied()
-        .unwrap_or(s);
+    let nearest = route.iter().min_by(|a, b| (*a - s).norm().total_cmp(&(*b - s).norm())).copied().unwrap_or(s);
     frame.offset_of(i, &nearest)
 }
 
-/// Plans a path for `problem` in the paper's straight frame.
+/// Plans a path for `problem`: builds the field and guide, picks the frame, searches, and returns the
+/// guide instead when the swarm's path is infeasible (and the guide is not) or costs more.
 pub fn plan(problem: &Problem, config: &PlannerConfig, seed: Option<u64>) -> Result<Outcome> {
     config.validate()?;
-    let frame = Frame::straight(
-        problem.start,
-        problem.goal,
-        config.control_points,
-        &problem.world.bounds,
-    )?;
-    plan_in_frame(problem, &frame, config, seed)
+    let began = Instant::now();
+    let guidance = Guidance::build(problem, config);
+    let frame = match (&config.encoding, &guidance.guide) {
+        (Encoding::Guide { corridor }, Some(g)) => {
+            Frame::along_route(g, config.control_points, &problem.world.bounds, *corridor)?
+        }
+        _ => Frame::straight(problem.start, problem.goal, config.control_points, &problem.world.bounds)?,
+    };
+    let mut out = search(problem, &frame, config, seed, &guidance, began)?;
+    // The guide is a route too: return it when the swarm's path is infeasible or costs more.
+    if let Some(g) = &guidance.guide {
+        let clearance = problem.world.path_clearance(g, problem.start_time, problem.speed);
+        let bounds_margin = problem.world.path_bounds_margin(g);
+        let evaluator = Evaluator::new(problem, g.len() - 1, 0.0);
+        let terms = evaluator.terms(g, problem.start_time, None);
+        let cost = evaluator.total(&terms, 0.0);
+        if clearance >= problem.safety_margin && bounds_margin >= 0.0 && (!out.feasible || cost < out.cost) {
+            out.source = if out.feasible { Source::Guide } else { Source::GuideFallback };
+            out.terms = terms;
+            out.cost = cost;
+            out.min_clearance = clearance;
+            out.bounds_margin = bounds_margin;
+            out.feasible = true;
+            out.control_points = g.clone();
+            out.offsets.clear();
+        }
+    }
+    out.guide = guidance.guide;
+    out.elapsed = began.elapsed();
+    Ok(out)
 }
 
-/// Plans a path in a given encoding frame (its start and goal must be the problem's).
-pub fn plan_in_frame(
+/// Plans a path in a given encoding frame (its start and goal must be the problem's), without the
+/// guide fallback.
+pub fn plan_in_frame(problem: &Problem, frame: &Frame, config: &PlannerConfig, seed: Option<u64>) -> Result<Outcome> {
+    config.validate()?;
+    let began = Instant::now();
+    let guidance = Guidance::build(problem, config);
+    let mut out = search(problem, frame, config, seed, &guidance, began)?;
+    out.guide = guidance.guide;
+    Ok(out)
+}
+
+fn search(
     problem: &Problem,
     frame: &Frame,
     config: &PlannerConfig,
     seed: Option<u64>,
+    guidance: &Guidance,
+    began: Instant,
 ) -> Result<Outcome> {
-    config.validate()?;
-    let began = Instant::now();
     let seed = seed.unwrap_or_else(|| rand::make_rng::<Xoshiro256PlusPlus>().next_u64_value());
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
     let n = frame.len();
     let block_size = config.effective_block_size().min(n).max(1);
-    let blocks: Vec<(usize, usize)> = (0..n)
-        .step_by(block_size)
-        .map(|b| (b, (b + block_size).min(n)))
-        .collect();
-    let field = match config.cost_to_go {
-        CostToGo::StraightLine => None,
-        CostToGo::Field { cells } => Some(DistanceField::build(
-            &problem.world,
-            problem.goal,
-            problem.safety_margin + FIELD_SLACK * problem.weights.danger_band,
-            cells,
-        )),
-    };
-    let guide = field.as_ref().and_then(|f| {
-        f.guide(
-            &problem.world,
-            problem.start,
-            problem.safety_margin + FIELD_SLACK * problem.weights.danger_band,
-        )
-    });
-    let guide_offsets: Option<Vec<f64>> = guide
-        .as_ref()
-        .map(|g| (0..n).map(|i| offset_on_route(frame, i, g)).collect());
-    let max_to_go = field
-        .as_ref()
-        .map_or(problem.world.bounds.diagonal(), |f| f.unreachable);
+    let blocks: Vec<(usize, usize)> = (0..n).step_by(block_size).map(|b| (b, (b + block_size).min(n))).collect();
+    let field = guidance.field.as_ref();
+    let guide_offsets: Option<Vec<f64>> =
+        guidance.guide.as_ref().map(|g| (0..n).map(|i| offset_on_route(frame, i, g)).collect());
+    let max_to_go = field.map_or(problem.world.bounds.diagonal(), |f| f.unreachable);
     let evaluator = Evaluator::new(problem, n + 1, max_to_go);
     let plan_deadline = config.termination.deadline.map(|d| began + d);
 
@@ -272,19 +330,9 @@ pub fn plan_in_frame(
 
     for (b, &(lo, hi)) in blocks.iter().enumerate() {
         let is_last = b + 1 == blocks.len();
-        let evaluations_left = config
-            .termination
-            .max_evaluations
-            .map(|m| m.saturating_sub(evaluations).max(1));
-        let budget = BlockBudget::share(
-            plan_deadline,
-            evaluations_left,
-            blocks.len() - b,
-            Instant::now(),
-        );
-        let guess: Vec<f64> = (lo..hi)
-            .map(|i| offset_toward(frame, i, &anchor, &problem.goal))
-            .collect();
+        let evaluations_left = config.termination.max_evaluations.map(|m| m.saturating_sub(evaluations).max(1));
+        let budget = BlockBudget::share(plan_deadline, evaluations_left, blocks.len() - b, Instant::now());
+        let guess: Vec<f64> = (lo..hi).map(|i| offset_toward(frame, i, &anchor, &problem.goal)).collect();
         let mut seeds = Vec::new();
         if config.seed_guess {
             if let Some(g) = &guide_offsets {
@@ -314,7 +362,7 @@ pub fn plan_in_frame(
             terms.turn += prefix.turn;
             terms.violation += prefix.violation;
             let end = scratch[scratch.len() - 1];
-            let to_go = match &field {
+            let to_go = match field {
                 _ if is_last => 0.0,
                 None => (problem.goal - end).norm(),
                 Some(f) => f.value(&end),
@@ -328,12 +376,7 @@ pub fn plan_in_frame(
 
         // Fix the block: extend the prefix with its polyline.
         let mut points = vec![anchor];
-        points.extend(
-            out.best
-                .iter()
-                .enumerate()
-                .map(|(k, &y)| frame.point(lo + k, y)),
-        );
+        points.extend(out.best.iter().enumerate().map(|(k, &y)| frame.point(lo + k, y)));
         let terms = evaluator.terms(&points, anchor_time, heading);
         prefix.length += terms.length;
         prefix.exposure += terms.exposure;
@@ -353,10 +396,7 @@ pub fn plan_in_frame(
     let final_evaluator = Evaluator::new(problem, n + 1, 0.0);
     let terms = final_evaluator.terms(&control_points, problem.start_time, None);
     let cost = final_evaluator.total(&terms, 0.0);
-    let min_clearance =
-        problem
-            .world
-            .path_clearance(&control_points, problem.start_time, problem.speed);
+    let min_clearance = problem.world.path_clearance(&control_points, problem.start_time, problem.speed);
     let bounds_margin = problem.world.path_bounds_margin(&control_points);
     let feasible = min_clearance >= problem.safety_margin && bounds_margin >= 0.0;
     let status = overall_status(&block_status);
@@ -375,6 +415,8 @@ pub fn plan_in_frame(
         status,
         block_status,
         seed,
+        source: Source::Swarm,
+        guide: None,
     })
 }
 

@@ -45,11 +45,7 @@ impl LogisticMap {
     pub fn step(&mut self, mut fresh: impl FnMut() -> f64) {
         for z in &mut self.state {
             let next = logistic(*z, self.mu);
-            *z = if degenerate(next) {
-                draw(&mut fresh)
-            } else {
-                next
-            };
+            *z = if degenerate(next) { draw(&mut fresh) } else { next };
         }
     }
 }
@@ -85,9 +81,7 @@ mod tests {
         // The invariant density of the mu = 4 map is 1 / (pi sqrt(z (1 - z))); its CDF at 1/4 is 1/3.
         let mut counter = 0u64;
         let mut lcg = move || {
-            counter = counter
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
+            counter = counter.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
             (counter >> 11) as f64 / (1u64 << 53) as f64
         };
         let mut map = LogisticMap::new(1, 4.0, &mut lcg);
@@ -115,10 +109,7 @@ mod tests {
 
     #[test]
     fn degenerate_states_are_reseeded() {
-        let mut map = LogisticMap {
-            state: vec![0.5],
-            mu: 4.0,
-        };
+        let mut map = LogisticMap { state: vec![0.5], mu: 4.0 };
         map.step(|| 0.3);
         assert_eq!(map.state[0], 0.3);
     }

@@ -29,13 +29,7 @@ pub struct CostWeights {
 
 impl Default for CostWeights {
     fn default() -> Self {
-        Self {
-            length: 1.0,
-            threat: 1.0,
-            turn: 0.5,
-            danger_band: 1.0,
-            penalty_slope: 100.0,
-        }
+        Self { length: 1.0, threat: 1.0, turn: 0.5, danger_band: 1.0, penalty_slope: 100.0 }
     }
 }
 
@@ -52,11 +46,7 @@ impl CostWeights {
             }
         }
         if !(self.danger_band.is_finite() && self.danger_band > 0.0) {
-            return Err(PlanError::config(
-                "weights.danger_band",
-                self.danger_band,
-                "must be finite and > 0",
-            ));
+            return Err(PlanError::config("weights.danger_band", self.danger_band, "must be finite and > 0"));
         }
         Ok(())
     }
@@ -91,11 +81,7 @@ impl Problem {
             finite(&format!("{name}[0]"), p.x)?;
             finite(&format!("{name}[1]"), p.y)?;
             if !world.bounds.contains(&p) {
-                return Err(PlanError::input(
-                    name,
-                    format!("({}, {})", p.x, p.y),
-                    "lies outside the map bounds",
-                ));
+                return Err(PlanError::input(name, format!("({}, {})", p.x, p.y), "lies outside the map bounds"));
             }
             for (i, t) in world.threats.iter().enumerate() {
                 if t.point_clearance(&p) < 0.0 {
@@ -108,31 +94,15 @@ impl Problem {
             }
         }
         if start == goal {
-            return Err(PlanError::input(
-                "goal",
-                format!("({}, {})", goal.x, goal.y),
-                "must differ from start",
-            ));
+            return Err(PlanError::input("goal", format!("({}, {})", goal.x, goal.y), "must differ from start"));
         }
         finite("start_time", start_time)?;
         positive("uav_speed", speed)?;
         if !(safety_margin.is_finite() && safety_margin >= 0.0) {
-            return Err(PlanError::config(
-                "safety_margin",
-                safety_margin,
-                "must be finite and >= 0",
-            ));
+            return Err(PlanError::config("safety_margin", safety_margin, "must be finite and >= 0"));
         }
         weights.validate()?;
-        Ok(Self {
-            world,
-            start,
-            goal,
-            start_time,
-            speed,
-            safety_margin,
-            weights,
-        })
+        Ok(Self { world, start, goal, start_time, speed, safety_margin, weights })
     }
 
     fn obstacle_count(&self) -> usize {
@@ -202,11 +172,7 @@ pub fn circle_exposure(a: &Point, b: &Point, center: &Point, radius: f64, band: 
     // In u = s - s0, the segment spans [ua, ub]; the band is band_inner <= |u| <= band_outer.
     let (ua, ub) = (-s0, len - s0);
     let band_outer = (outer * outer - h * h).sqrt();
-    let band_inner = if h < radius {
-        (radius * radius - h * h).sqrt()
-    } else {
-        0.0
-    };
+    let band_inner = if h < radius { (radius * radius - h * h).sqrt() } else { 0.0 };
     let overlap = |lo: f64, hi: f64| (lo.max(ua), hi.min(ub));
     let mut total = 0.0;
     // Inside the inflated disc exposure is capped at 1 per km; the violation term handles the rest.
@@ -217,19 +183,10 @@ pub fn circle_exposure(a: &Point, b: &Point, center: &Point, radius: f64, band: 
     // F(u) = integral of (outer - rho)^2 du with rho = sqrt(h^2 + u^2).
     let antiderivative = |u: f64| {
         let rho = (h * h + u * u).sqrt();
-        let sqrt_integral = 0.5
-            * (u * rho
-                + if h > 0.0 {
-                    h * h * (u / h).asinh()
-                } else {
-                    0.0
-                });
+        let sqrt_integral = 0.5 * (u * rho + if h > 0.0 { h * h * (u / h).asinh() } else { 0.0 });
         outer * outer * u - 2.0 * outer * sqrt_integral + h * h * u + u * u * u / 3.0
     };
-    for (lo, hi) in [
-        overlap(-band_outer, -band_inner),
-        overlap(band_inner, band_outer),
-    ] {
+    for (lo, hi) in [overlap(-band_outer, -band_inner), overlap(band_inner, band_outer)] {
         if hi > lo {
             total += (antiderivative(hi) - antiderivative(lo)) / (band * band);
         }
@@ -265,10 +222,7 @@ fn band_weight(e: f64, band: f64) -> f64 {
 /// Exposure by 8-point Gauss-Legendre quadrature of the band weight of `clearance(s)`, s in [0, 1].
 /// Used where no closed form exists (ellipses, moving obstacles); the collision test stays exact.
 fn quadrature_exposure(len: f64, band: f64, clearance: impl Fn(f64) -> f64) -> f64 {
-    len * GAUSS_8
-        .iter()
-        .map(|&(s, w)| w * band_weight(clearance(s), band))
-        .sum::<f64>()
+    len * GAUSS_8.iter().map(|&(s, w)| w * band_weight(clearance(s), band)).sum::<f64>()
 }
 
 /// Exposure and violation of one segment against one static threat.
@@ -281,9 +235,9 @@ fn static_segment_terms(t: &Threat, a: &Point, b: &Point, margin: f64, band: f64
     let violation = (margin - t.segment_clearance(a, b)).max(0.0);
     let exposure = match t {
         Threat::Circle { center, r } => circle_exposure(a, b, center, r + margin, band),
-        Threat::Ellipse(e) => quadrature_exposure((b - a).norm(), band, |s| {
-            e.signed_distance(&(a + (b - a) * s)) - margin
-        }),
+        Threat::Ellipse(e) => {
+            quadrature_exposure((b - a).norm(), band, |s| e.signed_distance(&(a + (b - a) * s)) - margin)
+        }
     };
     (exposure, violation)
 }
@@ -326,10 +280,7 @@ impl<'a> Evaluator<'a> {
         let feasible_bound = w.length * (max_length + max_cost_to_go)
             + w.threat * max_length * problem.obstacle_count() as f64
             + w.turn * max_segments as f64 * std::f64::consts::PI;
-        Self {
-            problem,
-            penalty_floor: feasible_bound + 1.0,
-        }
+        Self { problem, penalty_floor: feasible_bound + 1.0 }
     }
 
     /// The cost floor of any infeasible path: larger than every feasible path's cost.
@@ -353,10 +304,7 @@ impl<'a> Evaluator<'a> {
             let d = b - a;
             let len = d.norm();
             let t1 = t + len / pb.speed;
-            let mut seg = CostTerms {
-                length: len,
-                ..CostTerms::default()
-            };
+            let mut seg = CostTerms { length: len, ..CostTerms::default() };
             if len > 0.0 {
                 if let Some(h) = prev_dir {
                     seg.turn = turn_angle(&h, &d);
@@ -383,14 +331,8 @@ impl<'a> Evaluator<'a> {
     #[inline]
     pub fn total(&self, terms: &CostTerms, cost_to_go: f64) -> f64 {
         let w = &self.problem.weights;
-        let base = w.length * (terms.length + cost_to_go)
-            + w.threat * terms.exposure
-            + w.turn * terms.turn;
-        if terms.violation > 0.0 {
-            self.penalty_floor + w.penalty_slope * terms.violation + base
-        } else {
-            base
-        }
+        let base = w.length * (terms.length + cost_to_go) + w.threat * terms.exposure + w.turn * terms.turn;
+        if terms.violation > 0.0 { self.penalty_floor + w.penalty_slope * terms.violation + base } else { base }
     }
 
     /// Cost of a whole polyline from the problem's start time.
@@ -433,15 +375,9 @@ mod tests {
         ] {
             let exact = circle_exposure(&a, &b, &c, 3.0, 2.0);
             let numeric = numeric_circle_exposure(&a, &b, &c, 3.0, 2.0);
-            assert!(
-                (exact - numeric).abs() < 1e-6,
-                "{a:?}-{b:?}: {exact} vs {numeric}"
-            );
+            assert!((exact - numeric).abs() < 1e-6, "{a:?}-{b:?}: {exact} vs {numeric}");
         }
-        assert_eq!(
-            circle_exposure(&p(-10.0, 5.0), &p(10.0, 5.0), &c, 3.0, 2.0),
-            0.0
-        );
+        assert_eq!(circle_exposure(&p(-10.0, 5.0), &p(10.0, 5.0), &c, 3.0, 2.0), 0.0);
     }
 
     #[test]
@@ -459,16 +395,7 @@ mod tests {
             vec![Threat::circle(0, 50.0, 50.0, 10.0).unwrap()],
             vec![],
         );
-        Problem::new(
-            world,
-            p(0.0, 50.0),
-            p(100.0, 50.0),
-            0.0,
-            0.1,
-            0.0,
-            CostWeights::default(),
-        )
-        .unwrap()
+        Problem::new(world, p(0.0, 50.0), p(100.0, 50.0), 0.0, 0.1, 0.0, CostWeights::default()).unwrap()
     }
 
     #[test]
@@ -507,21 +434,8 @@ mod tests {
         // reaches x = 50 at t = 500 s from t0 = 0, but long after if it starts at t0 = 1000.
         let positions = vec![p(50.0, 80.0), p(50.0, 50.0), p(50.0, 20.0)];
         let m = MovingObstacle::new(0, positions, 2.0, 200.0, 300.0).unwrap();
-        let world = World::new(
-            Bounds::new(0.0, 100.0, 0.0, 100.0).unwrap(),
-            vec![],
-            vec![m],
-        );
-        let pb = Problem::new(
-            world,
-            p(0.0, 50.0),
-            p(100.0, 50.0),
-            0.0,
-            0.1,
-            0.0,
-            CostWeights::default(),
-        )
-        .unwrap();
+        let world = World::new(Bounds::new(0.0, 100.0, 0.0, 100.0).unwrap(), vec![], vec![m]);
+        let pb = Problem::new(world, p(0.0, 50.0), p(100.0, 50.0), 0.0, 0.1, 0.0, CostWeights::default()).unwrap();
         let ev = Evaluator::new(&pb, 1, 0.0);
         let path = [p(0.0, 50.0), p(100.0, 50.0)];
         assert!(ev.terms(&path, 0.0, None).violation > 0.0);
@@ -535,16 +449,7 @@ mod tests {
             vec![Threat::circle(0, 5.0, 5.0, 10.0).unwrap()],
             vec![],
         );
-        let err = Problem::new(
-            world,
-            p(0.0, 0.0),
-            p(100.0, 50.0),
-            0.0,
-            0.1,
-            0.0,
-            CostWeights::default(),
-        )
-        .unwrap_err();
+        let err = Problem::new(world, p(0.0, 0.0), p(100.0, 50.0), 0.0, 0.1, 0.0, CostWeights::default()).unwrap_err();
         assert!(err.to_string().contains("inside threats[0]"), "{err}");
     }
 }

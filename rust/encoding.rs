@@ -24,19 +24,55 @@ impl Frame {
         let axis = goal - start;
         let length = axis.norm();
         if length <= 0.0 {
-            return Err(PlanError::input(
-                "goal",
-                format!("({}, {})", goal.x, goal.y),
-                "must differ from start",
-            ));
+            return Err(PlanError::input("goal", format!("({}, {})", goal.x, goal.y), "must differ from start"));
         }
         let u = axis / length;
         let normal = Point::new(-u.y, u.x);
-        let stations: Vec<Point> = (1..=n)
-            .map(|i| start + axis * (i as f64 / (n + 1) as f64))
-            .collect();
+        let stations: Vec<Point> = (1..=n).map(|i| start + axis * (i as f64 / (n + 1) as f64)).collect();
         let normals = vec![normal; n];
         Self::from_stations(start, goal, stations, normals, bounds)
+    }
+
+    /// The curvilinear frame of a route (a guide): `n` stations at equal arc length along it, each
+    /// normal perpendicular to the route's direction averaged over half a station spacing either side
+    /// (so normals turn smoothly through the route's corners), offsets limited to `corridor` km.
+    pub fn along_route(route: &[Point], n: usize, bounds: &Bounds, corridor: f64) -> Result<Self> {
+        let (Some(&start), Some(&goal)) = (route.first(), route.last()) else {
+            return Err(PlanError::input("route", "[]", "needs at least two points"));
+        };
+        let mut cumulative = Vec::with_capacity(route.len());
+        let mut total = 0.0;
+        cumulative.push(0.0);
+        for w in route.windows(2) {
+            total += (w[1] - w[0]).norm();
+            cumulative.push(total);
+        }
+        if total <= 0.0 {
+            return Err(PlanError::input("goal", format!("({}, {})", goal.x, goal.y), "must differ from start"));
+        }
+        let at = |s: f64| -> Point {
+            let s = s.clamp(0.0, total);
+            let k = cumulative.partition_point(|&c| c < s).clamp(1, route.len() - 1);
+            let (c0, c1) = (cumulative[k - 1], cumulative[k]);
+            let f = if c1 > c0 { (s - c0) / (c1 - c0) } else { 0.0 };
+            route[k - 1] + (route[k] - route[k - 1]) * f
+        };
+        let spacing = total / (n + 1) as f64;
+        let mut stations = Vec::with_capacity(n);
+        let mut normals = Vec::with_capacity(n);
+        for i in 1..=n {
+            let s = spacing * i as f64;
+            let d = at(s + 0.5 * spacing) - at(s - 0.5 * spacing);
+            let d = if d.norm() > 0.0 { d / d.norm() } else { (goal - start) / (goal - start).norm().max(1e-300) };
+            stations.push(at(s));
+            normals.push(Point::new(-d.y, d.x));
+        }
+        let mut frame = Self::from_stations(start, goal, stations, normals, bounds)?;
+        for (lo, hi) in frame.lower.iter_mut().zip(frame.upper.iter_mut()) {
+            *lo = lo.max(-corridor);
+            *hi = hi.min(corridor);
+        }
+        Ok(frame)
     }
 
     /// A frame over arbitrary stations (each inside `bounds`) and unit normals.
@@ -51,23 +87,12 @@ impl Frame {
         let mut upper = Vec::with_capacity(stations.len());
         for (i, (s, nrm)) in stations.iter().zip(&normals).enumerate() {
             let (lo, hi) = line_in_bounds(s, nrm, bounds).ok_or_else(|| {
-                PlanError::input(
-                    format!("stations[{i}]"),
-                    format!("({}, {})", s.x, s.y),
-                    "lies outside the map",
-                )
+                PlanError::input(format!("stations[{i}]"), format!("({}, {})", s.x, s.y), "lies outside the map")
             })?;
             lower.push(lo);
             upper.push(hi);
         }
-        Ok(Self {
-            start,
-            goal,
-            stations,
-            normals,
-            lower,
-            upper,
-        })
+        Ok(Self { start, goal, stations, normals, lower, upper })
     }
 
     pub fn len(&self) -> usize {
@@ -95,9 +120,7 @@ impl Frame {
 
     /// Offset at station `i` of the point of the station's normal line nearest to `p`.
     pub fn offset_of(&self, i: usize, p: &Point) -> f64 {
-        (p - self.stations[i])
-            .dot(&self.normals[i])
-            .clamp(self.lower[i], self.upper[i])
+        (p - self.stations[i]).dot(&self.normals[i]).clamp(self.lower[i], self.upper[i])
     }
 }
 
@@ -144,6 +167,25 @@ mod tests {
             let p = f.point(i, 7.5);
             assert!((f.offset_of(i, &p) - 7.5).abs() < 1e-12);
         }
+    }
+
+    #[test]
+    fn frame_along_a_bent_route() {
+        // An L: 40 km east, then 40 km north; 3 stations at 20, 40 and 60 km of arc length.
+        let b = Bounds::new(0.0, 100.0, 0.0, 100.0).unwrap();
+        let route = [Point::new(10.0, 10.0), Point::new(50.0, 10.0), Point::new(50.0, 50.0)];
+        let f = Frame::along_route(&route, 3, &b, 15.0).unwrap();
+        assert!((f.stations[0] - Point::new(30.0, 10.0)).norm() < 1e-12);
+        assert!((f.stations[1] - Point::new(50.0, 10.0)).norm() < 1e-12);
+        assert!((f.stations[2] - Point::new(50.0, 30.0)).norm() < 1e-12);
+        // Left of east is north; at the corner the normal bisects (north-west); left of north is west.
+        assert!((f.normals[0] - Point::new(0.0, 1.0)).norm() < 1e-12);
+        let diag = Point::new(-1.0, 1.0) / 2f64.sqrt();
+        assert!((f.normals[1] - diag).norm() < 1e-12);
+        assert!((f.normals[2] - Point::new(-1.0, 0.0)).norm() < 1e-12);
+        // The corridor clips the offsets; the map clips them too (10 km below the first station).
+        assert_eq!(f.upper[0], 15.0);
+        assert!((f.lower[0] + 10.0).abs() < 1e-12);
     }
 
     #[test]

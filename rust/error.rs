@@ -7,43 +7,19 @@ use thiserror::Error;
 pub enum PlanError {
     /// A scenario value (geometry, speed, start or goal) is unusable.
     #[error("{field} = {value}: {reason}")]
-    InvalidInput {
-        field: String,
-        value: String,
-        reason: String,
-    },
+    InvalidInput { field: String, value: String, reason: String },
     /// A planner setting is unusable or contradicts another.
     #[error("{field} = {value}: {reason}")]
-    InvalidConfig {
-        field: String,
-        value: String,
-        reason: String,
-    },
+    InvalidConfig { field: String, value: String, reason: String },
 }
 
 impl PlanError {
-    pub fn input(
-        field: impl Into<String>,
-        value: impl ToString,
-        reason: impl Into<String>,
-    ) -> Self {
-        Self::InvalidInput {
-            field: field.into(),
-            value: value.to_string(),
-            reason: reason.into(),
-        }
+    pub fn input(field: impl Into<String>, value: impl ToString, reason: impl Into<String>) -> Self {
+        Self::InvalidInput { field: field.into(), value: value.to_string(), reason: reason.into() }
     }
 
-    pub fn config(
-        field: impl Into<String>,
-        value: impl ToString,
-        reason: impl Into<String>,
-    ) -> Self {
-        Self::InvalidConfig {
-            field: field.into(),
-            value: value.to_string(),
-            reason: reason.into(),
-        }
+    pub fn config(field: impl Into<String>, value: impl ToString, reason: impl Into<String>) -> Self {
+        Self::InvalidConfig { field: field.into(), value: value.to_string(), reason: reason.into() }
     }
 }
 
@@ -51,11 +27,7 @@ pub type Result<T> = std::result::Result<T, PlanError>;
 
 /// Rejects NaN and infinities in a named field.
 pub(crate) fn finite(field: &str, value: f64) -> Result<f64> {
-    if value.is_finite() {
-        Ok(value)
-    } else {
-        Err(PlanError::input(field, value, "must be finite"))
-    }
+    if value.is_finite() { Ok(value) } else { Err(PlanError::input(field, value, "must be finite")) }
 }
 
 /// Rejects anything but a finite, strictly positive number.

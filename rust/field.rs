@@ -14,8 +14,6 @@ use std::collections::BinaryHeap;
 use crate::geometry::{Point, point_segment_distance};
 use crate::world::{Threat, World};
 
-const GOAL: u32 = u32::MAX;
-
 #[derive(Clone, Debug)]
 pub struct DistanceField {
     origin: Point,
@@ -24,7 +22,10 @@ pub struct DistanceField {
     nx: usize,
     ny: usize,
     values: Vec<f64>,
+    /// A node's parent: another node (index below the node count) or an anchor (index minus count).
     parent: Vec<u32>,
+    /// Points with known distances to the goal that seed the sweep; the goal itself is anchor 0.
+    anchors: Vec<(Point, f64)>,
     goal: Point,
     /// The value given to points from which the goal cannot be reached.
     pub unreachable: f64,
@@ -37,9 +38,7 @@ struct Clearance<'a> {
 
 impl Clearance<'_> {
     fn blocked(&self, p: &Point) -> bool {
-        self.threats
-            .iter()
-            .any(|t| t.point_clearance(p) < self.margin)
+        self.threats.iter().any(|t| t.point_clearance(p) < self.margin)
     }
 
     fn visible(&self, a: &Point, b: &Point) -> bool {
@@ -54,6 +53,12 @@ impl Clearance<'_> {
 impl DistanceField {
     /// Builds the field over `world.bounds` with about `cells` cells along the longer side.
     pub fn build(world: &World, goal: Point, margin: f64, cells: usize) -> Self {
+        Self::build_with_anchors(world, goal, margin, cells, &[])
+    }
+
+    /// As `build`, with extra sources: points with exact distances to the goal (the tangent graph's
+    /// nodes), so routes through gaps narrower than a cell reach the nodes beyond them.
+    pub fn build_with_anchors(world: &World, goal: Point, margin: f64, cells: usize, extra: &[(Point, f64)]) -> Self {
         let b = &world.bounds;
         let (w, h) = (b.xmax - b.xmin, b.ymax - b.ymin);
         let step = w.max(h) / cells.max(2) as f64;
@@ -69,35 +74,29 @@ impl DistanceField {
             nx,
             ny,
             values: vec![f64::INFINITY; count],
-            parent: vec![GOAL; count],
+            parent: vec![count as u32; count],
+            anchors: std::iter::once((goal, 0.0)).chain(extra.iter().copied()).collect(),
             goal,
             unreachable: f64::INFINITY,
         };
-        let env = Clearance {
-            threats: &world.threats,
-            margin,
-        };
+        let env = Clearance { threats: &world.threats, margin };
         let blocked: Vec<bool> = (0..count).map(|k| env.blocked(&field.node(k))).collect();
         let mut closed = vec![false; count];
         let mut heap = BinaryHeap::new();
-        // Seed with the corners of the goal's cell that see the goal (all four if none does, so a
-        // goal within the margin of a threat still gets a field).
-        let corners = field.cell_corners(&goal);
-        let visible: Vec<usize> = corners
-            .iter()
-            .copied()
-            .filter(|&k| !blocked[k] && env.visible(&goal, &field.node(k)))
-            .collect();
-        for &k in if visible.is_empty() {
-            &corners[..]
-        } else {
-            &visible[..]
-        } {
-            let g = (field.node(k) - goal).norm();
-            if g < field.values[k] {
-                field.values[k] = g;
-                field.parent[k] = GOAL;
-                heap.push((Reverse(g.to_bits()), k));
+        // Seed with the corners of each anchor's cell that see it. The goal's corners are seeded even
+        // unseen (a goal within the margin of a threat still gets a field).
+        for (a, &(p, d)) in field.anchors.iter().enumerate() {
+            let corners = field.cell_corners(&p);
+            let seen: Vec<usize> =
+                corners.iter().copied().filter(|&k| !blocked[k] && env.visible(&p, &field.node(k))).collect();
+            let chosen = if seen.is_empty() && a == 0 { corners.to_vec() } else { seen };
+            for k in chosen {
+                let g = d + (field.node(k) - p).norm();
+                if g < field.values[k] {
+                    field.values[k] = g;
+                    field.parent[k] = (count + a) as u32;
+                    heap.push((Reverse(g.to_bits()), k));
+                }
             }
         }
         while let Some((Reverse(bits), k)) = heap.pop() {
@@ -107,16 +106,7 @@ impl DistanceField {
             closed[k] = true;
             let pk = field.node(k);
             let (ik, jk) = (k % nx, k / nx);
-            for (di, dj) in [
-                (-1i64, -1i64),
-                (0, -1),
-                (1, -1),
-                (-1, 0),
-                (1, 0),
-                (-1, 1),
-                (0, 1),
-                (1, 1),
-            ] {
+            for (di, dj) in [(-1i64, -1i64), (0, -1), (1, -1), (-1, 0), (1, 0), (-1, 1), (0, 1), (1, 1)] {
                 let (i, j) = (ik as i64 + di, jk as i64 + dj);
                 if i < 0 || j < 0 || i >= nx as i64 || j >= ny as i64 {
                     continue;
@@ -150,12 +140,7 @@ impl DistanceField {
                 }
             }
         }
-        let max_finite = field
-            .values
-            .iter()
-            .copied()
-            .filter(|v| v.is_finite())
-            .fold(0.0, f64::max);
+        let max_finite = field.values.iter().copied().filter(|v| v.is_finite()).fold(0.0, f64::max);
         field.unreachable = 2.0 * (max_finite + b.diagonal());
         for v in &mut field.values {
             if !v.is_finite() {
@@ -167,17 +152,14 @@ impl DistanceField {
 
     #[inline]
     fn node(&self, k: usize) -> Point {
-        Point::new(
-            self.origin.x + (k % self.nx) as f64 * self.hx,
-            self.origin.y + (k / self.nx) as f64 * self.hy,
-        )
+        Point::new(self.origin.x + (k % self.nx) as f64 * self.hx, self.origin.y + (k / self.nx) as f64 * self.hy)
     }
 
     fn parent_point(&self, par: u32) -> (Point, f64) {
-        if par == GOAL {
-            (self.goal, 0.0)
-        } else {
-            (self.node(par as usize), self.values[par as usize])
+        let count = self.values.len();
+        match (par as usize).checked_sub(count) {
+            Some(a) => self.anchors[a],
+            None => (self.node(par as usize), self.values[par as usize]),
         }
     }
 
@@ -211,10 +193,7 @@ impl DistanceField {
     /// The taut route from `start` to the goal through the field's parents (start and goal included),
     /// or `None` when no cell corner around `start` both sees it and reaches the goal.
     pub fn guide(&self, world: &World, start: Point, margin: f64) -> Option<Vec<Point>> {
-        let env = Clearance {
-            threats: &world.threats,
-            margin,
-        };
+        let env = Clearance { threats: &world.threats, margin };
         if env.visible(&start, &self.goal) {
             return Some(vec![start, self.goal]);
         }
@@ -235,15 +214,21 @@ impl DistanceField {
             }
         }
         let (_, mut k) = best?;
+        // Node parents lead to an anchor; from there on the route is the anchor's own (not stored),
+        // so the grid guide is only complete when it reaches the goal itself (anchor 0).
         let mut route = vec![start];
-        for _ in 0..self.values.len() {
+        let count = self.values.len();
+        for _ in 0..count {
             route.push(self.node(k));
-            let par = self.parent[k];
-            if par == GOAL {
+            let par = self.parent[k] as usize;
+            if par == count {
                 route.push(self.goal);
                 return Some(route);
             }
-            k = par as usize;
+            if par > count {
+                return None;
+            }
+            k = par;
         }
         None
     }
@@ -255,11 +240,7 @@ mod tests {
     use crate::world::Bounds;
 
     fn world(threats: Vec<Threat>) -> World {
-        World::new(
-            Bounds::new(0.0, 100.0, 0.0, 100.0).unwrap(),
-            threats,
-            vec![],
-        )
+        World::new(Bounds::new(0.0, 100.0, 0.0, 100.0).unwrap(), threats, vec![])
     }
 
     #[test]
@@ -270,11 +251,7 @@ mod tests {
             let p = Point::new(x, y);
             let exact = (goal - p).norm();
             // Bilinear interpolation of a cone: error below h / 2 at worst, far less away from the apex.
-            assert!(
-                (f.value(&p) - exact).abs() < 0.05,
-                "{p:?}: {} vs {exact}",
-                f.value(&p)
-            );
+            assert!((f.value(&p) - exact).abs() < 0.05, "{p:?}: {} vs {exact}", f.value(&p));
         }
     }
 
@@ -282,15 +259,9 @@ mod tests {
     fn one_circle_field_matches_tangent_and_arc() {
         // Goal at (90, 50), circle r = 20 at (50, 50), query at (10, 50): two tangents and an arc.
         let goal = Point::new(90.0, 50.0);
-        let f = DistanceField::build(
-            &world(vec![Threat::circle(0, 50.0, 50.0, 20.0).unwrap()]),
-            goal,
-            0.0,
-            100,
-        );
+        let f = DistanceField::build(&world(vec![Threat::circle(0, 50.0, 50.0, 20.0).unwrap()]), goal, 0.0, 100);
         let (half, r) = (40.0_f64, 20.0_f64);
-        let exact = 2.0 * (half * half - r * r).sqrt()
-            + r * (std::f64::consts::PI - 2.0 * (r / half).acos());
+        let exact = 2.0 * (half * half - r * r).sqrt() + r * (std::f64::consts::PI - 2.0 * (r / half).acos());
         let v = f.value(&Point::new(10.0, 50.0));
         assert!(v >= exact - 1e-6 && v < exact * 1.01, "{v} vs {exact}");
     }
@@ -300,9 +271,7 @@ mod tests {
         let w = world(vec![Threat::circle(0, 50.0, 50.0, 20.0).unwrap()]);
         let goal = Point::new(90.0, 50.0);
         let f = DistanceField::build(&w, goal, 1.0, 100);
-        let route = f
-            .guide(&w, Point::new(10.0, 50.0), 1.0)
-            .expect("a route exists");
+        let route = f.guide(&w, Point::new(10.0, 50.0), 1.0).expect("a route exists");
         assert!(w.path_clearance(&route, 0.0, 1.0) >= 1.0);
         assert_eq!(route.last(), Some(&goal));
     }

@@ -47,24 +47,14 @@ pub struct EllipseShape {
 impl EllipseShape {
     /// Caller guarantees finite centre and angle and positive semi-axes (checked in `world`).
     pub fn new(center: Point, a: f64, b: f64, angle: f64) -> Self {
-        Self {
-            center,
-            a,
-            b,
-            angle,
-            cos: angle.cos(),
-            sin: angle.sin(),
-        }
+        Self { center, a, b, angle, cos: angle.cos(), sin: angle.sin() }
     }
 
     /// `p` in the ellipse's own frame (centre at the origin, semi-axis `a` along +x).
     #[inline]
     pub fn to_local(&self, p: &Point) -> Point {
         let d = p - self.center;
-        Point::new(
-            self.cos * d.x + self.sin * d.y,
-            -self.sin * d.x + self.cos * d.y,
-        )
+        Point::new(self.cos * d.x + self.sin * d.y, -self.sin * d.x + self.cos * d.y)
     }
 
     /// `(x/a)^2 + (y/b)^2` in the local frame: below 1 inside, 1 on the boundary.
@@ -84,11 +74,7 @@ impl EllipseShape {
             (self.b, self.a, q.y.abs(), q.x.abs())
         };
         let d = distance_point_ellipse_first_quadrant(e0, e1, y0, y1);
-        if (y0 / e0).powi(2) + (y1 / e1).powi(2) < 1.0 {
-            -d
-        } else {
-            d
-        }
+        if (y0 / e0).powi(2) + (y1 / e1).powi(2) < 1.0 { -d } else { d }
     }
 
     /// Radius of the smallest circle about the centre that contains the ellipse.
@@ -172,11 +158,7 @@ pub fn segment_intersects_ellipse(a: &Point, b: &Point, e: &EllipseShape) -> boo
 pub fn segment_ellipse_clearance(a: &Point, b: &Point, e: &EllipseShape) -> f64 {
     let f = |t: f64| e.signed_distance(&(a + (b - a) * t));
     let length = (b - a).norm();
-    let tolerance = if length > 0.0 {
-        1e-10 / length.max(1.0)
-    } else {
-        1.0
-    };
+    let tolerance = if length > 0.0 { 1e-10 / length.max(1.0) } else { 1.0 };
     let inv_phi = (5.0_f64.sqrt() - 1.0) / 2.0;
     let (mut lo, mut hi) = (0.0_f64, 1.0_f64);
     let mut x1 = hi - inv_phi * (hi - lo);
@@ -208,11 +190,7 @@ pub fn closest_approach(p0: &Point, p1: &Point, q0: &Point, q1: &Point) -> f64 {
     let r0 = p0 - q0;
     let dv = (p1 - p0) - (q1 - q0);
     let dv2 = dv.norm_squared();
-    let s = if dv2 <= f64::MIN_POSITIVE {
-        0.0
-    } else {
-        (-r0.dot(&dv) / dv2).clamp(0.0, 1.0)
-    };
+    let s = if dv2 <= f64::MIN_POSITIVE { 0.0 } else { (-r0.dot(&dv) / dv2).clamp(0.0, 1.0) };
     (r0 + dv * s).norm()
 }
 
@@ -221,11 +199,7 @@ pub fn closest_approach(p0: &Point, p1: &Point, q0: &Point, q1: &Point) -> f64 {
 pub fn turn_angle(u: &Point, v: &Point) -> f64 {
     let cross = u.x * v.y - u.y * v.x;
     let dot = u.dot(v);
-    if cross == 0.0 && dot == 0.0 {
-        0.0
-    } else {
-        cross.atan2(dot).abs()
-    }
+    if cross == 0.0 && dot == 0.0 { 0.0 } else { cross.atan2(dot).abs() }
 }
 
 #[cfg(test)]
@@ -238,16 +212,9 @@ mod tests {
 
     #[test]
     fn point_segment_distance_interior_and_endpoints() {
-        assert!(
-            (point_segment_distance(&p(1.0, 2.0), &p(0.0, 0.0), &p(3.0, 0.0)) - 2.0).abs() < 1e-15
-        );
-        assert!(
-            (point_segment_distance(&p(-3.0, 4.0), &p(0.0, 0.0), &p(3.0, 0.0)) - 5.0).abs() < 1e-15
-        );
-        assert!(
-            (point_segment_distance(&p(1.0, 1.0), &p(2.0, 2.0), &p(2.0, 2.0)) - 2f64.sqrt()).abs()
-                < 1e-15
-        );
+        assert!((point_segment_distance(&p(1.0, 2.0), &p(0.0, 0.0), &p(3.0, 0.0)) - 2.0).abs() < 1e-15);
+        assert!((point_segment_distance(&p(-3.0, 4.0), &p(0.0, 0.0), &p(3.0, 0.0)) - 5.0).abs() < 1e-15);
+        assert!((point_segment_distance(&p(1.0, 1.0), &p(2.0, 2.0), &p(2.0, 2.0)) - 2f64.sqrt()).abs() < 1e-15);
     }
 
     #[test]
@@ -290,14 +257,8 @@ mod tests {
             .collect();
         for &(x, y) in &[(9.0, 6.0), (-6.0, 0.5), (2.0, 2.5), (1.0, -3.0)] {
             let q = p(x, y);
-            let sampled = boundary
-                .iter()
-                .map(|b| (b - q).norm())
-                .fold(f64::INFINITY, f64::min);
-            assert!(
-                (e.signed_distance(&q).abs() - sampled).abs() < 1e-6,
-                "{q:?}"
-            );
+            let sampled = boundary.iter().map(|b| (b - q).norm()).fold(f64::INFINITY, f64::min);
+            assert!((e.signed_distance(&q).abs() - sampled).abs() < 1e-6, "{q:?}");
         }
     }
 
@@ -310,25 +271,14 @@ mod tests {
         assert!((segment_ellipse_clearance(&p(-10.0, 0.0), &p(10.0, 0.0), &e) + 2.0).abs() < 1e-9);
         // A vertical segment to the right ending short of the ellipse.
         assert!((segment_ellipse_clearance(&p(6.0, -1.0), &p(6.0, 1.0), &e) - 2.0).abs() < 1e-9);
-        assert!(segment_intersects_ellipse(
-            &p(-10.0, 1.9),
-            &p(10.0, 1.9),
-            &e
-        ));
-        assert!(!segment_intersects_ellipse(
-            &p(-10.0, 2.1),
-            &p(10.0, 2.1),
-            &e
-        ));
+        assert!(segment_intersects_ellipse(&p(-10.0, 1.9), &p(10.0, 1.9), &e));
+        assert!(!segment_intersects_ellipse(&p(-10.0, 2.1), &p(10.0, 2.1), &e));
     }
 
     #[test]
     fn closest_approach_head_on_and_parallel() {
         // Head-on: they meet in the middle.
-        assert!(
-            closest_approach(&p(0.0, 0.0), &p(10.0, 0.0), &p(10.0, 1.0), &p(0.0, 1.0)) - 1.0
-                < 1e-15
-        );
+        assert!(closest_approach(&p(0.0, 0.0), &p(10.0, 0.0), &p(10.0, 1.0), &p(0.0, 1.0)) - 1.0 < 1e-15);
         // Same velocity: constant separation.
         let d = closest_approach(&p(0.0, 0.0), &p(10.0, 0.0), &p(0.0, 3.0), &p(10.0, 3.0));
         assert!((d - 3.0).abs() < 1e-15);
@@ -339,12 +289,8 @@ mod tests {
 
     #[test]
     fn turn_angles() {
-        assert!(
-            (turn_angle(&p(1.0, 0.0), &p(0.0, 1.0)) - std::f64::consts::FRAC_PI_2).abs() < 1e-15
-        );
-        assert!(
-            (turn_angle(&p(1.0, 0.0), &p(0.0, -1.0)) - std::f64::consts::FRAC_PI_2).abs() < 1e-15
-        );
+        assert!((turn_angle(&p(1.0, 0.0), &p(0.0, 1.0)) - std::f64::consts::FRAC_PI_2).abs() < 1e-15);
+        assert!((turn_angle(&p(1.0, 0.0), &p(0.0, -1.0)) - std::f64::consts::FRAC_PI_2).abs() < 1e-15);
         assert!(turn_angle(&p(2.0, 2.0), &p(1.0, 1.0)).abs() < 1e-15);
     }
 }

@@ -14,12 +14,13 @@ pub mod field;
 pub mod geometry;
 pub mod swarm;
 pub mod termination;
+pub mod visibility;
 pub mod world;
 
 #[cfg(feature = "python")]
 mod python;
 
-pub use chain::{CostToGo, Outcome, PlannerConfig, plan, plan_in_frame};
+pub use chain::{CostToGo, Encoding, Outcome, PlannerConfig, Source, plan, plan_in_frame};
 pub use cost::{CostTerms, CostWeights, Evaluator, Problem};
 pub use encoding::Frame;
 pub use error::{PlanError, Result};

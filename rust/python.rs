@@ -8,7 +8,7 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use std::time::Duration;
 
-use crate::chain::{CostToGo, PlannerConfig};
+use crate::chain::{CostToGo, Encoding, PlannerConfig, Source};
 use crate::cost::{CostWeights, Evaluator, Problem};
 use crate::error::PlanError;
 use crate::field::DistanceField;
@@ -24,11 +24,7 @@ fn to_py(py: Python<'_>, err: PlanError) -> PyErr {
         PlanError::InvalidConfig { .. } => "InvalidConfigError",
     };
     let message = err.to_string();
-    match py
-        .import("uavpso_rs.errors")
-        .and_then(|m| m.getattr(class))
-        .and_then(|c| c.call1((message.clone(),)))
-    {
+    match py.import("uavpso_rs.errors").and_then(|m| m.getattr(class)).and_then(|c| c.call1((message.clone(),))) {
         Ok(exc) => PyErr::from_value(exc),
         Err(_) => PyValueError::new_err(message),
     }
@@ -37,16 +33,9 @@ fn to_py(py: Python<'_>, err: PlanError) -> PyErr {
 fn points_from(array: &PyReadonlyArray2<'_, f64>, field: &str) -> PyResult<Vec<Point>> {
     let view = array.as_array();
     if view.ncols() != 2 {
-        return Err(PyValueError::new_err(format!(
-            "{field}: expected shape (K, 2), got {:?}",
-            view.shape()
-        )));
+        return Err(PyValueError::new_err(format!("{field}: expected shape (K, 2), got {:?}", view.shape())));
     }
-    Ok(view
-        .rows()
-        .into_iter()
-        .map(|r| Point::new(r[0], r[1]))
-        .collect())
+    Ok(view.rows().into_iter().map(|r| Point::new(r[0], r[1])).collect())
 }
 
 fn points_to<'py>(py: Python<'py>, points: &[Point]) -> PyResult<Bound<'py, PyArray2<f64>>> {
@@ -70,25 +59,17 @@ impl World {
         threats: PyReadonlyArray2<'_, f64>,
         moving: Vec<(PyReadonlyArray2<'_, f64>, f64, f64, f64)>,
     ) -> PyResult<Self> {
-        let bounds =
-            Bounds::new(bounds.0, bounds.1, bounds.2, bounds.3).map_err(|e| to_py(py, e))?;
+        let bounds = Bounds::new(bounds.0, bounds.1, bounds.2, bounds.3).map_err(|e| to_py(py, e))?;
         let rows = threats.as_array();
         if rows.nrows() > 0 && rows.ncols() != 6 {
-            return Err(PyValueError::new_err(format!(
-                "threats: expected shape (K, 6), got {:?}",
-                rows.shape()
-            )));
+            return Err(PyValueError::new_err(format!("threats: expected shape (K, 6), got {:?}", rows.shape())));
         }
         let mut list = Vec::with_capacity(rows.nrows());
         for (i, r) in rows.rows().into_iter().enumerate() {
             let threat = match r[0] {
                 0.0 => Threat::circle(i, r[1], r[2], r[3]),
                 1.0 => Threat::ellipse(i, r[1], r[2], r[3], r[4], r[5]),
-                k => Err(PlanError::input(
-                    format!("threats[{i}].kind"),
-                    k,
-                    "must be 0 (circle) or 1 (ellipse)",
-                )),
+                k => Err(PlanError::input(format!("threats[{i}].kind"), k, "must be 0 (circle) or 1 (ellipse)")),
             };
             list.push(threat.map_err(|e| to_py(py, e))?);
         }
@@ -97,24 +78,15 @@ impl World {
             let pts = points_from(positions, &format!("moving[{i}].positions"))?;
             tracks.push(MovingObstacle::new(i, pts, *radius, *t0, *dt).map_err(|e| to_py(py, e))?);
         }
-        Ok(Self {
-            inner: crate::world::World::new(bounds, list, tracks),
-        })
+        Ok(Self { inner: crate::world::World::new(bounds, list, tracks) })
     }
 
     /// Smallest exact clearance of the polyline flown at `speed` from `start_time` (km, negative
     /// inside a threat or moving obstacle; `inf` in an empty world).
-    fn path_clearance(
-        &self,
-        points: PyReadonlyArray2<'_, f64>,
-        start_time: f64,
-        speed: f64,
-    ) -> PyResult<f64> {
+    fn path_clearance(&self, points: PyReadonlyArray2<'_, f64>, start_time: f64, speed: f64) -> PyResult<f64> {
         let pts = points_from(&points, "points")?;
         if !(speed.is_finite() && speed > 0.0) {
-            return Err(PyValueError::new_err(format!(
-                "speed = {speed}: must be finite and > 0"
-            )));
+            return Err(PyValueError::new_err(format!("speed = {speed}: must be finite and > 0")));
         }
         Ok(self.inner.path_clearance(&pts, start_time, speed))
     }
@@ -126,18 +98,13 @@ impl World {
         points: PyReadonlyArray2<'_, f64>,
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
         let pts = points_from(&points, "points")?;
-        let out: Vec<f64> = pts
-            .windows(2)
-            .map(|w| self.inner.static_clearance(&w[0], &w[1]))
-            .collect();
+        let out: Vec<f64> = pts.windows(2).map(|w| self.inner.static_clearance(&w[0], &w[1])).collect();
         Ok(PyArray1::from_vec(py, out))
     }
 
     /// Smallest margin of the polyline's vertices inside the map (negative outside).
     fn bounds_margin(&self, points: PyReadonlyArray2<'_, f64>) -> PyResult<f64> {
-        Ok(self
-            .inner
-            .path_bounds_margin(&points_from(&points, "points")?))
+        Ok(self.inner.path_bounds_margin(&points_from(&points, "points")?))
     }
 
     /// Values of the obstacle-aware distance-to-goal field at `points`, and the field's guide route
@@ -153,30 +120,21 @@ impl World {
         start: (f64, f64),
     ) -> PyResult<(Bound<'py, PyArray1<f64>>, Option<Bound<'py, PyArray2<f64>>>)> {
         if !(2..=4096).contains(&cells) {
-            return Err(to_py(
-                py,
-                PlanError::config("field_cells", cells, "must be between 2 and 4096"),
-            ));
+            return Err(to_py(py, PlanError::config("field_cells", cells, "must be between 2 and 4096")));
         }
         let query = points_from(&points, "points")?;
         let world = self.inner.clone();
         let (values, guide) = py.detach(move || {
             let f = DistanceField::build(&world, Point::new(goal.0, goal.1), margin, cells);
             let values: Vec<f64> = query.iter().map(|p| f.value(p)).collect();
-            (
-                values,
-                f.guide(&world, Point::new(start.0, start.1), margin),
-            )
+            (values, f.guide(&world, Point::new(start.0, start.1), margin))
         });
         let guide = guide.map(|g| points_to(py, &g)).transpose()?;
         Ok((PyArray1::from_vec(py, values), guide))
     }
 }
 
-fn get<'py, T: for<'a> FromPyObject<'a, 'py>>(
-    dict: &Bound<'py, PyDict>,
-    key: &str,
-) -> PyResult<Option<T>> {
+fn get<'py, T: for<'a> FromPyObject<'a, 'py>>(dict: &Bound<'py, PyDict>, key: &str) -> PyResult<Option<T>> {
     match dict.get_item(key)? {
         Some(v) if !v.is_none() => v.extract::<T>().map(Some).map_err(|_| {
             PyValueError::new_err(format!(
@@ -216,28 +174,21 @@ fn config_from(py: Python<'_>, d: &Bound<'_, PyDict>) -> PyResult<PlannerConfig>
     c.termination.max_evaluations = get(d, "max_evaluations")?;
     if let Some(ms) = get::<f64>(d, "deadline_ms")? {
         if !(ms.is_finite() && ms >= 0.0) {
-            return Err(err(PlanError::config(
-                "deadline_ms",
-                ms,
-                "must be finite and >= 0",
-            )));
+            return Err(err(PlanError::config("deadline_ms", ms, "must be finite and >= 0")));
         }
         c.termination.deadline = Some(Duration::from_secs_f64(ms / 1e3));
     }
     match get::<String>(d, "cost_to_go")?.as_deref() {
-        None | Some("field") => {
-            c.cost_to_go = CostToGo::Field {
-                cells: get(d, "field_cells")?.unwrap_or(64),
-            }
-        }
+        None | Some("field") => c.cost_to_go = CostToGo::Field { cells: get(d, "field_cells")?.unwrap_or(64) },
         Some("straight") => c.cost_to_go = CostToGo::StraightLine,
         Some(other) => {
-            return Err(err(PlanError::config(
-                "cost_to_go",
-                other,
-                "must be field or straight",
-            )));
+            return Err(err(PlanError::config("cost_to_go", other, "must be field or straight")));
         }
+    }
+    match get::<String>(d, "encoding")?.as_deref() {
+        None | Some("guide") => c.encoding = Encoding::Guide { corridor: get(d, "corridor")?.unwrap_or(15.0) },
+        Some("straight") => c.encoding = Encoding::Straight,
+        Some(other) => return Err(err(PlanError::config("encoding", other, "must be guide or straight"))),
     }
     c.validate().map_err(err)?;
     Ok(c)
@@ -269,14 +220,8 @@ fn default_config(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
     d.set_item("chaos_candidates", c.pso.chaos_candidates)?;
     d.set_item("chaos_radius", c.pso.chaos_radius)?;
     d.set_item("mu", c.pso.mu)?;
-    d.set_item(
-        "field_cells",
-        if let CostToGo::Field { cells } = c.cost_to_go {
-            cells
-        } else {
-            64
-        },
-    )?;
+    d.set_item("field_cells", if let CostToGo::Field { cells } = c.cost_to_go { cells } else { 64 })?;
+    d.set_item("corridor", if let Encoding::Guide { corridor } = c.encoding { corridor } else { 15.0 })?;
     d.set_item("weight_length", w.length)?;
     d.set_item("weight_threat", w.threat)?;
     d.set_item("weight_turn", w.turn)?;
@@ -355,20 +300,9 @@ fn plan<'py>(
     config: &Bound<'py, PyDict>,
     seed: Option<u64>,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let problem = problem_from(
-        py,
-        world,
-        start,
-        goal,
-        start_time,
-        speed,
-        safety_margin,
-        weights,
-    )?;
+    let problem = problem_from(py, world, start, goal, start_time, speed, safety_margin, weights)?;
     let config = config_from(py, config)?;
-    let out = py
-        .detach(move || crate::chain::plan(&problem, &config, seed))
-        .map_err(|e| to_py(py, e))?;
+    let out = py.detach(move || crate::chain::plan(&problem, &config, seed)).map_err(|e| to_py(py, e))?;
     let d = PyDict::new(py);
     d.set_item("control_points", points_to(py, &out.control_points)?)?;
     d.set_item("offsets", PyArray1::from_vec(py, out.offsets))?;
@@ -385,14 +319,17 @@ fn plan<'py>(
     d.set_item("elapsed_ms", out.elapsed.as_secs_f64() * 1e3)?;
     d.set_item("convergence", PyArray1::from_vec(py, out.convergence))?;
     d.set_item("status", out.status.as_str())?;
-    d.set_item(
-        "block_status",
-        out.block_status
-            .iter()
-            .map(Status::as_str)
-            .collect::<Vec<_>>(),
-    )?;
+    d.set_item("block_status", out.block_status.iter().map(Status::as_str).collect::<Vec<_>>())?;
     d.set_item("seed", out.seed)?;
+    d.set_item(
+        "source",
+        match out.source {
+            Source::Swarm => "swarm",
+            Source::Guide => "guide",
+            Source::GuideFallback => "guide_fallback",
+        },
+    )?;
+    d.set_item("guide", out.guide.as_deref().map(|g| points_to(py, g)).transpose()?)?;
     Ok(d)
 }
 
@@ -411,16 +348,7 @@ fn path_cost(
     weights: (f64, f64, f64, f64, f64),
     points: PyReadonlyArray2<'_, f64>,
 ) -> PyResult<(f64, f64, f64, f64, f64)> {
-    let problem = problem_from(
-        py,
-        world,
-        start,
-        goal,
-        start_time,
-        speed,
-        safety_margin,
-        weights,
-    )?;
+    let problem = problem_from(py, world, start, goal, start_time, speed, safety_margin, weights)?;
     let pts = points_from(&points, "points")?;
     let ev = Evaluator::new(&problem, pts.len().saturating_sub(1), 0.0);
     let t = ev.terms(&pts, start_time, None);

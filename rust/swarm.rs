@@ -26,11 +26,7 @@ impl Algorithm {
             "standard" => Ok(Self::Standard),
             "linear" => Ok(Self::Linear),
             "improved" => Ok(Self::Improved),
-            other => Err(PlanError::config(
-                "algorithm",
-                other,
-                "must be one of standard, linear, improved",
-            )),
+            other => Err(PlanError::config("algorithm", other, "must be one of standard, linear, improved")),
         }
     }
 
@@ -60,11 +56,7 @@ impl BoundaryPolicy {
             "clamp" => Ok(Self::Clamp),
             "reflect" => Ok(Self::Reflect),
             "random" => Ok(Self::Random),
-            other => Err(PlanError::config(
-                "boundary",
-                other,
-                "must be one of clamp, reflect, random",
-            )),
+            other => Err(PlanError::config("boundary", other, "must be one of clamp, reflect, random")),
         }
     }
 }
@@ -136,11 +128,7 @@ impl Default for PsoParams {
 impl PsoParams {
     pub fn validate(&self) -> Result<()> {
         if self.particles == 0 {
-            return Err(PlanError::config(
-                "particles",
-                self.particles,
-                "must be >= 1",
-            ));
+            return Err(PlanError::config("particles", self.particles, "must be >= 1"));
         }
         for (name, v) in [
             ("inertia", self.inertia),
@@ -160,25 +148,13 @@ impl PsoParams {
             }
         }
         if !(0.0..=1.0).contains(&self.local_fraction) {
-            return Err(PlanError::config(
-                "local_fraction",
-                self.local_fraction,
-                "must be in [0, 1]",
-            ));
+            return Err(PlanError::config("local_fraction", self.local_fraction, "must be in [0, 1]"));
         }
         if self.w_min > self.w_max {
-            return Err(PlanError::config(
-                "w_min",
-                self.w_min,
-                format!("must not exceed w_max = {}", self.w_max),
-            ));
+            return Err(PlanError::config("w_min", self.w_min, format!("must not exceed w_max = {}", self.w_max)));
         }
         if !(self.velocity_fraction.is_finite() && self.velocity_fraction > 0.0) {
-            return Err(PlanError::config(
-                "velocity_fraction",
-                self.velocity_fraction,
-                "must be finite and > 0",
-            ));
+            return Err(PlanError::config("velocity_fraction", self.velocity_fraction, "must be finite and > 0"));
         }
         if !(self.mu.is_finite() && self.mu > 0.0 && self.mu <= 4.0) {
             return Err(PlanError::config("mu", self.mu, "must be in (0, 4]"));
@@ -205,38 +181,22 @@ pub fn linear_inertia(w_min: f64, w_max: f64, t: f64, t_max: f64) -> f64 {
 #[inline]
 pub fn adaptive_learning(p: &PsoParams, t: f64, t_max: f64) -> (f64, f64) {
     let x = if t_max > 0.0 { t / t_max } else { 1.0 };
-    (
-        (p.c1_min - p.c1_max) * x + p.c1_max,
-        (p.c2_max - p.c2_min) * x + p.c2_min,
-    )
+    ((p.c1_min - p.c1_max) * x + p.c1_max, (p.c2_max - p.c2_min) * x + p.c2_min)
 }
 
 /// (w, c1, c2, chaos on?) for `algorithm` at iteration `t` of `t_max`.
-pub fn coefficients(
-    algorithm: Algorithm,
-    p: &PsoParams,
-    t: f64,
-    t_max: f64,
-) -> (f64, f64, f64, bool) {
+pub fn coefficients(algorithm: Algorithm, p: &PsoParams, t: f64, t_max: f64) -> (f64, f64, f64, bool) {
     match algorithm {
         Algorithm::Standard => (p.inertia, p.c_standard, p.c_standard, false),
-        Algorithm::Linear => (
-            linear_inertia(p.w_min, p.w_max, t, t_max),
-            p.c_standard,
-            p.c_standard,
-            false,
-        ),
+        Algorithm::Linear => (linear_inertia(p.w_min, p.w_max, t, t_max), p.c_standard, p.c_standard, false),
         Algorithm::Improved => {
             let w = if p.adaptive_inertia {
                 adaptive_inertia(p.w_min, p.w_max, p.lambda, t, t_max)
             } else {
                 linear_inertia(p.w_min, p.w_max, t, t_max)
             };
-            let (c1, c2) = if p.adaptive_learning {
-                adaptive_learning(p, t, t_max)
-            } else {
-                (p.c_standard, p.c_standard)
-            };
+            let (c1, c2) =
+                if p.adaptive_learning { adaptive_learning(p, t, t_max) } else { (p.c_standard, p.c_standard) };
             (w, c1, c2, p.chaos)
         }
     }
@@ -287,16 +247,8 @@ impl BlockSearch<'_> {
     ) -> BlockOutcome {
         let dim = self.lower.len();
         let m = self.params.particles;
-        let range: Vec<f64> = self
-            .lower
-            .iter()
-            .zip(self.upper)
-            .map(|(l, u)| u - l)
-            .collect();
-        let vmax: Vec<f64> = range
-            .iter()
-            .map(|r| r * self.params.velocity_fraction)
-            .collect();
+        let range: Vec<f64> = self.lower.iter().zip(self.upper).map(|(l, u)| u - l).collect();
+        let vmax: Vec<f64> = range.iter().map(|r| r * self.params.velocity_fraction).collect();
         let mut evaluations = 0u64;
         let mut swarm = Swarm {
             dim,
@@ -316,25 +268,16 @@ impl BlockSearch<'_> {
             if let Some(seed) = self.seeds.get(i) {
                 // A seed starts at rest: it is a known good route, not a random guess.
                 spread = 0.0;
-                swarm
-                    .position
-                    .extend(seed.iter().enumerate().map(|(d, &x)| clamp(x, d)));
+                swarm.position.extend(seed.iter().enumerate().map(|(d, &x)| clamp(x, d)));
             } else if let Some(centre) = self.seeds.first().filter(|_| i < n_seeds + n_local) {
                 spread = self.params.init_spread;
-                swarm.position.extend((0..dim).map(|d| {
-                    clamp(
-                        centre[d] + (2.0 * rng.random::<f64>() - 1.0) * spread * range[d],
-                        d,
-                    )
-                }));
+                swarm.position.extend(
+                    (0..dim).map(|d| clamp(centre[d] + (2.0 * rng.random::<f64>() - 1.0) * spread * range[d], d)),
+                );
             } else {
-                swarm
-                    .position
-                    .extend((0..dim).map(|d| self.lower[d] + rng.random::<f64>() * range[d]));
+                swarm.position.extend((0..dim).map(|d| self.lower[d] + rng.random::<f64>() * range[d]));
             }
-            swarm
-                .velocity
-                .extend((0..dim).map(|d| (2.0 * rng.random::<f64>() - 1.0) * vmax[d] * spread));
+            swarm.velocity.extend((0..dim).map(|d| (2.0 * rng.random::<f64>() - 1.0) * vmax[d] * spread));
         }
         let mut status = None;
         for i in 0..m {
@@ -357,9 +300,7 @@ impl BlockSearch<'_> {
         for i in 0..m {
             if swarm.cost[i] < swarm.global_cost {
                 swarm.global_cost = swarm.cost[i];
-                swarm
-                    .global_position
-                    .copy_from_slice(&swarm.position[i * dim..(i + 1) * dim]);
+                swarm.global_position.copy_from_slice(&swarm.position[i * dim..(i + 1) * dim]);
             }
         }
         if let Some(s) = status {
@@ -410,11 +351,7 @@ impl BlockSearch<'_> {
                                 v = 0.0;
                             }
                             BoundaryPolicy::Reflect => {
-                                nx = if nx < lo {
-                                    lo + (lo - nx)
-                                } else {
-                                    hi - (nx - hi)
-                                };
+                                nx = if nx < lo { lo + (lo - nx) } else { hi - (nx - hi) };
                                 nx = nx.clamp(lo, hi);
                                 v = -v;
                             }
@@ -445,8 +382,7 @@ impl BlockSearch<'_> {
                     }
                     chaos.step(|| rng.random::<f64>());
                     for d in 0..dim {
-                        let c = swarm.global_position[d]
-                            + radius * (2.0 * chaos.state[d] - 1.0) * range[d];
+                        let c = swarm.global_position[d] + radius * (2.0 * chaos.state[d] - 1.0) * range[d];
                         candidate[d] = c.clamp(self.lower[d], self.upper[d]);
                     }
                     let f = objective(&candidate);
@@ -454,9 +390,7 @@ impl BlockSearch<'_> {
                     if f < swarm.global_cost {
                         swarm.global_cost = f;
                         swarm.global_position.copy_from_slice(&candidate);
-                        let worst = (0..m)
-                            .max_by(|&a, &b| swarm.cost[a].total_cmp(&swarm.cost[b]))
-                            .unwrap_or(0);
+                        let worst = (0..m).max_by(|&a, &b| swarm.cost[a].total_cmp(&swarm.cost[b])).unwrap_or(0);
                         let row = worst * dim..(worst + 1) * dim;
                         swarm.position[row.clone()].copy_from_slice(&candidate);
                         swarm.cost[worst] = f;
@@ -469,14 +403,9 @@ impl BlockSearch<'_> {
             }
             iterations = t + 1;
             convergence.push(swarm.global_cost);
-            let improved = before - swarm.global_cost
-                > self.termination.stall_tolerance * before.abs().max(1.0);
+            let improved = before - swarm.global_cost > self.termination.stall_tolerance * before.abs().max(1.0);
             stall = if improved { 0 } else { stall + 1 };
-            if self
-                .termination
-                .stall_iterations
-                .is_some_and(|s| stall >= s)
-            {
+            if self.termination.stall_iterations.is_some_and(|s| stall >= s) {
                 status = Status::Stalled;
                 break;
             }
@@ -487,13 +416,7 @@ impl BlockSearch<'_> {
         {
             status = Status::TargetCost;
         }
-        BlockOutcome {
-            best: swarm.global_position,
-            cost: swarm.global_cost,
-            iterations,
-            evaluations,
-            status,
-        }
+        BlockOutcome { best: swarm.global_position, cost: swarm.global_cost, iterations, evaluations, status }
     }
 }
 
@@ -512,10 +435,7 @@ mod tests {
         assert!((adaptive_inertia(0.4, 0.9, 3.0, 0.0, 100.0) - 0.9).abs() < 1e-15);
         let mid = 0.4 + 0.5 * (-0.75f64).exp();
         assert!((adaptive_inertia(0.4, 0.9, 3.0, 50.0, 100.0) - mid).abs() < 1e-15);
-        assert!(
-            (adaptive_inertia(0.4, 0.9, 3.0, 100.0, 100.0) - (0.4 + 0.5 * (-3.0f64).exp())).abs()
-                < 1e-15
-        );
+        assert!((adaptive_inertia(0.4, 0.9, 3.0, 100.0, 100.0) - (0.4 + 0.5 * (-3.0f64).exp())).abs() < 1e-15);
     }
 
     #[test]
@@ -529,29 +449,17 @@ mod tests {
     #[test]
     fn variants_pick_their_coefficients() {
         let p = params();
-        assert_eq!(
-            coefficients(Algorithm::Standard, &p, 10.0, 100.0),
-            (1.0, 2.0, 2.0, false)
-        );
+        assert_eq!(coefficients(Algorithm::Standard, &p, 10.0, 100.0), (1.0, 2.0, 2.0, false));
         let (w, ..) = coefficients(Algorithm::Linear, &p, 50.0, 100.0);
         assert!((w - 0.65).abs() < 1e-15);
-        let ablated = PsoParams {
-            adaptive_inertia: false,
-            adaptive_learning: false,
-            chaos: false,
-            ..p
-        };
+        let ablated = PsoParams { adaptive_inertia: false, adaptive_learning: false, chaos: false, ..p };
         let (w, c1, c2, chaos) = coefficients(Algorithm::Improved, &ablated, 50.0, 100.0);
         assert!((w - 0.65).abs() < 1e-15 && c1 == 2.0 && c2 == 2.0 && !chaos);
     }
 
     fn sphere_search(algorithm: Algorithm, seed: u64) -> BlockOutcome {
         let p = params();
-        let term = Termination {
-            iterations: 200,
-            stall_iterations: None,
-            ..Termination::default()
-        };
+        let term = Termination { iterations: 200, stall_iterations: None, ..Termination::default() };
         let lower = vec![-5.0; 4];
         let upper = vec![5.0; 4];
         let search = BlockSearch {
@@ -561,10 +469,7 @@ mod tests {
             lower: &lower,
             upper: &upper,
             seeds: &[],
-            budget: BlockBudget {
-                deadline: None,
-                max_evaluations: None,
-            },
+            budget: BlockBudget { deadline: None, max_evaluations: None },
         };
         let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
         let mut conv = Vec::new();
@@ -581,10 +486,7 @@ mod tests {
         assert_eq!(a.best, b.best);
         // Initial swarm, then per iteration one update per particle plus the chaos candidates.
         let p = params();
-        assert_eq!(
-            a.evaluations as usize,
-            p.particles + 200 * (p.particles + p.chaos_candidates)
-        );
+        assert_eq!(a.evaluations as usize, p.particles + 200 * (p.particles + p.chaos_candidates));
     }
 
     #[test]
@@ -600,10 +502,7 @@ mod tests {
             lower: &lower,
             upper: &upper,
             seeds: &[vec![0.5, 0.5]],
-            budget: BlockBudget {
-                deadline: None,
-                max_evaluations: Some(45),
-            },
+            budget: BlockBudget { deadline: None, max_evaluations: Some(45) },
         };
         let mut rng = Xoshiro256PlusPlus::seed_from_u64(1);
         let mut f = |x: &[f64]| x[0] * x[0] + x[1] * x[1];

@@ -80,10 +80,7 @@ impl BlockBudget {
         let k = blocks_left.max(1) as u32;
         let deadline = plan_deadline.map(|d| now + d.saturating_duration_since(now) / k);
         let max_evaluations = evaluations_left.map(|e| e / u64::from(k));
-        Self {
-            deadline,
-            max_evaluations,
-        }
+        Self { deadline, max_evaluations }
     }
 
     pub fn expired(&self, now: Instant, evaluations: u64) -> Option<Status> {
@@ -109,9 +106,6 @@ mod tests {
         assert_eq!(b.deadline.map(|d| d - now), Some(Duration::from_millis(30)));
         assert_eq!(b.expired(now, 299), None);
         assert_eq!(b.expired(now, 300), Some(Status::EvaluationBudget));
-        assert_eq!(
-            b.expired(now + Duration::from_millis(31), 0),
-            Some(Status::Deadline)
-        );
+        assert_eq!(b.expired(now + Duration::from_millis(31), 0), Some(Status::Deadline));
     }
 }

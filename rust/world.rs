@@ -2,9 +2,7 @@
 //! queries for straight segments flown at constant speed.
 
 use crate::error::{PlanError, Result, finite, positive};
-use crate::geometry::{
-    EllipseShape, Point, closest_approach, segment_circle_clearance, segment_ellipse_clearance,
-};
+use crate::geometry::{EllipseShape, Point, closest_approach, segment_circle_clearance, segment_ellipse_clearance};
 
 /// Axis-aligned map rectangle, km.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -17,34 +15,16 @@ pub struct Bounds {
 
 impl Bounds {
     pub fn new(xmin: f64, xmax: f64, ymin: f64, ymax: f64) -> Result<Self> {
-        for (name, v) in [
-            ("bounds.xmin", xmin),
-            ("bounds.xmax", xmax),
-            ("bounds.ymin", ymin),
-            ("bounds.ymax", ymax),
-        ] {
+        for (name, v) in [("bounds.xmin", xmin), ("bounds.xmax", xmax), ("bounds.ymin", ymin), ("bounds.ymax", ymax)] {
             finite(name, v)?;
         }
         if xmax <= xmin {
-            return Err(PlanError::input(
-                "bounds.xmax",
-                xmax,
-                format!("must exceed bounds.xmin = {xmin}"),
-            ));
+            return Err(PlanError::input("bounds.xmax", xmax, format!("must exceed bounds.xmin = {xmin}")));
         }
         if ymax <= ymin {
-            return Err(PlanError::input(
-                "bounds.ymax",
-                ymax,
-                format!("must exceed bounds.ymin = {ymin}"),
-            ));
+            return Err(PlanError::input("bounds.ymax", ymax, format!("must exceed bounds.ymin = {ymin}")));
         }
-        Ok(Self {
-            xmin,
-            xmax,
-            ymin,
-            ymax,
-        })
+        Ok(Self { xmin, xmax, ymin, ymax })
     }
 
     #[inline]
@@ -64,10 +44,7 @@ impl Bounds {
     #[inline]
     pub fn inside_margin(&self, p: &Point) -> f64 {
         if self.contains(p) {
-            (p.x - self.xmin)
-                .min(self.xmax - p.x)
-                .min(p.y - self.ymin)
-                .min(self.ymax - p.y)
+            (p.x - self.xmin).min(self.xmax - p.x).min(p.y - self.ymin).min(self.ymax - p.y)
         } else {
             -self.outside_distance(p)
         }
@@ -91,10 +68,7 @@ impl Threat {
         finite(&format!("threats[{index}].x"), x)?;
         finite(&format!("threats[{index}].y"), y)?;
         positive(&format!("threats[{index}].r"), r)?;
-        Ok(Self::Circle {
-            center: Point::new(x, y),
-            r,
-        })
+        Ok(Self::Circle { center: Point::new(x, y), r })
     }
 
     /// An ellipse with semi-axes `a`, `b` km, its `a` axis at `angle` rad counter-clockwise from +x.
@@ -104,12 +78,7 @@ impl Threat {
         positive(&format!("threats[{index}].a"), a)?;
         positive(&format!("threats[{index}].b"), b)?;
         finite(&format!("threats[{index}].angle"), angle)?;
-        Ok(Self::Ellipse(EllipseShape::new(
-            Point::new(x, y),
-            a,
-            b,
-            angle,
-        )))
+        Ok(Self::Ellipse(EllipseShape::new(Point::new(x, y), a, b, angle)))
     }
 
     #[inline]
@@ -163,11 +132,7 @@ pub struct MovingObstacle {
 impl MovingObstacle {
     pub fn new(index: usize, positions: Vec<Point>, radius: f64, t0: f64, dt: f64) -> Result<Self> {
         if positions.is_empty() {
-            return Err(PlanError::input(
-                format!("moving[{index}].positions"),
-                "[]",
-                "needs at least one position",
-            ));
+            return Err(PlanError::input(format!("moving[{index}].positions"), "[]", "needs at least one position"));
         }
         for (k, p) in positions.iter().enumerate() {
             finite(&format!("moving[{index}].positions[{k}][0]"), p.x)?;
@@ -176,12 +141,7 @@ impl MovingObstacle {
         positive(&format!("moving[{index}].radius"), radius)?;
         finite(&format!("moving[{index}].t0"), t0)?;
         positive(&format!("moving[{index}].dt"), dt)?;
-        Ok(Self {
-            positions,
-            radius,
-            t0,
-            dt,
-        })
+        Ok(Self { positions, radius, t0, dt })
     }
 
     fn last_velocity(&self) -> Point {
@@ -212,10 +172,7 @@ impl MovingObstacle {
     /// interval is split at the obstacle's sample times, where both motions are linear.
     pub fn segment_clearance(&self, a: &Point, ta: f64, b: &Point, tb: f64) -> f64 {
         if tb <= ta {
-            return (a - self.position_at(ta))
-                .norm()
-                .min((b - self.position_at(ta)).norm())
-                - self.radius;
+            return (a - self.position_at(ta)).norm().min((b - self.position_at(ta)).norm()) - self.radius;
         }
         let at = |t: f64| a + (b - a) * ((t - ta) / (tb - ta));
         let last_sample = self.t0 + (self.positions.len() - 1) as f64 * self.dt;
@@ -226,18 +183,10 @@ impl MovingObstacle {
         let mut k = first_k;
         loop {
             let t_break = self.t0 + k * self.dt;
-            let t_next = if t_break < tb && t_break <= last_sample {
-                t_break
-            } else {
-                tb
-            };
+            let t_next = if t_break < tb && t_break <= last_sample { t_break } else { tb };
             if t_next > t_prev {
-                let d = closest_approach(
-                    &at(t_prev),
-                    &at(t_next),
-                    &self.position_at(t_prev),
-                    &self.position_at(t_next),
-                );
+                let d =
+                    closest_approach(&at(t_prev), &at(t_next), &self.position_at(t_prev), &self.position_at(t_next));
                 best = best.min(d);
             }
             if t_next >= tb {
@@ -260,29 +209,23 @@ pub struct World {
 
 impl World {
     pub fn new(bounds: Bounds, threats: Vec<Threat>, moving: Vec<MovingObstacle>) -> Self {
-        Self {
-            bounds,
-            threats,
-            moving,
-        }
+        Self { bounds, threats, moving }
     }
 
     /// Smallest signed clearance of the segment from any static threat.
     pub fn static_clearance(&self, a: &Point, b: &Point) -> f64 {
-        self.threats
-            .iter()
-            .map(|t| t.segment_clearance(a, b))
-            .fold(f64::INFINITY, f64::min)
+        self.threats.iter().map(|t| t.segment_clearance(a, b)).fold(f64::INFINITY, f64::min)
+    }
+
+    /// Smallest clearance of a polyline from the static threats alone.
+    pub fn static_path_clearance(&self, points: &[Point]) -> f64 {
+        points.windows(2).map(|w| self.static_clearance(&w[0], &w[1])).fold(f64::INFINITY, f64::min)
     }
 
     /// Smallest signed clearance of the segment flown from `a` at `ta` to `b` at `tb` from anything
     /// (static threats and moving obstacles); `INFINITY` in an empty world.
     pub fn segment_clearance(&self, a: &Point, ta: f64, b: &Point, tb: f64) -> f64 {
-        let moving = self
-            .moving
-            .iter()
-            .map(|m| m.segment_clearance(a, ta, b, tb))
-            .fold(f64::INFINITY, f64::min);
+        let moving = self.moving.iter().map(|m| m.segment_clearance(a, ta, b, tb)).fold(f64::INFINITY, f64::min);
         self.static_clearance(a, b).min(moving)
     }
 
@@ -301,10 +244,7 @@ impl World {
     /// Smallest signed margin of the polyline's vertices inside the map (negative outside). The map is
     /// convex, so a segment stays inside whenever both its ends do.
     pub fn path_bounds_margin(&self, points: &[Point]) -> f64 {
-        points
-            .iter()
-            .map(|p| self.bounds.inside_margin(p))
-            .fold(f64::INFINITY, f64::min)
+        points.iter().map(|p| self.bounds.inside_margin(p)).fold(f64::INFINITY, f64::min)
     }
 }
 
@@ -330,14 +270,7 @@ mod tests {
 
     #[test]
     fn moving_obstacle_interpolates_and_extrapolates() {
-        let m = MovingObstacle::new(
-            0,
-            vec![p(0.0, 0.0), p(2.0, 0.0), p(2.0, 4.0)],
-            1.0,
-            10.0,
-            2.0,
-        )
-        .unwrap();
+        let m = MovingObstacle::new(0, vec![p(0.0, 0.0), p(2.0, 0.0), p(2.0, 4.0)], 1.0, 10.0, 2.0).unwrap();
         assert_eq!(m.position_at(0.0), p(0.0, 0.0));
         assert!((m.position_at(11.0) - p(1.0, 0.0)).norm() < 1e-15);
         assert!((m.position_at(13.0) - p(2.0, 2.0)).norm() < 1e-15);
@@ -358,14 +291,8 @@ mod tests {
 
     #[test]
     fn moving_clearance_with_piecewise_motion_matches_dense_sampling() {
-        let m = MovingObstacle::new(
-            0,
-            vec![p(0.0, 10.0), p(6.0, 3.0), p(9.0, 8.0), p(3.0, 1.0)],
-            1.0,
-            0.5,
-            1.5,
-        )
-        .unwrap();
+        let m =
+            MovingObstacle::new(0, vec![p(0.0, 10.0), p(6.0, 3.0), p(9.0, 8.0), p(3.0, 1.0)], 1.0, 0.5, 1.5).unwrap();
         let (a, ta, b, tb) = (p(-2.0, 0.0), 0.0, p(12.0, 9.0), 7.0);
         let exact = m.segment_clearance(&a, ta, &b, tb);
         let sampled = (0..=200_000)
@@ -375,10 +302,7 @@ mod tests {
                 (a + (b - a) * s - m.position_at(t)).norm() - 1.0
             })
             .fold(f64::INFINITY, f64::min);
-        assert!(
-            exact <= sampled + 1e-12 && sampled - exact < 1e-6,
-            "{exact} {sampled}"
-        );
+        assert!(exact <= sampled + 1e-12 && sampled - exact < 1e-6, "{exact} {sampled}");
     }
 
     #[test]

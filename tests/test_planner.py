@@ -75,7 +75,7 @@ def test_greedy_straight_line_cost_to_go_walks_into_the_cup_and_the_field_does_n
 
 def test_evaluation_budget_returns_best_so_far_with_its_status(paper):
     r = up.plan(paper, up.PlannerConfig(seed=1, max_evaluations=200))
-    assert r.status == "evaluation_budget"
+    assert r.search_status == "evaluation_budget"
     assert r.evaluations <= 200
     # Honest either way: the flag agrees with an independent exact check.
     independent = paper.world.path_clearance(r.path, 0.0, paper.uav_speed) >= 0.0
@@ -84,9 +84,15 @@ def test_evaluation_budget_returns_best_so_far_with_its_status(paper):
 
 def test_zero_deadline_still_returns_a_checked_path(paper):
     r = up.plan(paper, up.PlannerConfig(seed=1, deadline_ms=0.0))
-    assert r.status == "deadline"
-    assert r.control_points.shape == (22, 2)
+    assert r.search_status == "deadline"
     assert r.feasible == (paper.world.path_clearance(r.path, 0.0, paper.uav_speed) >= 0.0)
+    # Without the guide, the swarm's best after one evaluation per block is what comes back.
+    bare = up.plan(
+        paper, up.PlannerConfig(seed=1, deadline_ms=0.0, encoding="straight", cost_to_go="straight")
+    )
+    assert bare.status == "deadline" and bare.source == "swarm"
+    assert bare.control_points.shape == (22, 2)
+    assert bare.feasible == (paper.world.path_clearance(bare.path, 0.0, paper.uav_speed) >= 0.0)
 
 
 def test_target_cost_stops_early(paper):
@@ -138,3 +144,39 @@ def test_moving_obstacle_on_the_route_is_avoided_in_time(paper):
     r = up.plan(sc, up.PlannerConfig(seed=3))
     assert r.feasible
     assert sc.world.path_clearance(r.path, sc.start_time, sc.uav_speed) >= 0.0
+
+
+def test_safety_net_returns_the_guide_when_the_swarm_cannot_succeed():
+    sc = up.maps.random_map(5, "dense")
+    # Four evaluations in all: each block scores one random particle and nothing else.
+    cfg = up.PlannerConfig(seed=0, max_evaluations=4, seed_guess=False)
+    r = up.plan(sc, cfg)
+    assert r.search_status == "evaluation_budget"
+    assert r.status == "guide_fallback" and r.source == "guide_fallback"
+    assert r.feasible
+    assert sc.world.path_clearance(r.path, 0.0, sc.uav_speed) >= 0.0
+    assert sc.world.bounds_margin(r.path) >= 0.0
+    assert np.allclose(r.path[0], sc.start) and np.allclose(r.path[-1], sc.goal)
+
+
+def test_no_route_is_reported_as_infeasible_never_as_a_path():
+    ring = [
+        up.CircleThreat(50 + 20 * np.cos(a), 50 + 20 * np.sin(a), 4.0)
+        for a in np.linspace(0, 2 * np.pi, 24, endpoint=False)
+    ]
+    sc = up.Scenario(start=(50, 50), goal=(95, 95), threats=ring)
+    r = up.plan(sc, up.PlannerConfig(seed=0))
+    assert not r.feasible and not r.route_known
+    assert sc.world.path_clearance(r.path, 0.0, sc.uav_speed) < 0.0
+
+
+def test_only_route_doubles_back():
+    sc = up.maps.random_map(3, "double_back")
+    optimum, exact = up.reference.shortest_path(sc)
+    # The optimal route first flies away from the goal.
+    assert exact[:, 0].min() < sc.start[0] - 5.0
+    for seed in range(3):
+        paper_mode = up.plan(sc, up.PlannerConfig.paper(seed=seed))
+        assert not paper_mode.feasible, seed
+        default = up.plan(sc, up.PlannerConfig(seed=seed))
+        assert default.feasible and default.gap(optimum) < 0.05, (seed, default.length_km, optimum)

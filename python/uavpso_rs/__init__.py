@@ -6,7 +6,7 @@
 True
 """
 
-from . import reference
+from . import maps, reference
 from .config import PlannerConfig
 from .errors import InvalidConfigError, InvalidScenarioError, UavPsoError
 from .planner import PlanResult, path_cost, plan
@@ -22,6 +22,7 @@ __all__ = [
     "PlannerConfig",
     "Scenario",
     "UavPsoError",
+    "maps",
     "path_cost",
     "plan",
     "reference",

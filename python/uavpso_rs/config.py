@@ -14,6 +14,7 @@ _D = _core.default_config()
 
 Algorithm = Literal["standard", "linear", "improved"]
 CostToGo = Literal["field", "straight"]
+Encoding = Literal["guide", "straight"]
 Boundary = Literal["clamp", "reflect", "random"]
 
 
@@ -27,7 +28,9 @@ class PlannerConfig:
     ``stall_iterations`` bound each block; ``deadline_ms`` and ``max_evaluations`` bound the whole plan
     (shared among blocks), after which the best path so far is returned. ``cost_to_go`` is how a block
     values the rest of the route: ``"field"`` (obstacle-aware distance to the goal, the default) or
-    ``"straight"`` (the paper's straight line). ``safety_margin`` (km) is the clearance a feasible path
+    ``"straight"`` (the paper's straight line). ``encoding`` is the axis of the control points: the
+    field's ``"guide"`` route (a curvilinear frame, offsets within ``corridor`` km; the default) or the
+    paper's ``"straight"`` start-goal axis. ``safety_margin`` (km) is the clearance a feasible path
     keeps from every threat. Ablations: ``adaptive_inertia``, ``adaptive_learning``, ``chaos``, ``chain``.
     """
 
@@ -49,6 +52,8 @@ class PlannerConfig:
     chaos: bool = True
     cost_to_go: CostToGo = "field"
     field_cells: int = _D["field_cells"]
+    encoding: Encoding = "guide"
+    corridor: float = _D["corridor"]
     seed_guess: bool = True
     boundary: Boundary = "clamp"
     inertia: float = _D["inertia"]
@@ -95,6 +100,7 @@ class PlannerConfig:
         for name, allowed in (
             ("algorithm", ("standard", "linear", "improved")),
             ("cost_to_go", ("field", "straight")),
+            ("encoding", ("guide", "straight")),
             ("boundary", ("clamp", "reflect", "random")),
         ):
             if getattr(self, name) not in allowed:
@@ -108,9 +114,10 @@ class PlannerConfig:
 
     @classmethod
     def paper(cls, **changes: Any) -> PlannerConfig:
-        """The paper's algorithm as written: blocks scored by their polyline plus the straight-line
-        distance to the goal, swarms initialised at random (no guide)."""
-        return cls(**{"cost_to_go": "straight", "seed_guess": False, **changes})
+        """The paper's algorithm as written: control points on the straight start-goal axis, blocks
+        scored by their polyline plus the straight-line distance to the goal, swarms initialised at
+        random (no guide)."""
+        return cls(**{"cost_to_go": "straight", "seed_guess": False, "encoding": "straight", **changes})
 
     def replace(self, **changes: Any) -> PlannerConfig:
         """A copy with some fields changed."""

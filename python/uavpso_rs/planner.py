@@ -23,7 +23,10 @@ class PlanResult:
     threat boundary or moving obstacle (negative inside one); ``feasible`` means the path stays in the
     map and never comes closer than the safety margin to anything, checked exactly. ``status`` says
     why the search stopped: ``max_iterations``, ``stalled``, ``target_cost``, ``evaluation_budget`` or
-    ``deadline`` (the last two return the best path found so far).
+    ``deadline`` (the last two return the best path found so far); or ``guide_fallback`` when the
+    swarm's path was infeasible and the distance field's guide route, feasible, is returned instead
+    (``search_status`` keeps the swarm's reason). ``route_known`` is False when the field found no
+    route at all: then an infeasible result means none was found, not just that the swarm failed.
     """
 
     control_points: FloatArray
@@ -43,6 +46,14 @@ class PlanResult:
     block_status: tuple[str, ...]
     seed: int
     safety_margin_km: float
+    source: str
+    guide: FloatArray | None
+    search_status: str
+
+    @property
+    def route_known(self) -> bool:
+        """Whether the distance field found a route clear of the static threats."""
+        return self.guide is not None
 
     def gap(self, reference_length_km: float) -> float:
         """Relative excess length over a reference (e.g. the exact shortest path): 0.02 is 2%."""
@@ -56,6 +67,8 @@ class PlanResult:
             "feasible": self.feasible,
             "cost": self.cost,
             "status": self.status,
+            "source": self.source,
+            "route_known": self.route_known,
             "evaluations": self.evaluations,
             "iterations": self.iterations,
             "elapsed_ms": self.elapsed_ms,
@@ -96,7 +109,10 @@ def plan(scenario: Scenario, config: PlannerConfig | None = None) -> PlanResult:
         iterations=int(out["iterations"]),
         elapsed_ms=float(out["elapsed_ms"]),
         convergence=out["convergence"],
-        status=str(out["status"]),
+        status="guide_fallback" if out["source"] == "guide_fallback" else str(out["status"]),
+        search_status=str(out["status"]),
+        source=str(out["source"]),
+        guide=out["guide"],
         block_status=tuple(out["block_status"]),
         seed=int(out["seed"]),
         safety_margin_km=config.safety_margin,

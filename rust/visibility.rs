@@ -1,0 +1,350 @@
+//! The tangent visibility graph of a set of discs: the exact shortest routes among circular threats
+//! (tangent segments joined by arcs), searched by Dijkstra from the goal. Ellipses enter as their
+//! bounding discs, which contain them, so routes stay safe (and are exact for circles).
+//!
+//! It gives the planner an exact guide route and exact distances-to-goal at the tangent points, from
+//! which the distance field is propagated (see `field`), so narrow gaps between threats that a grid
+//! alone would close stay open.
+
+use std::cmp::Reverse;
+use std::collections::BinaryHeap;
+use std::f64::consts::TAU;
+
+use crate::geometry::{Point, point_segment_distance};
+use crate::world::{Bounds, Threat};
+
+#[derive(Clone, Copy, Debug)]
+struct Disc {
+    c: Point,
+    r: f64,
+}
+
+#[derive(Clone, Copy, Debug)]
+enum Edge {
+    Line,
+    /// Counter-clockwise (sweep > 0) or clockwise arc on disc `disc` from angle `from`.
+    Arc {
+        disc: usize,
+        from: f64,
+        sweep: f64,
+    },
+}
+
+/// Exact distances to the goal over the tangent graph, and the route from the start.
+#[derive(Clone, Debug)]
+pub struct TangentGraph {
+    discs: Vec<Disc>,
+    nodes: Vec<Point>,
+    adjacency: Vec<Vec<(usize, f64, Edge)>>,
+    /// Distance to the goal of each node (`INFINITY` where unreachable).
+    pub distance: Vec<f64>,
+    next: Vec<Option<(usize, Edge)>>,
+}
+
+const GOAL: usize = 0;
+const START: usize = 1;
+const EPS: f64 = 1e-9;
+
+impl TangentGraph {
+    /// The graph of `threats` inflated by `inflation`, with `start` and `goal`; tangent points
+    /// outside `bounds` are dropped.
+    pub fn build(threats: &[Threat], inflation: f64, start: Point, goal: Point, bounds: &Bounds) -> Self {
+        let discs: Vec<Disc> =
+            threats.iter().map(|t| Disc { c: t.center(), r: t.bounding_radius() + inflation }).collect();
+        let mut g = Self { discs, nodes: vec![], adjacency: vec![], distance: vec![], next: vec![] };
+        let mut on_disc: Vec<Vec<usize>> = vec![Vec::new(); g.discs.len()];
+        g.add_node(goal);
+        g.add_node(start);
+        g.connect(GOAL, START);
+        let inside = |p: &Point| bounds.contains(p);
+        for (i, d) in g.discs.clone().iter().enumerate() {
+            for point in [GOAL, START] {
+                for t in point_tangents(&g.nodes[point], d) {
+                    if inside(&t) && g.point_free(&t, i) {
+                        let k = g.add_node(t);
+                        on_disc[i].push(k);
+                        g.connect(point, k);
+                    }
+                }
+            }
+        }
+        for i in 0..g.discs.len() {
+            for j in i + 1..g.discs.len() {
+                for (p, q) in bitangents(&g.discs[i], &g.discs[j]) {
+                    if inside(&p) && inside(&q) && g.point_free(&p, i) && g.point_free(&q, j) && g.segment_free(&p, &q)
+                    {
+                        let (a, b) = (g.add_node(p), g.add_node(q));
+                        on_disc[i].push(a);
+                        on_disc[j].push(b);
+                        g.link(a, b, (q - p).norm(), Edge::Line);
+                    }
+                }
+            }
+        }
+        for (i, members) in on_disc.iter().enumerate() {
+            g.add_arcs(i, members, bounds);
+        }
+        g.search_from_goal();
+        g
+    }
+
+    fn add_node(&mut self, p: Point) -> usize {
+        self.nodes.push(p);
+        self.adjacency.push(Vec::new());
+        self.nodes.len() - 1
+    }
+
+    fn link(&mut self, a: usize, b: usize, w: f64, e: Edge) {
+        let back = match e {
+            Edge::Line => Edge::Line,
+            Edge::Arc { disc, from, sweep } => Edge::Arc { disc, from: from + sweep, sweep: -sweep },
+        };
+        self.adjacency[a].push((b, w, e));
+        self.adjacency[b].push((a, w, back));
+    }
+
+    fn connect(&mut self, a: usize, b: usize) {
+        let (p, q) = (self.nodes[a], self.nodes[b]);
+        if self.segment_free(&p, &q) {
+            self.link(a, b, (q - p).norm(), Edge::Line);
+        }
+    }
+
+    fn segment_free(&self, a: &Point, b: &Point) -> bool {
+        self.discs.iter().all(|d| point_segment_distance(&d.c, a, b) >= d.r - EPS * d.r.max(1.0))
+    }
+
+    fn point_free(&self, p: &Point, skip: usize) -> bool {
+        self.discs.iter().enumerate().all(|(i, d)| i == skip || (p - d.c).norm() >= d.r - EPS * d.r.max(1.0))
+    }
+
+    /// Arcs between angularly consecutive nodes on disc `i` that no other disc overlaps and that stay
+    /// in the map.
+    fn add_arcs(&mut self, i: usize, members: &[usize], bounds: &Bounds) {
+        if members.len() < 2 {
+            return;
+        }
+        let d = self.discs[i];
+        let angle = |k: usize| {
+            let v = self.nodes[k] - d.c;
+            v.y.atan2(v.x).rem_euclid(TAU)
+        };
+        let mut sorted: Vec<(f64, usize)> = members.iter().map(|&k| (angle(k), k)).collect();
+        sorted.sort_by(|a, b| a.0.total_cmp(&b.0));
+        let blocked = self.blocked_intervals(i);
+        for idx in 0..sorted.len() {
+            let (a0, k0) = sorted[idx];
+            let (a1, k1) = sorted[(idx + 1) % sorted.len()];
+            let sweep = (a1 - a0).rem_euclid(TAU);
+            if sweep < 1e-12 {
+                self.link(k0, k1, 0.0, Edge::Line);
+                continue;
+            }
+            let free = blocked.iter().all(|&(lo, width)| {
+                let rel = (lo - a0).rem_euclid(TAU);
+                !(rel < sweep - 1e-12 || rel + width > TAU + 1e-12)
+            });
+            if free && arc_in_bounds(&d, a0, sweep, bounds) {
+                self.link(k0, k1, d.r * sweep, Edge::Arc { disc: i, from: a0, sweep });
+            }
+        }
+    }
+
+    /// (start angle, width) of the parts of disc `i`'s boundary inside other discs.
+    fn blocked_intervals(&self, i: usize) -> Vec<(f64, f64)> {
+        let di = self.discs[i];
+        let mut out = Vec::new();
+        for (j, dj) in self.discs.iter().enumerate() {
+            if j == i {
+                continue;
+            }
+            let dist = (dj.c - di.c).norm();
+            if dist >= di.r + dj.r || dist + dj.r <= di.r {
+                continue; // apart, or dj strictly inside di: di's boundary untouched
+            }
+            if dist + di.r <= dj.r {
+                out.push((0.0, TAU + 1.0)); // di wholly inside dj
+                continue;
+            }
+            let cos_half = ((dist * dist + di.r * di.r - dj.r * dj.r) / (2.0 * dist * di.r)).clamp(-1.0, 1.0);
+            let half = cos_half.acos();
+            let centre = (dj.c.y - di.c.y).atan2(dj.c.x - di.c.x);
+            out.push((centre - half, 2.0 * half));
+        }
+        out
+    }
+
+    fn search_from_goal(&mut self) {
+        let n = self.nodes.len();
+        self.distance = vec![f64::INFINITY; n];
+        self.next = vec![None; n];
+        self.distance[GOAL] = 0.0;
+        let mut heap = BinaryHeap::from([(Reverse(0u64), GOAL)]);
+        while let Some((Reverse(bits), u)) = heap.pop() {
+            let du = f64::from_bits(bits);
+            if du > self.distance[u] {
+                continue;
+            }
+            for &(v, w, e) in &self.adjacency[u] {
+                let dv = du + w;
+                if dv < self.distance[v] {
+                    self.distance[v] = dv;
+                    // Walking from v toward the goal reverses the edge u -> v.
+                    let back = match e {
+                        Edge::Line => Edge::Line,
+                        Edge::Arc { disc, from, sweep } => Edge::Arc { disc, from: from + sweep, sweep: -sweep },
+                    };
+                    self.next[v] = Some((u, back));
+                    heap.push((Reverse(dv.to_bits()), v));
+                }
+            }
+        }
+    }
+
+    /// Length of the shortest route from the start (`INFINITY` if none).
+    pub fn start_distance(&self) -> f64 {
+        self.distance[START]
+    }
+
+    /// The tangent points with a finite distance to the goal, and those distances (goal included).
+    pub fn anchors(&self) -> impl Iterator<Item = (Point, f64)> + '_ {
+        self.nodes.iter().zip(&self.distance).filter(|(_, d)| d.is_finite()).map(|(p, d)| (*p, *d))
+    }
+
+    /// The shortest route from the start to the goal as a polyline; arcs become chords of a circle
+    /// `arc_slack` beyond the disc (at most `max_step` rad apart), so the chords never cut the disc.
+    pub fn route(&self, max_step: f64) -> Option<Vec<Point>> {
+        if !self.distance[START].is_finite() {
+            return None;
+        }
+        let mut out = vec![self.nodes[START]];
+        let mut k = START;
+        for _ in 0..self.nodes.len() {
+            let (next, edge) = self.next[k]?;
+            if let Edge::Arc { disc, from, sweep } = edge {
+                let d = self.discs[disc];
+                let steps = ((sweep.abs() / max_step).ceil() as usize).max(1);
+                let h = sweep / steps as f64;
+                // Vertices midway between chord ends, on the circle whose chords are tangent to the disc.
+                let r_out = d.r / (0.5 * h).cos();
+                for s in 0..steps {
+                    let a = from + h * (s as f64 + 0.5);
+                    out.push(d.c + Point::new(a.cos(), a.sin()) * r_out);
+                }
+            }
+            out.push(self.nodes[next]);
+            if next == GOAL {
+                return Some(out);
+            }
+            k = next;
+        }
+        None
+    }
+}
+
+fn point_tangents(p: &Point, d: &Disc) -> Vec<Point> {
+    let v = p - d.c;
+    let dist = v.norm();
+    if dist <= d.r {
+        return Vec::new();
+    }
+    let base = v.y.atan2(v.x);
+    let half = (d.r / dist).acos();
+    [base + half, base - half].iter().map(|a| d.c + Point::new(a.cos(), a.sin()) * d.r).collect()
+}
+
+/// The (up to four) common tangent segments of two discs, as (point on `a`, point on `b`).
+fn bitangents(a: &Disc, b: &Disc) -> Vec<(Point, Point)> {
+    let v = b.c - a.c;
+    let dist = v.norm();
+    let mut out = Vec::with_capacity(4);
+    if dist <= 0.0 {
+        return out;
+    }
+    let base = v.y.atan2(v.x);
+    for sign in [1.0, -1.0] {
+        // sign = 1: external tangents; -1: internal (crossing between the discs).
+        let cos_t = (a.r - sign * b.r) / dist;
+        if cos_t.abs() > 1.0 {
+            continue;
+        }
+        let half = cos_t.acos();
+        for s in [1.0, -1.0] {
+            let ang = base + s * half;
+            let n = Point::new(ang.cos(), ang.sin());
+            out.push((a.c + n * a.r, b.c + n * (sign * b.r)));
+        }
+    }
+    out
+}
+
+fn arc_in_bounds(d: &Disc, from: f64, sweep: f64, bounds: &Bounds) -> bool {
+    let steps = ((sweep / 0.05).ceil() as usize).max(1);
+    (0..=steps).all(|s| {
+        let a = from + sweep * s as f64 / steps as f64;
+        bounds.contains(&(d.c + Point::new(a.cos(), a.sin()) * d.r))
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn bounds() -> Bounds {
+        Bounds::new(0.0, 100.0, 0.0, 100.0).unwrap()
+    }
+
+    fn paper() -> Vec<Threat> {
+        [
+            (23.0, 70.0, 12.0),
+            (25.0, 20.0, 12.0),
+            (45.0, 55.0, 11.0),
+            (75.0, 70.0, 11.0),
+            (75.0, 25.0, 9.0),
+            (47.0, 25.0, 7.0),
+            (55.0, 80.0, 8.0),
+            (85.0, 45.0, 7.0),
+        ]
+        .iter()
+        .enumerate()
+        .map(|(i, &(x, y, r))| Threat::circle(i, x, y, r).unwrap())
+        .collect()
+    }
+
+    #[test]
+    fn known_values_on_the_paper_map() {
+        let (s, g) = (Point::new(0.0, 0.0), Point::new(100.0, 100.0));
+        let d0 = TangentGraph::build(&paper(), 0.0, s, g, &bounds()).start_distance();
+        assert!((d0 - 146.2488).abs() < 5e-5, "{d0}");
+        let d1 = TangentGraph::build(&paper(), 1.0, s, g, &bounds()).start_distance();
+        assert!((d1 - 147.3431).abs() < 5e-5, "{d1}");
+        let axis = TangentGraph::build(&paper(), 0.0, Point::new(0.0, 50.0), Point::new(100.0, 50.0), &bounds());
+        assert!((axis.start_distance() - 101.3550).abs() < 5e-5);
+    }
+
+    #[test]
+    fn one_circle_closed_form_and_route_clearance() {
+        let threats = vec![Threat::circle(0, 50.0, 50.0, 15.0).unwrap()];
+        let g = TangentGraph::build(&threats, 0.0, Point::new(10.0, 50.0), Point::new(90.0, 50.0), &bounds());
+        let (half, r) = (40.0_f64, 15.0_f64);
+        let exact = 2.0 * (half * half - r * r).sqrt() + r * (std::f64::consts::PI - 2.0 * (r / half).acos());
+        assert!((g.start_distance() - exact).abs() < 1e-9);
+        let route = g.route(0.05).unwrap();
+        let clearance =
+            route.windows(2).map(|w| threats[0].segment_clearance(&w[0], &w[1])).fold(f64::INFINITY, f64::min);
+        assert!(clearance >= -1e-9, "{clearance}");
+        let length: f64 = route.windows(2).map(|w| (w[1] - w[0]).norm()).sum();
+        assert!(length >= exact && length < exact * 1.001);
+    }
+
+    #[test]
+    fn overlapping_discs_block_their_lens() {
+        let threats = vec![Threat::circle(0, 50.0, 42.0, 10.0).unwrap(), Threat::circle(1, 50.0, 58.0, 10.0).unwrap()];
+        let g = TangentGraph::build(&threats, 0.0, Point::new(0.0, 50.0), Point::new(100.0, 50.0), &bounds());
+        let route = g.route(0.05).unwrap();
+        for t in &threats {
+            let c = route.windows(2).map(|w| t.segment_clearance(&w[0], &w[1])).fold(f64::INFINITY, f64::min);
+            assert!(c >= -1e-9);
+        }
+    }
+}
