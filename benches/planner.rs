@@ -44,6 +44,17 @@ fn benches(c: &mut Criterion) {
     c.bench_function("cost/one block (6 segments, 8 threats)", |b| {
         b.iter(|| evaluator.terms(black_box(block), 0.0, None))
     });
+    c.bench_function("guide/tangent graph", |b| {
+        b.iter(|| {
+            uavpso_rs::visibility::TangentGraph::build(
+                black_box(&problem.world.threats),
+                0.0,
+                problem.start,
+                problem.goal,
+                &problem.world.bounds,
+            )
+        })
+    });
     c.bench_function("field/build 64 cells", |b| {
         b.iter(|| DistanceField::build(black_box(&problem.world), problem.goal, 0.5, 64))
     });
