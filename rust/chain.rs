@@ -250,9 +250,76 @@ fn offset_on_route(frame: &Frame, i: usize, route: &[Point]) -> f64 {
     frame.offset_of(i, &nearest)
 }
 
+/// Which side of a moving obstacle the path must pass (relative to the frame's direction).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Side {
+    Left,
+    Right,
+}
+
+/// An avoidance manoeuvre turned into a restriction of the search: the control points the UAV reaches
+/// while `obstacle` (an index into `world.moving`) is beside them must lie on `side` of it, at least
+/// its radius plus the safety margin plus `extra` km away.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SideRestriction {
+    pub obstacle: usize,
+    pub side: Side,
+    pub extra: f64,
+}
+
+/// Narrows `frame`'s offset bounds by `restrictions`. A station's arrival time is estimated from the
+/// arc length along the stations at the UAV's speed; a station is affected while the obstacle, at
+/// that time, is within one station spacing plus its reach along the frame's direction.
+pub fn restrict_frame(problem: &Problem, frame: &mut Frame, restrictions: &[SideRestriction]) -> Result<()> {
+    for (k, r) in restrictions.iter().enumerate() {
+        let Some(m) = problem.world.moving.get(r.obstacle) else {
+            return Err(PlanError::config(
+                format!("restrictions[{k}].obstacle"),
+                r.obstacle,
+                format!("must index one of the {} moving obstacles", problem.world.moving.len()),
+            ));
+        };
+        if !(r.extra.is_finite() && r.extra >= 0.0) {
+            return Err(PlanError::config(format!("restrictions[{k}].extra"), r.extra, "must be finite and >= 0"));
+        }
+        let reach = m.radius + problem.safety_margin + r.extra;
+        let mut arc = 0.0;
+        let mut previous = frame.start;
+        for i in 0..frame.len() {
+            let station = frame.stations[i];
+            let spacing = (station - previous).norm();
+            arc += spacing;
+            previous = station;
+            let n = frame.normals[i];
+            let tangent = Point::new(n.y, -n.x);
+            let rel = m.position_at(problem.start_time + arc / problem.speed) - station;
+            if rel.dot(&tangent).abs() > reach + spacing {
+                continue;
+            }
+            let lateral = rel.dot(&n);
+            let (lo, hi) = (frame.lower[i], frame.upper[i]);
+            match r.side {
+                Side::Left => frame.lower[i] = (lateral + reach).clamp(lo, hi),
+                Side::Right => frame.upper[i] = (lateral - reach).clamp(lo, hi),
+            }
+        }
+    }
+    Ok(())
+}
+
 /// Plans a path for `problem`: builds the field and guide, picks the frame, searches, and returns the
 /// guide instead when the swarm's path is infeasible (and the guide is not) or costs more.
 pub fn plan(problem: &Problem, config: &PlannerConfig, seed: Option<u64>) -> Result<Outcome> {
+    plan_restricted(problem, config, seed, &[])
+}
+
+/// `plan` with the search narrowed by avoidance restrictions (see `SideRestriction`).
+pub fn plan_restricted(
+    problem: &Problem,
+    config: &PlannerConfig,
+    seed: Option<u64>,
+    restrictions: &[SideRestriction],
+) -> Result<Outcome> {
     config.validate()?;
     let began = Instant::now();
     let guidance = Guidance::build(problem, config);
@@ -262,6 +329,8 @@ pub fn plan(problem: &Problem, config: &PlannerConfig, seed: Option<u64>) -> Res
         }
         _ => Frame::straight(problem.start, problem.goal, config.control_points, &problem.world.bounds)?,
     };
+    let mut frame = frame;
+    restrict_frame(problem, &mut frame, restrictions)?;
     let mut out = search(problem, &frame, config, seed, &guidance, began)?;
     // The guide is a route too: return it when the swarm's path is infeasible or costs more.
     if let Some(g) = &guidance.guide {

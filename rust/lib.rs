@@ -20,7 +20,9 @@ pub mod world;
 #[cfg(feature = "python")]
 mod python;
 
-pub use chain::{CostToGo, Encoding, Outcome, PlannerConfig, Source, plan, plan_in_frame};
+pub use chain::{
+    CostToGo, Encoding, Outcome, PlannerConfig, Side, SideRestriction, Source, plan, plan_in_frame, plan_restricted,
+};
 pub use cost::{CostTerms, CostWeights, Evaluator, Problem};
 pub use encoding::Frame;
 pub use error::{PlanError, Result};

@@ -8,7 +8,7 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use std::time::Duration;
 
-use crate::chain::{CostToGo, Encoding, PlannerConfig, Source};
+use crate::chain::{CostToGo, Encoding, PlannerConfig, Side, SideRestriction, Source};
 use crate::cost::{CostWeights, Evaluator, Problem};
 use crate::error::PlanError;
 use crate::field::DistanceField;
@@ -286,7 +286,7 @@ fn check_problem(
 
 /// Plans a path; returns a dict of plain values and numpy arrays (the Python layer wraps it).
 #[pyfunction]
-#[pyo3(signature = (world, start, goal, start_time, speed, safety_margin, weights, config, seed=None))]
+#[pyo3(signature = (world, start, goal, start_time, speed, safety_margin, weights, config, seed=None, restrictions=vec![]))]
 #[allow(clippy::too_many_arguments)]
 fn plan<'py>(
     py: Python<'py>,
@@ -299,10 +299,26 @@ fn plan<'py>(
     weights: (f64, f64, f64, f64, f64),
     config: &Bound<'py, PyDict>,
     seed: Option<u64>,
+    restrictions: Vec<(usize, String, f64)>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let problem = problem_from(py, world, start, goal, start_time, speed, safety_margin, weights)?;
     let config = config_from(py, config)?;
-    let out = py.detach(move || crate::chain::plan(&problem, &config, seed)).map_err(|e| to_py(py, e))?;
+    let mut sides = Vec::with_capacity(restrictions.len());
+    for (k, (obstacle, side, extra)) in restrictions.into_iter().enumerate() {
+        let side = match side.as_str() {
+            "left" => Side::Left,
+            "right" => Side::Right,
+            other => {
+                return Err(to_py(
+                    py,
+                    PlanError::config(format!("restrictions[{k}].side"), other, "must be left or right"),
+                ));
+            }
+        };
+        sides.push(SideRestriction { obstacle, side, extra });
+    }
+    let out =
+        py.detach(move || crate::chain::plan_restricted(&problem, &config, seed, &sides)).map_err(|e| to_py(py, e))?;
     let d = PyDict::new(py);
     d.set_item("control_points", points_to(py, &out.control_points)?)?;
     d.set_item("offsets", PyArray1::from_vec(py, out.offsets))?;
