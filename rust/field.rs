@@ -11,7 +11,7 @@
 use std::cmp::Reverse;
 use std::collections::BinaryHeap;
 
-use crate::geometry::{Point, point_segment_distance};
+use crate::geometry::Point;
 use crate::world::{Threat, World};
 
 #[derive(Clone, Debug)]
@@ -42,11 +42,7 @@ impl Clearance<'_> {
     }
 
     fn visible(&self, a: &Point, b: &Point) -> bool {
-        self.threats.iter().all(|t| {
-            // Cheap rejection before the exact test.
-            point_segment_distance(&t.center(), a, b) >= t.bounding_radius() + self.margin
-                || t.segment_clearance(a, b) >= self.margin
-        })
+        self.threats.iter().all(|t| t.segment_clear(a, b, self.margin))
     }
 }
 

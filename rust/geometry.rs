@@ -119,25 +119,28 @@ fn distance_point_ellipse_first_quadrant(e0: f64, e1: f64, y0: f64, y1: f64) -> 
 
 fn ellipse_root(r0: f64, z0: f64, z1: f64, g: f64) -> f64 {
     let n0 = r0 * z0;
-    let mut s0 = z1 - 1.0;
-    let mut s1 = if g < 0.0 { 0.0 } else { n0.hypot(z1) - 1.0 };
-    let mut s = 0.0;
-    // Bisection halves a bracket of width < 2^11 on each step, so 1100 steps reach adjacent doubles.
-    for _ in 0..1100 {
-        s = 0.5 * (s0 + s1);
-        if s == s0 || s == s1 {
-            break;
-        }
-        let ratio0 = n0 / (s + r0);
-        let ratio1 = z1 / (s + 1.0);
-        let gs = ratio0 * ratio0 + ratio1 * ratio1 - 1.0;
+    let mut lo = z1 - 1.0;
+    let mut hi = if g < 0.0 { 0.0 } else { n0.hypot(z1) - 1.0 };
+    // g(s) is decreasing and convex on the bracket: Newton from the bracket's lower end never
+    // overshoots the root in exact arithmetic; the bracket catches rounding, bisection the rest.
+    let mut s = lo;
+    for _ in 0..200 {
+        let (a, b) = (n0 / (s + r0), z1 / (s + 1.0));
+        let gs = a * a + b * b - 1.0;
         if gs > 0.0 {
-            s0 = s;
+            lo = s;
         } else if gs < 0.0 {
-            s1 = s;
+            hi = s;
         } else {
-            break;
+            return s;
         }
+        let slope = -2.0 * (a * a / (s + r0) + b * b / (s + 1.0));
+        let newton = s - gs / slope;
+        let next = if slope < 0.0 && newton > lo && newton < hi { newton } else { 0.5 * (lo + hi) };
+        if (next - s).abs() <= 4.0 * f64::EPSILON * s.abs().max(1.0) || hi - lo <= f64::EPSILON * hi.abs().max(1.0) {
+            return next;
+        }
+        s = next;
     }
     s
 }
@@ -158,7 +161,8 @@ pub fn segment_intersects_ellipse(a: &Point, b: &Point, e: &EllipseShape) -> boo
 pub fn segment_ellipse_clearance(a: &Point, b: &Point, e: &EllipseShape) -> f64 {
     let f = |t: f64| e.signed_distance(&(a + (b - a) * t));
     let length = (b - a).norm();
-    let tolerance = if length > 0.0 { 1e-10 / length.max(1.0) } else { 1.0 };
+    // Near the minimum the distance is flat to second order, so 1e-7 in the parameter is ample.
+    let tolerance = if length > 0.0 { 1e-7 / length.max(1.0) } else { 1.0 };
     let inv_phi = (5.0_f64.sqrt() - 1.0) / 2.0;
     let (mut lo, mut hi) = (0.0_f64, 1.0_f64);
     let mut x1 = hi - inv_phi * (hi - lo);

@@ -102,6 +102,36 @@ impl World {
         Ok(PyArray1::from_vec(py, out))
     }
 
+    /// Whether the world has moving obstacles.
+    fn has_moving(&self) -> bool {
+        !self.inner.moving.is_empty()
+    }
+
+    /// Exact clearance of each segment from the moving obstacles, the UAV at `points[k]` at
+    /// `times[k]` (`inf` without moving obstacles).
+    fn moving_segment_clearances<'py>(
+        &self,
+        py: Python<'py>,
+        points: PyReadonlyArray2<'_, f64>,
+        times: numpy::PyReadonlyArray1<'_, f64>,
+    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        let pts = points_from(&points, "points")?;
+        let t = times.as_array();
+        if t.len() != pts.len() {
+            return Err(PyValueError::new_err(format!("times: {} values for {} points", t.len(), pts.len())));
+        }
+        let out: Vec<f64> = (1..pts.len())
+            .map(|k| {
+                self.inner
+                    .moving
+                    .iter()
+                    .map(|m| m.segment_clearance(&pts[k - 1], t[k - 1], &pts[k], t[k]))
+                    .fold(f64::INFINITY, f64::min)
+            })
+            .collect();
+        Ok(PyArray1::from_vec(py, out))
+    }
+
     /// Smallest margin of the polyline's vertices inside the map (negative outside).
     fn bounds_margin(&self, points: PyReadonlyArray2<'_, f64>) -> PyResult<f64> {
         Ok(self.inner.path_bounds_margin(&points_from(&points, "points")?))

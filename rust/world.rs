@@ -2,7 +2,9 @@
 //! queries for straight segments flown at constant speed.
 
 use crate::error::{PlanError, Result, finite, positive};
-use crate::geometry::{EllipseShape, Point, closest_approach, segment_circle_clearance, segment_ellipse_clearance};
+use crate::geometry::{
+    EllipseShape, Point, closest_approach, point_segment_distance, segment_circle_clearance, segment_ellipse_clearance,
+};
 
 /// Axis-aligned map rectangle, km.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -104,6 +106,32 @@ impl Threat {
         match self {
             Self::Circle { center, r } => (p - center).norm() - r,
             Self::Ellipse(e) => e.signed_distance(p),
+        }
+    }
+
+    /// Whether segment `a`-`b` stays at least `margin` from the threat: exact, but settles most cases
+    /// with cheap bounds before the exact distance (which for an ellipse is an iterative search).
+    pub fn segment_clear(&self, a: &Point, b: &Point, margin: f64) -> bool {
+        match self {
+            Self::Circle { center, r } => segment_circle_clearance(a, b, center, *r) >= margin,
+            Self::Ellipse(e) => {
+                if point_segment_distance(&e.center, a, b) >= e.bounding_radius() + margin {
+                    return true;
+                }
+                // In the frame where the ellipse is the unit circle, distances shrink by at most
+                // max(a, b) and at least min(a, b): bounds on the true clearance, both ways.
+                let (pa, pb) = (e.to_local(a), e.to_local(b));
+                let ua = Point::new(pa.x / e.a, pa.y / e.b);
+                let ub = Point::new(pb.x / e.a, pb.y / e.b);
+                let scaled = point_segment_distance(&Point::zeros(), &ua, &ub) - 1.0;
+                if scaled < 0.0 {
+                    return false;
+                }
+                if scaled * e.a.min(e.b) >= margin {
+                    return true;
+                }
+                margin <= 0.0 || segment_ellipse_clearance(a, b, e) >= margin
+            }
         }
     }
 
@@ -303,6 +331,23 @@ mod tests {
             })
             .fold(f64::INFINITY, f64::min);
         assert!(exact <= sampled + 1e-12 && sampled - exact < 1e-6, "{exact} {sampled}");
+    }
+
+    #[test]
+    fn segment_clear_agrees_with_the_exact_clearance() {
+        let e = Threat::ellipse(0, 50.0, 50.0, 12.0, 3.0, 0.4).unwrap();
+        let mut k = 0u64;
+        let mut next = || {
+            k = k.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (k >> 11) as f64 / (1u64 << 53) as f64 * 100.0
+        };
+        for _ in 0..2000 {
+            let (a, b) = (p(next(), next()), p(next(), next()));
+            for margin in [0.0, 0.5, 2.0] {
+                let exact = e.segment_clearance(&a, &b) >= margin;
+                assert_eq!(e.segment_clear(&a, &b, margin), exact, "{a:?} {b:?} {margin}");
+            }
+        }
     }
 
     #[test]

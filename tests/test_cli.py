@@ -24,7 +24,10 @@ def test_plan_writes_csv_png_and_summary(tmp_path, capsys):
     text = capsys.readouterr().out
     assert "gap" in text and "feasible     yes" in text
     lines = (tmp_path / "path.csv").read_text().splitlines()
-    assert lines[0] == "x_km,y_km" and len(lines) == 23
+    # The smoothed track, sampled about every 0.2 km over some 147 km.
+    assert lines[0] == "x_km,y_km" and 600 < len(lines) < 900
+    first, last = (tuple(map(float, lines[k].split(","))) for k in (1, -1))
+    assert first == (0.0, 0.0) and last == (100.0, 100.0)
     png = (tmp_path / "plan.png").read_bytes()
     assert png[:8] == b"\x89PNG\r\n\x1a\n" and len(png) > 10_000
     assert json.loads((tmp_path / "summary.json").read_text())["seed"] == 2

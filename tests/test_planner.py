@@ -131,13 +131,14 @@ def test_safety_margin_is_respected(paper):
 
 def test_moving_obstacle_on_the_route_is_avoided_in_time(paper):
     # An obstacle crossing the nominal route at right angles, at the place and time the UAV gets there.
-    base = up.plan(paper, up.PlannerConfig(seed=3))
+    base = up.plan(paper, up.PlannerConfig(seed=3), smooth=False)
+    cp = base.control_points
     k = 4
-    arrival = np.sum(np.linalg.norm(np.diff(base.path[: k + 1], axis=0), axis=1)) / paper.uav_speed
-    heading = base.path[k + 1] - base.path[k - 1]
+    arrival = np.sum(np.linalg.norm(np.diff(cp[: k + 1], axis=0), axis=1)) / paper.uav_speed
+    heading = cp[k + 1] - cp[k - 1]
     across = np.array([-heading[1], heading[0]]) / np.linalg.norm(heading)
     times = np.arange(0.0, 2 * arrival, 20.0)
-    positions = base.path[k] + np.outer(0.05 * (times - arrival), across)
+    positions = cp[k] + np.outer(0.05 * (times - arrival), across)
     obstacle = up.MovingObstacle(positions, radius=2.0, t0=0.0, dt=20.0)
     sc = paper.replace(moving=[obstacle])
     assert sc.world.path_clearance(base.path, 0.0, sc.uav_speed) < 0  # the old path would collide

@@ -9,23 +9,38 @@ True
 from . import maps, reference
 from .config import PlannerConfig
 from .errors import InvalidConfigError, InvalidScenarioError, UavPsoError
+from .kalman import KalmanPredictor
 from .planner import PlanResult, path_cost, plan
-from .scenario import CircleThreat, EllipseThreat, MovingObstacle, Scenario, scenario_names
+from .realtime import RealtimePlanner, Replan, SimulationResult, simulate
+from .scenario import (
+    CircleThreat,
+    EllipseThreat,
+    MovingObstacle,
+    Scenario,
+    SimulationSettings,
+    scenario_names,
+)
 
 __all__ = [
     "CircleThreat",
     "EllipseThreat",
     "InvalidConfigError",
     "InvalidScenarioError",
+    "KalmanPredictor",
     "MovingObstacle",
     "PlanResult",
     "PlannerConfig",
+    "RealtimePlanner",
+    "Replan",
     "Scenario",
+    "SimulationResult",
+    "SimulationSettings",
     "UavPsoError",
     "maps",
     "path_cost",
     "plan",
     "reference",
     "scenario_names",
+    "simulate",
 ]
 __version__ = "0.1.0"

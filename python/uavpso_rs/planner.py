@@ -10,6 +10,7 @@ import numpy.typing as npt
 from . import _core
 from .config import PlannerConfig
 from .scenario import Scenario
+from .spline import smooth_checked
 
 FloatArray = npt.NDArray[np.float64]
 
@@ -18,10 +19,13 @@ FloatArray = npt.NDArray[np.float64]
 class PlanResult:
     """A planned path and how it was found.
 
-    ``control_points`` (n + 2, 2) runs from start to goal; ``path`` (M, 2) is the track to fly (the
-    control-point polyline). ``min_clearance_km`` is the smallest exact distance from the path to any
-    threat boundary or moving obstacle (negative inside one); ``feasible`` means the path stays in the
-    map and never comes closer than the safety margin to anything, checked exactly. ``status`` says
+    ``control_points`` (n + 2, 2) runs from start to goal (the guide's vertices when the guide is
+    returned); ``path`` (M, 2) is the track to fly: the control points' cubic B-spline, sampled every
+    0.2 km, repaired where smoothing cut into a threat (``smoothing`` says how: ``bspline``,
+    ``bspline+repair`` or ``polyline``). ``length_km``, ``min_clearance_km`` and ``feasible`` are of
+    that track: ``min_clearance_km`` is the smallest exact distance from it to any threat boundary or
+    moving obstacle (negative inside one); ``feasible`` means it stays in the map and never comes
+    closer than the safety margin to anything, checked exactly. ``status`` says
     why the search stopped: ``max_iterations``, ``stalled``, ``target_cost``, ``evaluation_budget`` or
     ``deadline`` (the last two return the best path found so far); or ``guide_fallback`` when the
     swarm's path was infeasible and the distance field's guide route, feasible, is returned instead
@@ -31,6 +35,7 @@ class PlanResult:
 
     control_points: FloatArray
     path: FloatArray
+    smoothing: str
     length_km: float
     min_clearance_km: float
     bounds_margin_km: float
@@ -76,10 +81,18 @@ class PlanResult:
         }
 
 
-def plan(scenario: Scenario, config: PlannerConfig | None = None) -> PlanResult:
+def plan(
+    scenario: Scenario,
+    config: PlannerConfig | None = None,
+    restrictions: list[tuple[int, str, float]] | None = None,
+    smooth: bool = True,
+) -> PlanResult:
     """Plans a path across ``scenario`` with ``config`` (defaults if ``None``).
 
-    The GIL is released while the Rust core searches. The same ``config.seed`` gives the same path.
+    ``restrictions``: avoidance manoeuvres ``(moving obstacle index, "left" | "right", extra km)`` that
+    narrow the search (see :mod:`uavpso_rs.avoidance`). ``smooth=False`` returns the control polygon as
+    the track. The GIL is released while the Rust core searches. The same ``config.seed`` gives the
+    same path.
     """
     config = config or PlannerConfig()
     out = _core.plan(
@@ -92,16 +105,25 @@ def plan(scenario: Scenario, config: PlannerConfig | None = None) -> PlanResult:
         config.weights(),
         config.core_dict(),
         config.seed,
+        list(restrictions or []),
     )
     points = out["control_points"]
     points.setflags(write=False)
+    world, t0, speed = scenario.world, scenario.start_time, scenario.uav_speed
+    if smooth:
+        path, smoothing, clearance = smooth_checked(world, points, t0, speed, config.safety_margin)
+    else:
+        path, smoothing, clearance = points.copy(), "polyline", float(out["min_clearance"])
+    path.setflags(write=False)
+    bounds_margin = float(world.bounds_margin(path))
     return PlanResult(
         control_points=points,
-        path=points,
-        length_km=float(out["length"]),
-        min_clearance_km=float(out["min_clearance"]),
-        bounds_margin_km=float(out["bounds_margin"]),
-        feasible=bool(out["feasible"]),
+        path=path,
+        smoothing=smoothing,
+        length_km=float(np.sum(np.linalg.norm(np.diff(path, axis=0), axis=1))),
+        min_clearance_km=clearance,
+        bounds_margin_km=bounds_margin,
+        feasible=clearance >= config.safety_margin and bounds_margin >= 0.0,
         cost=float(out["cost"]),
         exposure_km=float(out["exposure"]),
         turn_rad=float(out["turn"]),

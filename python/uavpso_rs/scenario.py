@@ -117,6 +117,60 @@ class MovingObstacle:
         return self.positions[i] * (1 - f) + self.positions[i + 1] * f
 
 
+@dataclass(frozen=True)
+class SimulationSettings:
+    """How the real-time loop runs a scenario.
+
+    ``period_s``: the sampling period T (s); ``budget_fraction``: the re-plan deadline as a fraction of
+    T; ``sensor_range_km`` and ``sensor_noise_km`` (standard deviation of each measured coordinate);
+    ``horizon_s``: how far ahead predicted conflicts count; ``safety_margin_km``: the clearance re-plans
+    keep from predicted obstacles (which are also inflated by two standard deviations of the estimate);
+    ``replan_interval_s``: the least time between two re-plans; ``avoidance``: use the four-case
+    strategy to restrict the search; ``max_time_s``: give up after this long (default: three times the
+    straight flight time); ``max_evaluations``: an evaluation budget for each re-plan (None: deadline
+    only).
+    """
+
+    period_s: float = 1.0
+    budget_fraction: float = 0.05
+    sensor_range_km: float = 25.0
+    sensor_noise_km: float = 0.05
+    horizon_s: float = 300.0
+    safety_margin_km: float = 0.5
+    replan_interval_s: float = 5.0
+    avoidance: bool = True
+    max_time_s: float | None = None
+    max_evaluations: int | None = None
+
+    def __post_init__(self) -> None:
+        for name in ("period_s", "budget_fraction", "sensor_range_km", "horizon_s", "replan_interval_s"):
+            v = _number(f"simulation.{name}", getattr(self, name))
+            if not (math.isfinite(v) and v > 0):
+                raise InvalidScenarioError(f"simulation.{name} = {v!r}: must be finite and > 0")
+            object.__setattr__(self, name, v)
+        for name in ("sensor_noise_km", "safety_margin_km"):
+            v = _number(f"simulation.{name}", getattr(self, name))
+            if not (math.isfinite(v) and v >= 0):
+                raise InvalidScenarioError(f"simulation.{name} = {v!r}: must be finite and >= 0")
+            object.__setattr__(self, name, v)
+        if self.budget_fraction > 1:
+            raise InvalidScenarioError(f"simulation.budget_fraction = {self.budget_fraction!r}: must be <= 1")
+        if self.max_time_s is not None:
+            v = _number("simulation.max_time_s", self.max_time_s)
+            if not (math.isfinite(v) and v > 0):
+                raise InvalidScenarioError(f"simulation.max_time_s = {v!r}: must be finite and > 0")
+        if self.max_evaluations is not None and (
+            isinstance(self.max_evaluations, bool)
+            or not isinstance(self.max_evaluations, int)
+            or self.max_evaluations < 1
+        ):
+            raise InvalidScenarioError(
+                f"simulation.max_evaluations = {self.max_evaluations!r}: must be an integer >= 1"
+            )
+        if not isinstance(self.avoidance, bool):
+            raise InvalidScenarioError(f"simulation.avoidance = {self.avoidance!r}: must be true or false")
+
+
 @dataclass(frozen=True, eq=False)
 class Scenario:
     """A planning problem: map ``bounds`` (xmin, xmax, ymin, ymax) in km, threats, moving obstacles,
@@ -130,8 +184,11 @@ class Scenario:
     moving: Sequence[MovingObstacle] = ()
     start_time: float = 0.0
     name: str = "custom"
+    simulation: SimulationSettings = SimulationSettings()
 
     def __post_init__(self) -> None:
+        if not isinstance(self.simulation, SimulationSettings):
+            raise InvalidScenarioError(f"simulation = {self.simulation!r}: must be SimulationSettings")
         object.__setattr__(self, "start", _point("start", self.start))
         object.__setattr__(self, "goal", _point("goal", self.goal))
         try:
@@ -175,6 +232,7 @@ class Scenario:
             "moving": self.moving,
             "start_time": self.start_time,
             "name": self.name,
+            "simulation": self.simulation,
         }
         values.update(changes)
         return Scenario(**values)
@@ -188,6 +246,19 @@ class Scenario:
         return cls(start=(0.0, 0.0), goal=(100.0, 100.0), threats=threats, name="paper")
 
     @classmethod
+    def from_file(cls, path: str) -> Scenario:
+        """Reads a TOML scenario file (format: :mod:`uavpso_rs.scenario_file`)."""
+        from .scenario_file import load
+
+        return load(path)
+
+    def to_file(self, path: str) -> None:
+        """Writes this scenario as a TOML file that :meth:`from_file` reads back."""
+        from .scenario_file import dump
+
+        dump(self, path)
+
+    @classmethod
     def named(cls, name: str) -> Scenario:
         """A shipped scenario by name (see :func:`scenario_names`)."""
         try:
@@ -199,18 +270,65 @@ class Scenario:
         return factory()
 
 
-def _paper_margin() -> Scenario:
+def _paper_axis() -> Scenario:
     return Scenario.paper().replace(name="paper-axis", start=(0.0, 50.0), goal=(100.0, 50.0))
+
+
+CASE_ANGLES_DEG = {1: 45.0, 2: 135.0, 3: 225.0, 4: 315.0}
+
+
+def paper_case(case: int, obstacle_speed: float = 0.05, radius: float = 3.0) -> Scenario:
+    """The paper's map with one moving obstacle meeting the UAV in encounter ``case`` (1-4): it moves
+    at ``CASE_ANGLES_DEG[case]`` from the UAV's heading and reaches the UAV's nominal route at the time
+    the UAV does. The meeting point is where the exact shortest route, between 30% and 70% of its
+    length, is farthest from every static threat; timing uses the UAV's speed along that route."""
+    from .reference import shortest_path  # the reference imports this module
+
+    if case not in CASE_ANGLES_DEG:
+        raise InvalidScenarioError(f"case = {case!r}: must be 1, 2, 3 or 4")
+    base = Scenario.paper()
+    _, route = shortest_path(base)
+    arc = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(route, axis=0), axis=1))])
+    candidates = np.linspace(0.3, 0.7, 81) * arc[-1]
+
+    def at(s: float) -> np.ndarray:
+        return np.array([np.interp(s, arc, route[:, 0]), np.interp(s, arc, route[:, 1])])
+
+    def clearance(p: np.ndarray) -> float:
+        return min(
+            math.hypot(p[0] - t.x, p[1] - t.y) - t.r for t in base.threats if isinstance(t, CircleThreat)
+        )
+
+    s_meet = float(max(candidates, key=lambda s: clearance(at(s))))
+    meet = at(s_meet)
+    heading = at(s_meet + 1.0) - at(s_meet - 1.0)
+    heading /= np.linalg.norm(heading)
+    a = math.radians(CASE_ANGLES_DEG[case])
+    velocity = obstacle_speed * np.array(
+        [
+            heading[0] * math.cos(a) - heading[1] * math.sin(a),
+            heading[0] * math.sin(a) + heading[1] * math.cos(a),
+        ]
+    )
+    t_meet = s_meet / base.uav_speed
+    first = meet - velocity * t_meet
+    obstacle = MovingObstacle([first, first + velocity * 10.0], radius=radius, t0=0.0, dt=10.0)
+    return base.replace(name=f"paper-case{case}", moving=[obstacle])
 
 
 _NAMED: dict[str, Callable[[], Scenario]] = {
     "paper": Scenario.paper,
-    "paper-axis": _paper_margin,
+    "paper-axis": _paper_axis,
+    **{f"paper-case{c}": (lambda c=c: paper_case(c)) for c in CASE_ANGLES_DEG},
 }
 
 SCENARIO_DESCRIPTIONS: dict[str, str] = {
     "paper": "the paper's 100 x 100 km map with 8 circular threats, (0, 0) -> (100, 100)",
     "paper-axis": "the paper's map crossed left to right, (0, 50) -> (100, 50)",
+    **{
+        f"paper-case{c}": f"the paper's map, a moving obstacle in encounter case {c} ({a:.0f} deg to heading)"
+        for c, a in CASE_ANGLES_DEG.items()
+    },
 }
 
 

@@ -1,0 +1,139 @@
+"""Encounters with moving obstacles: closest point of approach, the paper's four cases (Fig. 2-5) by
+the angle between the UAV's heading and the obstacle's motion, and the manoeuvre for each, turned into
+a restriction of the PSO search.
+
+The angle ``alpha`` is measured counter-clockwise from the UAV's heading to the obstacle's velocity,
+in [0, 360) degrees. Cases: 1 = [0, 90) (crossing ahead, moving away to the left), 2 = [90, 180]
+(coming toward the UAV from the front right, or head-on), 3 = (180, 270) (toward it from the front
+left), 4 = [270, 360) (crossing ahead, moving away to the right).
+
+Manoeuvre: pass *behind* the obstacle, i.e. on the side it comes from: right in cases 1 and 2, left in
+cases 3 and 4 (head-on and overtaking, alpha = 180 and 0, pass it on the right as the rules of the air
+ask). Passing *ahead* (on the side it moves toward) is chosen instead when the UAV reaches the crossing
+of the two tracks at least ``ahead_lead_s`` before the obstacle does. See docs/avoidance.md.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import numpy.typing as npt
+
+FloatArray = npt.NDArray[np.float64]
+
+
+def closest_approach(times: npt.ArrayLike, a: npt.ArrayLike, b: npt.ArrayLike) -> tuple[float, float]:
+    """Smallest distance between two points moving linearly between common sample ``times`` (K,),
+    positions ``a`` and ``b`` (K, 2); returns ``(time, distance)``, continuous in time."""
+    t = np.asarray(times, dtype=np.float64)
+    pa, pb = np.asarray(a, dtype=np.float64), np.asarray(b, dtype=np.float64)
+    rel = pa - pb
+    if len(t) == 1:
+        return float(t[0]), float(np.linalg.norm(rel[0]))
+    r0, dv = rel[:-1], rel[1:] - rel[:-1]
+    den = np.einsum("ij,ij->i", dv, dv)
+    s = np.where(
+        den > 0, np.clip(-np.einsum("ij,ij->i", r0, dv) / np.where(den > 0, den, 1.0), 0.0, 1.0), 0.0
+    )
+    d = np.linalg.norm(r0 + dv * s[:, None], axis=1)
+    k = int(np.argmin(d))
+    return float(t[k] + s[k] * (t[k + 1] - t[k])), float(d[k])
+
+
+def relative_angle(heading: npt.ArrayLike, velocity: npt.ArrayLike) -> float:
+    """Angle in degrees, [0, 360), counter-clockwise from ``heading`` to ``velocity``."""
+    h, v = np.asarray(heading, dtype=float), np.asarray(velocity, dtype=float)
+    a = math.degrees(math.atan2(h[0] * v[1] - h[1] * v[0], h @ v))
+    return a % 360.0
+
+
+def classify(alpha_deg: float) -> int:
+    """The paper's case (1-4) for the angle ``alpha_deg`` (see the module docstring)."""
+    a = alpha_deg % 360.0
+    if a < 90.0:
+        return 1
+    if a <= 180.0:
+        return 2
+    if a < 270.0:
+        return 3
+    return 4
+
+
+@dataclass(frozen=True)
+class Encounter:
+    """A predicted conflict with one moving obstacle."""
+
+    obstacle: int
+    time_s: float
+    distance_km: float
+    alpha_deg: float
+    case: int
+    side: str  # "left" or "right": where the UAV passes the obstacle
+    behind: bool
+
+
+def _crossing_times(p: FloatArray, h: FloatArray, q: FloatArray, v: FloatArray) -> tuple[float, float] | None:
+    """Times (s from now) at which a UAV at ``p`` with velocity ``h`` and an obstacle at ``q`` with
+    velocity ``v`` reach the crossing of their straight tracks; None if parallel."""
+    det = h[0] * (-v[1]) - h[1] * (-v[0])
+    if abs(det) < 1e-12:
+        return None
+    r = q - p
+    tu = (r[0] * (-v[1]) - r[1] * (-v[0])) / det
+    to = (h[0] * r[1] - h[1] * r[0]) / det
+    return float(tu), float(to)
+
+
+def manoeuvre(
+    case: int,
+    uav_position: npt.ArrayLike,
+    uav_velocity: npt.ArrayLike,
+    obstacle_position: npt.ArrayLike,
+    obstacle_velocity: npt.ArrayLike,
+    ahead_lead_s: float,
+) -> tuple[str, bool]:
+    """``(side, behind)`` for an encounter of ``case``: the side the UAV passes the obstacle on."""
+    behind_side = "right" if case in (1, 2) else "left"
+    ahead_side = "left" if behind_side == "right" else "right"
+    times = _crossing_times(
+        np.asarray(uav_position, float),
+        np.asarray(uav_velocity, float),
+        np.asarray(obstacle_position, float),
+        np.asarray(obstacle_velocity, float),
+    )
+    if times is not None:
+        t_uav, t_obstacle = times
+        if t_uav >= 0 and t_obstacle - t_uav >= ahead_lead_s:
+            return ahead_side, False
+    return behind_side, True
+
+
+def detect(
+    times: FloatArray,
+    uav_positions: FloatArray,
+    predictions: list[tuple[int, FloatArray, float]],
+    margin: float,
+    ahead_lead_s: float = 60.0,
+) -> list[Encounter]:
+    """Encounters within the horizon: for each ``(index, predicted positions (K, 2), radius)`` sampled at
+    ``times`` like ``uav_positions``, a conflict when the predicted separation falls below the radius
+    plus ``margin``."""
+    out = []
+    for index, predicted, radius in predictions:
+        t_cpa, d_cpa = closest_approach(times, uav_positions, predicted)
+        if d_cpa >= radius + margin:
+            continue
+        k = min(int(np.searchsorted(times, t_cpa)), len(times) - 1)
+        k0 = max(k - 1, 0)
+        dt = max(times[k] - times[k0], 1e-9)
+        heading = (
+            (uav_positions[k] - uav_positions[k0]) / dt if k > k0 else uav_positions[1] - uav_positions[0]
+        )
+        velocity = (predicted[k] - predicted[k0]) / dt if k > k0 else predicted[1] - predicted[0]
+        alpha = relative_angle(heading, velocity)
+        case = classify(alpha)
+        side, behind = manoeuvre(case, uav_positions[0], heading, predicted[0], velocity, ahead_lead_s)
+        out.append(Encounter(index, t_cpa, d_cpa, alpha, case, side, behind))
+    return out

@@ -1,0 +1,248 @@
+"""Scenario files: TOML that users write and read.
+
+```toml
+name = "my-map"
+start = [0.0, 0.0]            # km
+goal = [100.0, 100.0]
+bounds = [0.0, 100.0, 0.0, 100.0]
+uav_speed = 0.1               # km/s
+start_time = 0.0              # s
+
+[[threats]]
+kind = "circle"               # x, y, r
+x = 23.0
+y = 70.0
+r = 12.0
+
+[[threats]]
+kind = "ellipse"              # x, y, a, b, angle (rad, counter-clockwise from +x)
+x = 60.0
+y = 30.0
+a = 8.0
+b = 3.0
+angle = 0.5
+
+[[moving]]                    # true motion: sampled positions ...
+radius = 3.0
+positions = [[10.0, 50.0], [12.0, 50.0]]
+t0 = 0.0
+dt = 10.0
+
+[[moving]]                    # ... or a constant velocity, optionally turning
+radius = 2.0
+start = [80.0, 20.0]
+velocity = [-0.05, 0.02]      # km/s
+turn_rate = 0.0               # rad/s, counter-clockwise
+duration = 3000.0             # s (then it keeps its last velocity)
+
+[simulation]                  # any SimulationSettings field
+period_s = 1.0
+budget_fraction = 0.05
+sensor_range_km = 25.0
+```
+Every error names the field (``threats[1].r``) and the value.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+import tomllib
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .errors import InvalidScenarioError
+from .scenario import CircleThreat, EllipseThreat, MovingObstacle, Scenario, SimulationSettings
+
+MAX_FILE_BYTES = 10_000_000
+MAX_POSITIONS = 200_000
+_TOP = {"name", "start", "goal", "bounds", "uav_speed", "start_time", "threats", "moving", "simulation"}
+
+
+def _check_keys(where: str, table: object, allowed: set[str], required: set[str]) -> dict[str, Any]:
+    if not isinstance(table, dict):
+        raise InvalidScenarioError(f"{where} = {table!r}: must be a table")
+    unknown = sorted(set(table) - allowed)
+    if unknown:
+        raise InvalidScenarioError(
+            f"{where}.{unknown[0]}: unknown key (allowed: {', '.join(sorted(allowed))})"
+        )
+    missing = sorted(required - set(table))
+    if missing:
+        raise InvalidScenarioError(f"{where}.{missing[0]}: missing")
+    return table
+
+
+def _num(where: str, value: object) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise InvalidScenarioError(f"{where} = {value!r}: must be a number")
+    return float(value)
+
+
+def _pair(where: str, value: object) -> tuple[float, float]:
+    if not isinstance(value, list) or len(value) != 2:
+        raise InvalidScenarioError(f"{where} = {value!r}: must be a pair [x, y]")
+    return (_num(f"{where}[0]", value[0]), _num(f"{where}[1]", value[1]))
+
+
+def _threat(i: int, t: object) -> CircleThreat | EllipseThreat:
+    where = f"threats[{i}]"
+    kind = t.get("kind", "circle") if isinstance(t, dict) else None
+    if kind == "circle":
+        t = _check_keys(where, t, {"kind", "x", "y", "r"}, {"x", "y", "r"})
+        return CircleThreat(*(_num(f"{where}.{k}", t[k]) for k in ("x", "y", "r")))
+    if kind == "ellipse":
+        t = _check_keys(where, t, {"kind", "x", "y", "a", "b", "angle"}, {"x", "y", "a", "b"})
+        values = [_num(f"{where}.{k}", t[k]) for k in ("x", "y", "a", "b")]
+        return EllipseThreat(*values, _num(f"{where}.angle", t.get("angle", 0.0)))
+    if not isinstance(t, dict):
+        raise InvalidScenarioError(f"{where} = {t!r}: must be a table")
+    raise InvalidScenarioError(f"{where}.kind = {kind!r}: must be 'circle' or 'ellipse'")
+
+
+def _moving(i: int, m: object) -> MovingObstacle:
+    where = f"moving[{i}]"
+    sampled = {"radius", "positions", "t0", "dt"}
+    kinematic = {"radius", "start", "velocity", "turn_rate", "duration", "t0"}
+    if isinstance(m, dict) and "positions" in m:
+        m = _check_keys(where, m, sampled, {"radius", "positions"})
+        pos = m["positions"]
+        if not isinstance(pos, list) or not pos or len(pos) > MAX_POSITIONS:
+            raise InvalidScenarioError(f"{where}.positions: must be a list of 1 to {MAX_POSITIONS} pairs")
+        rows = [_pair(f"{where}.positions[{k}]", p) for k, p in enumerate(pos)]
+        return MovingObstacle(
+            rows,
+            _num(f"{where}.radius", m["radius"]),
+            _num(f"{where}.t0", m.get("t0", 0.0)),
+            _num(f"{where}.dt", m.get("dt", 1.0)),
+        )
+    m = _check_keys(where, m, kinematic, {"radius", "start", "velocity"})
+    start = np.array(_pair(f"{where}.start", m["start"]))
+    velocity = np.array(_pair(f"{where}.velocity", m["velocity"]))
+    turn = _num(f"{where}.turn_rate", m.get("turn_rate", 0.0))
+    duration = _num(f"{where}.duration", m.get("duration", 3600.0))
+    if not (math.isfinite(duration) and 0 < duration <= MAX_POSITIONS):
+        raise InvalidScenarioError(f"{where}.duration = {duration!r}: must be in (0, {MAX_POSITIONS}] s")
+    if turn == 0.0:
+        rows = np.array([start, start + velocity * duration])
+        dt = duration
+    else:
+        # Sample the arc each second: the motion model is linear between samples.
+        t = np.arange(0.0, duration + 1.0, 1.0)
+        heading0 = math.atan2(velocity[1], velocity[0])
+        speed = float(np.hypot(*velocity))
+        radius_turn = speed / turn
+        ang = heading0 + turn * t
+        rows = np.column_stack(
+            [
+                start[0] + radius_turn * (np.sin(ang) - math.sin(heading0)),
+                start[1] - radius_turn * (np.cos(ang) - math.cos(heading0)),
+            ]
+        )
+        dt = 1.0
+    return MovingObstacle(
+        rows, _num(f"{where}.radius", m["radius"]), _num(f"{where}.t0", m.get("t0", 0.0)), dt
+    )
+
+
+def from_dict(data: dict[str, Any], default_name: str = "file") -> Scenario:
+    """A scenario from parsed TOML data."""
+    data = _check_keys("scenario", data, _TOP, {"start", "goal"})
+    threats = data.get("threats", [])
+    moving = data.get("moving", [])
+    if not isinstance(threats, list):
+        raise InvalidScenarioError(f"threats = {threats!r}: must be an array of tables")
+    if not isinstance(moving, list):
+        raise InvalidScenarioError(f"moving = {moving!r}: must be an array of tables")
+    sim = data.get("simulation", {})
+    fields = {f.name for f in dataclasses.fields(SimulationSettings)}
+    sim = _check_keys("simulation", sim, fields, set())
+    bounds = data.get("bounds", [0.0, 100.0, 0.0, 100.0])
+    if not isinstance(bounds, list) or len(bounds) != 4:
+        raise InvalidScenarioError(f"bounds = {bounds!r}: must be [xmin, xmax, ymin, ymax]")
+    name = data.get("name", default_name)
+    if not isinstance(name, str):
+        raise InvalidScenarioError(f"name = {name!r}: must be a string")
+    return Scenario(
+        start=_pair("start", data["start"]),
+        goal=_pair("goal", data["goal"]),
+        threats=[_threat(i, t) for i, t in enumerate(threats)],
+        bounds=tuple(_num(f"bounds[{k}]", v) for k, v in enumerate(bounds)),
+        uav_speed=_num("uav_speed", data.get("uav_speed", 0.1)),
+        moving=[_moving(i, m) for i, m in enumerate(moving)],
+        start_time=_num("start_time", data.get("start_time", 0.0)),
+        name=name,
+        simulation=SimulationSettings(**sim),
+    )
+
+
+def load(path: str | Path) -> Scenario:
+    """Reads a scenario file (see the module docstring for the format)."""
+    p = Path(path)
+    try:
+        size = p.stat().st_size
+    except OSError as exc:
+        raise InvalidScenarioError(f"file = {str(p)!r}: {exc.strerror}") from None
+    if size > MAX_FILE_BYTES:
+        raise InvalidScenarioError(f"file = {str(p)!r}: {size} bytes, more than {MAX_FILE_BYTES}")
+    try:
+        data = tomllib.loads(p.read_text(encoding="utf-8"))
+    except (tomllib.TOMLDecodeError, UnicodeDecodeError, RecursionError) as exc:
+        raise InvalidScenarioError(f"file = {str(p)!r}: not valid TOML ({exc})") from None
+    return from_dict(data, default_name=p.stem)
+
+
+def _fmt(v: object) -> str:
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, str):
+        return json.dumps(v)  # TOML basic strings take JSON's escapes
+    if isinstance(v, (list, tuple, np.ndarray)):
+        return "[" + ", ".join(_fmt(x) for x in v) + "]"
+    return repr(float(v))
+
+
+def dump(scenario: Scenario, path: str | Path) -> Path:
+    """Writes ``scenario`` as a file that :func:`load` reads back to an equal scenario."""
+    lines = [
+        f"name = {_fmt(scenario.name)}",
+        f"start = {_fmt(scenario.start)}",
+        f"goal = {_fmt(scenario.goal)}",
+        f"bounds = {_fmt(scenario.bounds)}",
+        f"uav_speed = {_fmt(scenario.uav_speed)}",
+        f"start_time = {_fmt(scenario.start_time)}",
+    ]
+    for t in scenario.threats:
+        lines.append("\n[[threats]]")
+        if isinstance(t, CircleThreat):
+            lines += ['kind = "circle"', f"x = {t.x!r}", f"y = {t.y!r}", f"r = {t.r!r}"]
+        else:
+            lines += [
+                'kind = "ellipse"',
+                f"x = {t.x!r}",
+                f"y = {t.y!r}",
+                f"a = {t.a!r}",
+                f"b = {t.b!r}",
+                f"angle = {t.angle!r}",
+            ]
+    for m in scenario.moving:
+        lines += [
+            "\n[[moving]]",
+            f"radius = {m.radius!r}",
+            f"t0 = {m.t0!r}",
+            f"dt = {m.dt!r}",
+            f"positions = {_fmt([list(map(float, p)) for p in m.positions])}",
+        ]
+    lines.append("\n[simulation]")
+    for f in dataclasses.fields(SimulationSettings):
+        value = getattr(scenario.simulation, f.name)
+        if value is not None:
+            plain_int = isinstance(value, int) and not isinstance(value, bool)
+            lines.append(f"{f.name} = {value if plain_int else _fmt(value)}")
+    out = Path(path)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_text("\n".join(lines) + "\n", encoding="utf-8")
+    return out

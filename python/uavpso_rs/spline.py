@@ -1,0 +1,91 @@
+"""B-spline reference track: the control points, as the control polygon of a clamped cubic B-spline,
+sampled densely; the sampled track is checked exactly and repaired where smoothing cut a corner into a
+threat (paper: "track control points are fitted to a curve with B-spline curve fit").
+
+The track returned is the dense polyline of samples (what the UAV is told to fly), so the exact
+clearance check of that polyline is the check of the track itself.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import numpy.typing as npt
+from scipy.interpolate import BSpline
+
+from . import _core
+
+FloatArray = npt.NDArray[np.float64]
+
+
+def bspline_track(
+    control: npt.ArrayLike, spacing_km: float = 0.2, multiplicity: npt.ArrayLike | None = None
+) -> FloatArray:
+    """Samples, about ``spacing_km`` apart, of the clamped cubic B-spline with control polygon
+    ``control`` (K, 2); vertex ``i`` repeated ``multiplicity[i]`` times pulls the curve toward it
+    (three times: through it). Starts and ends at the first and last control points."""
+    pts = np.asarray(control, dtype=np.float64)
+    if multiplicity is not None:
+        pts = np.repeat(pts, np.asarray(multiplicity, dtype=int), axis=0)
+    n = len(pts)
+    if n < 4:
+        return pts.copy()
+    k = 3
+    inner = np.arange(1, n - k) / (n - k)
+    knots = np.concatenate([np.zeros(k + 1), inner, np.ones(k + 1)])
+    curve = BSpline(knots, pts, k)
+    length = float(np.sum(np.linalg.norm(np.diff(pts, axis=0), axis=1)))
+    count = max(int(np.ceil(length / spacing_km)) + 1, 2 * n)
+    out = curve(np.linspace(0.0, 1.0, count))
+    out[0], out[-1] = pts[0], pts[-1]
+    return out
+
+
+def smooth_checked(
+    world: _core.World,
+    control: npt.ArrayLike,
+    start_time: float,
+    speed: float,
+    margin: float,
+    spacing_km: float = 0.2,
+    rounds: int = 3,
+) -> tuple[FloatArray, str, float]:
+    """The smoothed track, how it was obtained, and its exact clearance (static threats and,
+    time-indexed, moving obstacles). ``"bspline"``; ``"bspline+repair"`` after pulling the curve toward
+    the control points nearest to where it lost clearance (up to ``rounds`` times); or ``"polyline"``
+    (the control polygon itself) when repair does not restore the clearance the polygon has."""
+    pts = np.asarray(control, dtype=np.float64)
+    multiplicity = np.ones(len(pts), dtype=int)
+    polyline_clearance: float | None = None
+    for attempt in range(rounds + 1):
+        track = bspline_track(pts, spacing_km, multiplicity)
+        clear = _segment_clearances(world, track, start_time, speed)
+        if clear.min() >= margin:
+            return track, "bspline" if attempt == 0 else "bspline+repair", float(clear.min())
+        if polyline_clearance is None:
+            polyline_clearance = float(_segment_clearances(world, pts, start_time, speed).min())
+            if polyline_clearance < margin:
+                # The polygon itself is not clear (an infeasible plan): smoothing cannot be blamed.
+                return track, "bspline", float(clear.min())
+        # Map the violating samples back to the control points that shape them (by arc fraction).
+        arc = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(pts, axis=0), axis=1))])
+        track_arc = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(track, axis=0), axis=1))])
+        for i in np.flatnonzero(clear < margin):
+            fraction = track_arc[i] / max(track_arc[-1], 1e-12)
+            j = int(np.argmin(np.abs(arc / max(arc[-1], 1e-12) - fraction)))
+            for jj in (j - 1, j, j + 1):
+                if 0 < jj < len(pts) - 1:
+                    multiplicity[jj] = min(multiplicity[jj] + 1, 3)
+    return pts.copy(), "polyline", float(polyline_clearance)
+
+
+def _segment_clearances(world: _core.World, pts: FloatArray, start_time: float, speed: float) -> FloatArray:
+    """Exact clearance of each segment of the track flown from ``start_time`` (moving obstacles too)."""
+    pts = np.ascontiguousarray(pts)
+    static = world.segment_clearances(pts)
+    if not world.has_moving():
+        return static
+    times = (
+        start_time + np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(pts, axis=0), axis=1))]) / speed
+    )
+    moving = world.moving_segment_clearances(pts, np.ascontiguousarray(times))
+    return np.minimum(static, moving)
