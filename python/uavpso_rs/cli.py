@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import math
 import sys
@@ -15,11 +16,12 @@ from . import reference
 from .config import PlannerConfig
 from .errors import UavPsoError
 from .planner import plan
+from .realtime import simulate
 from .scenario import SCENARIO_DESCRIPTIONS, Scenario, scenario_names
 
 
 def _plan_command(args: argparse.Namespace) -> int:
-    scenario = Scenario.named(args.scenario)
+    scenario = _load_scenario(args.scenario)
     make = PlannerConfig.paper if args.mode == "paper" else PlannerConfig
     overrides = {
         k: v
@@ -73,6 +75,59 @@ def _plan_command(args: argparse.Namespace) -> int:
     return 0 if result.feasible else 3
 
 
+def _load_scenario(name_or_file: str) -> Scenario:
+    if name_or_file.endswith(".toml"):
+        return Scenario.from_file(name_or_file)
+    return Scenario.named(name_or_file)
+
+
+def _simulate_command(args: argparse.Namespace) -> int:
+    scenario = _load_scenario(args.scenario)
+    if args.no_avoidance:
+        scenario = scenario.replace(simulation=dataclasses.replace(scenario.simulation, avoidance=False))
+    result = simulate(scenario, PlannerConfig(), seed=args.seed)
+    summary = result.summary()
+    if args.out:
+        from .plots import animate, plot_3d, plot_simulation, plot_tracking, save
+
+        out = Path(args.out)
+        save(plot_tracking(result), out / "fig6_tracking.png")
+        save(plot_simulation(result), out / "fig7_map.png")
+        save(plot_3d(result), out / "fig8_3d.png")
+        animate(result, out / "flight.gif")
+        np.savetxt(
+            out / "uav_trajectory.csv",
+            result.uav_trajectory,
+            delimiter=",",
+            header="t_s,x_km,y_km",
+            comments="",
+        )
+        (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
+        summary["out"] = str(out)
+    if args.json:
+        print(json.dumps(summary))
+    else:
+        lat = result.latency_summary()
+        print(f"scenario     {scenario.name} (seed {args.seed})")
+        print(
+            f"re-plans     {lat['replans']} ({summary['adopted_replans']} adopted), cases {summary['cases']}"
+        )
+        print(
+            f"latency      p50 {lat['p50_ms']:.2f} ms, p99 {lat['p99_ms']:.2f} ms, max {lat['max_ms']:.2f} ms "
+            f"(budget {lat['budget_ms']:.1f} ms, overruns {lat['overruns']})"
+        )
+        for i, sep in enumerate(result.separation_per_obstacle_km):
+            print(f"separation   obstacle {i}: {sep:.3f} km from its boundary")
+        print(f"clearance    {result.min_static_clearance_km:.3f} km from static threats")
+        print(
+            f"flown        {result.flown_length_km:.3f} km, goal {'reached' if result.reached_goal else 'NOT reached'}"
+        )
+        if args.out:
+            print(f"wrote        {args.out}/fig6_tracking.png, fig7_map.png, fig8_3d.png, flight.gif")
+    safe = result.reached_goal and result.min_separation_km >= 0 and result.min_static_clearance_km >= 0
+    return 0 if safe else 3
+
+
 def _scenarios_command(_: argparse.Namespace) -> int:
     for name in scenario_names():
         print(f"{name:14s} {SCENARIO_DESCRIPTIONS.get(name, '')}")
@@ -102,6 +157,13 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.add_argument("--out", help="folder for path.csv, plan.png and summary.json")
     p.set_defaults(func=_plan_command)
+    m = sub.add_parser("simulate", help="fly a scenario with real-time re-planning")
+    m.add_argument("--scenario", default="paper-case4", help="scenario name or a .toml file")
+    m.add_argument("--seed", type=int, default=0)
+    m.add_argument("--no-avoidance", action="store_true", help="re-plan without the four-case strategy")
+    m.add_argument("--json", action="store_true", help="print one JSON object")
+    m.add_argument("--out", help="folder for the figures (Fig. 6-8), the flight GIF and summary.json")
+    m.set_defaults(func=_simulate_command)
     s = sub.add_parser("scenarios", help="list the shipped scenarios")
     s.set_defaults(func=_scenarios_command)
     return parser

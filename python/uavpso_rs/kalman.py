@@ -95,6 +95,11 @@ class KalmanPredictor:
             out[k] = (x[0], x[2])
         return out
 
+    def velocity_sigma(self) -> float:
+        """The larger standard deviation of the velocity estimate, km/s."""
+        p = self.covariance
+        return float(np.sqrt(max(p[1, 1], p[3, 3])))
+
     def position_sigma(self) -> float:
         """The larger standard deviation of the position estimate, km."""
         p = self.covariance

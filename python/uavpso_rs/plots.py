@@ -16,6 +16,7 @@ if TYPE_CHECKING:
     from matplotlib.figure import Figure
 
     from .planner import PlanResult
+    from .realtime import SimulationResult
 
 
 def _pyplot():
@@ -88,5 +89,174 @@ def save(fig: Figure, path: str | Path, dpi: int = 120) -> Path:
     out = Path(path)
     out.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(out, dpi=dpi)
+    plt.close(fig)
+    return out
+
+
+def _arrow_samples(track: np.ndarray, every: int) -> np.ndarray:
+    return track[:: max(1, every)]
+
+
+def plot_tracking(result: SimulationResult) -> Figure:
+    """Paper Fig. 6: each tracked obstacle's true positions, measurements and one-step predictions."""
+    plt = _pyplot()
+    fig, ax = plt.subplots(figsize=(7, 6))
+    for i, rows in enumerate(result.tracking):
+        if len(rows) == 0:
+            continue
+        ax.plot(rows[:, 1], rows[:, 2], ".", ms=3, color="0.2", label="true position" if i == 0 else None)
+        ax.plot(
+            rows[:, 5],
+            rows[:, 6],
+            "*",
+            ms=4,
+            color="tab:orange",
+            label="predicted position" if i == 0 else None,
+        )
+        err = np.hypot(rows[:, 5] - rows[:, 1], rows[:, 6] - rows[:, 2])
+        ax.annotate(
+            f"obstacle {i}: median error {np.median(err) * 1000:.0f} m",
+            rows[len(rows) // 2, 1:3],
+            fontsize=8,
+            xytext=(8, 8),
+            textcoords="offset points",
+        )
+    ax.set_aspect("equal")
+    ax.set_xlabel("x (km)")
+    ax.set_ylabel("y (km)")
+    ax.set_title("Kalman tracking of the moving obstacles (one step ahead)")
+    ax.legend(fontsize=8)
+    ax.grid(alpha=0.3)
+    fig.tight_layout()
+    return fig
+
+
+def plot_simulation(result: SimulationResult, sample_every_s: float = 60.0) -> Figure:
+    """Paper Fig. 7: the map, the obstacles' positions and threat radii at sample times with arrows,
+    the original track and the flown (re-planned) one."""
+    from matplotlib.patches import Circle
+
+    plt = _pyplot()
+    fig, ax = plt.subplots(figsize=(8, 7.5))
+    draw_scenario(ax, result.scenario)
+    initial = result.initial_plan.path
+    ax.plot(initial[:, 0], initial[:, 1], "--", color="0.4", lw=1.3, label="original track")
+    uav = result.uav_trajectory
+    ax.plot(uav[:, 1], uav[:, 2], "-", color="tab:blue", lw=2.0, label="flown track (re-planned)")
+    period = result.scenario.simulation.period_s
+    every = max(1, int(sample_every_s / period))
+    for k, (obstacle, radius) in enumerate(
+        zip(result.obstacle_trajectories, result.obstacle_radii, strict=True)
+    ):
+        samples = _arrow_samples(obstacle, every)
+        uav_samples = _arrow_samples(uav, every)
+        for j, (row, u) in enumerate(zip(samples, uav_samples, strict=True)):
+            ax.add_patch(Circle(row[1:], radius, fill=False, color="tab:purple", lw=0.6, alpha=0.6))
+            ax.plot(*u[1:], "o", ms=2.5, color="tab:blue")
+            if j + 1 < len(samples):
+                nxt = samples[j + 1]
+                ax.annotate(
+                    "",
+                    xy=nxt[1:],
+                    xytext=row[1:],
+                    arrowprops={"arrowstyle": "->", "color": "tab:purple", "lw": 0.8},
+                )
+        ax.plot([], [], color="tab:purple", label=f"obstacle {k} every {sample_every_s:.0f} s")
+    for r in result.replans:
+        if r.adopted:
+            ax.plot(*r.position, "x", color="tab:red", ms=6)
+    ax.plot([], [], "x", color="tab:red", label="re-plan adopted")
+    s = result.summary()
+    ax.set_title(
+        f"{result.scenario.name}: separation {s['min_separation_km']:.2f} km, {s['replans']} re-plans, "
+        f"p99 {s['p99_ms']:.1f} ms / {s['budget_ms']:.0f} ms"
+    )
+    ax.legend(loc="lower right", fontsize=8)
+    fig.tight_layout()
+    return fig
+
+
+def terrain_from_threats(scenario: Scenario, cells: int = 160) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Synthetic terrain in the spirit of the paper's Fig. 8: a Gaussian peak on each threat, its
+    height growing with its radius (km grids X, Y and heights Z in km)."""
+    xmin, xmax, ymin, ymax = scenario.bounds
+    x, y = np.meshgrid(np.linspace(xmin, xmax, cells), np.linspace(ymin, ymax, cells))
+    z = np.zeros_like(x)
+    for t in scenario.threats:
+        r = t.r if isinstance(t, CircleThreat) else max(t.a, t.b)
+        z += 0.15 * r * np.exp(-((x - t.x) ** 2 + (y - t.y) ** 2) / (2 * (0.6 * r) ** 2))
+    return x, y, z
+
+
+def plot_3d(result: SimulationResult) -> Figure:
+    """Paper Fig. 8: the threats as terrain peaks, with the original and flown tracks above them."""
+    plt = _pyplot()
+    fig = plt.figure(figsize=(9, 7))
+    ax = fig.add_subplot(projection="3d")
+    x, y, z = terrain_from_threats(result.scenario)
+    ax.plot_surface(x, y, z, cmap="terrain", alpha=0.75, linewidth=0, rstride=2, cstride=2)
+    cruise = float(z.max()) * 1.15
+    initial = result.initial_plan.path
+    ax.plot(
+        initial[:, 0], initial[:, 1], np.full(len(initial), cruise), "--", color="0.3", label="original track"
+    )
+    uav = result.uav_trajectory
+    ax.plot(uav[:, 1], uav[:, 2], np.full(len(uav), cruise), color="tab:blue", lw=2, label="flown track")
+    for obstacle in result.obstacle_trajectories:
+        ax.plot(
+            obstacle[:, 1],
+            obstacle[:, 2],
+            np.full(len(obstacle), cruise),
+            color="tab:purple",
+            lw=1,
+            label="moving obstacle",
+        )
+    xmin, xmax, ymin, ymax = result.scenario.bounds
+    ax.set_xlim(xmin, xmax)
+    ax.set_ylim(ymin, ymax)
+    ax.set_xlabel("x (km)")
+    ax.set_ylabel("y (km)")
+    ax.set_zlabel("height (km)")
+    ax.set_title(f"{result.scenario.name}: threats as terrain peaks")
+    ax.legend(fontsize=8)
+    ax.view_init(elev=38, azim=-120)
+    fig.tight_layout()
+    return fig
+
+
+def animate(result: SimulationResult, path: str | Path, frames: int = 80, fps: int = 10) -> Path:
+    """A GIF of the flight: the UAV, the obstacles with their radii, the track in force, each re-plan."""
+    from matplotlib.animation import FuncAnimation, PillowWriter
+    from matplotlib.patches import Circle
+
+    plt = _pyplot()
+    fig, ax = plt.subplots(figsize=(6, 6))
+    draw_scenario(ax, result.scenario)
+    uav = result.uav_trajectory
+    (flown,) = ax.plot([], [], "-", color="tab:blue", lw=1.8)
+    (track,) = ax.plot([], [], ":", color="tab:blue", lw=1.0)
+    (dot,) = ax.plot([], [], "o", color="tab:blue", ms=6)
+    discs = [ax.add_patch(Circle((0, 0), r, color="tab:purple", alpha=0.35)) for r in result.obstacle_radii]
+    title = ax.set_title("")
+    adopted = [r for r in result.replans if r.adopted]
+    idx = np.linspace(0, len(uav) - 1, frames).astype(int)
+
+    def draw(k: int) -> list:
+        i = idx[k]
+        t = uav[i, 0]
+        flown.set_data(uav[: i + 1, 1], uav[: i + 1, 2])
+        dot.set_data([uav[i, 1]], [uav[i, 2]])
+        current = [r for r in adopted if r.time_s <= t]
+        plan = current[-1].path if current else result.initial_plan.path
+        track.set_data(plan[:, 0], plan[:, 1])
+        for disc, obstacle in zip(discs, result.obstacle_trajectories, strict=True):
+            disc.center = tuple(obstacle[i, 1:])
+        title.set_text(f"t = {t:.0f} s, re-plans so far: {len(current)}")
+        return [flown, track, dot, title, *discs]
+
+    anim = FuncAnimation(fig, draw, frames=len(idx), blit=False)
+    out = Path(path)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    anim.save(out, writer=PillowWriter(fps=fps))
     plt.close(fig)
     return out

@@ -25,6 +25,9 @@ from .scenario import MovingObstacle, Scenario
 
 FloatArray = npt.NDArray[np.float64]
 
+MIN_UPDATES = 10
+MAX_VELOCITY_SIGMA = 0.01  # km/s
+
 
 @dataclass(frozen=True)
 class Replan:
@@ -41,6 +44,7 @@ class Replan:
     evaluations: int
     path: FloatArray
     encounters: tuple[Encounter, ...]
+    strategy: str = "unrestricted"  # "restricted": the avoidance manoeuvre's search restriction held
 
     @property
     def overrun_ms(self) -> float:
@@ -152,8 +156,9 @@ class RealtimePlanner:
         straight = math.dist(scenario.start, scenario.goal) / scenario.uav_speed
         self.t_end = scenario.start_time + (self.settings.max_time_s or 3.0 * straight)
         period = self.settings.period_s
+        noise = max(self.settings.sensor_noise_km, 1e-6) ** 2
         self.filters = [
-            KalmanPredictor(dt=period, r=max(self.settings.sensor_noise_km, 1e-6) ** 2)
+            KalmanPredictor(dt=period, r=noise, q=self.settings.kalman_q, p0=self.settings.kalman_p0)
             for _ in scenario.moving
         ]
         self.updates = [0] * len(scenario.moving)
@@ -163,6 +168,7 @@ class RealtimePlanner:
         self.replans: list[Replan] = []
         self.last_replan = -math.inf
         self.reached = False
+        self.sides: dict[int, str] = {}
 
     @property
     def done(self) -> bool:
@@ -204,13 +210,20 @@ class RealtimePlanner:
         times = self.t + period * np.arange(0, steps + 1)
         out = []
         for i, kf in enumerate(self.filters):
-            if self.updates[i] < 3:  # a velocity needs a few measurements
+            # A direction needs a settled velocity estimate: early on it is mostly noise.
+            if self.updates[i] < MIN_UPDATES or kf.velocity_sigma() > MAX_VELOCITY_SIGMA:
                 continue
             state = kf.state
             future = np.vstack([[state[0], state[2]], kf.predict(steps)])
-            radius = self.scenario.moving[i].radius + 2.0 * kf.position_sigma()
-            out.append((i, future, radius))
+            out.append((i, future, self._inflated_radius(i, 0.0)))
         return times, out
+
+    def _inflated_radius(self, i: int, ahead_s: float) -> float:
+        """The obstacle's radius plus two standard deviations of its predicted position ``ahead_s``
+        seconds ahead (position and velocity errors combined)."""
+        kf = self.filters[i]
+        sigma = math.hypot(kf.position_sigma(), kf.velocity_sigma() * ahead_s)
+        return self.scenario.moving[i].radius + 2.0 * sigma
 
     def _check_and_replan(self) -> None:
         times, predictions = self._predictions()
@@ -219,6 +232,8 @@ class RealtimePlanner:
         # Hysteresis: re-plans keep the full margin, a conflict needs less than half of it, so a fresh
         # track that just meets the margin does not trigger the next re-plan.
         encounters = detect(times, self.track.at(times), predictions, 0.5 * self.settings.safety_margin_km)
+        for obstacle in set(self.sides) - {e.obstacle for e in encounters}:
+            del self.sides[obstacle]  # that encounter is over
         if not encounters or self.t - self.last_replan < self.settings.replan_interval_s:
             return
         if (
@@ -237,19 +252,38 @@ class RealtimePlanner:
             for _, future, radius in predictions
         ]
         index = {obstacle: k for k, (obstacle, _, _) in enumerate(predictions)}
-        restrictions = (
-            [(index[e.obstacle], e.side, 0.0) for e in encounters if e.obstacle in index]
-            if s.avoidance
-            else []
-        )
         local = self.scenario.replace(
             start=(float(self.position[0]), float(self.position[1])), start_time=self.t, moving=moving
         )
-        # The core gets most of the budget; the rest covers building the world and smoothing.
-        config = self.config.replace(
-            seed=self._plan_seed(), deadline_ms=0.8 * budget_ms, max_evaluations=s.max_evaluations
+        # The side chosen for an obstacle sticks until that encounter is over, so successive re-plans
+        # do not swing the UAV from one side to the other.
+        for e in encounters:
+            self.sides.setdefault(e.obstacle, e.side)
+        restricted = [
+            (index[e.obstacle], self.sides[e.obstacle], 0.0) for e in encounters if e.obstacle in index
+        ]
+        attempts = (
+            [("restricted", restricted), ("unrestricted", [])]
+            if s.avoidance and restricted
+            else [("unrestricted", [])]
         )
-        result = plan(local, config, restrictions=restrictions)
+        result, strategy = None, "unrestricted"
+        for strategy, restrictions in attempts:
+            left_ms = budget_ms - (time.perf_counter() - began) * 1e3
+            if result is not None and left_ms < 0.5 * budget_ms:
+                break
+            # The core gets most of what is left; the rest covers building the world and smoothing.
+            config = self.config.replace(
+                seed=self._plan_seed(), deadline_ms=max(0.0, 0.8 * left_ms), max_evaluations=s.max_evaluations
+            )
+            result = plan(local, config, restrictions=restrictions)
+            if result.feasible:
+                break
+            if strategy == "restricted":
+                # The manoeuvre's side is blocked (by a static threat, say): free it for next time.
+                for e in encounters:
+                    self.sides.pop(e.obstacle, None)
+        assert result is not None
         latency_ms = (time.perf_counter() - began) * 1e3
         adopted = result.feasible
         if adopted:
@@ -267,6 +301,7 @@ class RealtimePlanner:
                 result.evaluations,
                 result.path,
                 tuple(encounters),
+                strategy,
             )
         )
 

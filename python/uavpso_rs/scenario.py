@@ -128,7 +128,9 @@ class SimulationSettings:
     ``replan_interval_s``: the least time between two re-plans; ``avoidance``: use the four-case
     strategy to restrict the search; ``max_time_s``: give up after this long (default: three times the
     straight flight time); ``max_evaluations``: an evaluation budget for each re-plan (None: deadline
-    only).
+    only); ``kalman_q`` and ``kalman_p0``: the predictor's process-noise and initial covariance
+    scales (the paper's Q = 0.01 I is in its own, unstated units: in km and s it would mean a random
+    acceleration of some 0.1 km/s^2, so the loop defaults to 1e-6, about 1 m/s^2).
     """
 
     period_s: float = 1.0
@@ -141,9 +143,19 @@ class SimulationSettings:
     avoidance: bool = True
     max_time_s: float | None = None
     max_evaluations: int | None = None
+    kalman_q: float = 1e-6
+    kalman_p0: float = 0.1
 
     def __post_init__(self) -> None:
-        for name in ("period_s", "budget_fraction", "sensor_range_km", "horizon_s", "replan_interval_s"):
+        for name in (
+            "kalman_q",
+            "kalman_p0",
+            "period_s",
+            "budget_fraction",
+            "sensor_range_km",
+            "horizon_s",
+            "replan_interval_s",
+        ):
             v = _number(f"simulation.{name}", getattr(self, name))
             if not (math.isfinite(v) and v > 0):
                 raise InvalidScenarioError(f"simulation.{name} = {v!r}: must be finite and > 0")
@@ -280,8 +292,9 @@ CASE_ANGLES_DEG = {1: 45.0, 2: 135.0, 3: 225.0, 4: 315.0}
 def paper_case(case: int, obstacle_speed: float = 0.05, radius: float = 3.0) -> Scenario:
     """The paper's map with one moving obstacle meeting the UAV in encounter ``case`` (1-4): it moves
     at ``CASE_ANGLES_DEG[case]`` from the UAV's heading and reaches the UAV's nominal route at the time
-    the UAV does. The meeting point is where the exact shortest route, between 30% and 70% of its
-    length, is farthest from every static threat; timing uses the UAV's speed along that route."""
+    the UAV does. The meeting point is on a straight leg of the exact shortest route (its heading
+    turns less than 2 degrees over 15 km either side), between 20% and 80% of its length, as far as
+    possible from every static threat; timing uses the UAV's speed along that route."""
     from .reference import shortest_path  # the reference imports this module
 
     if case not in CASE_ANGLES_DEG:
@@ -289,10 +302,16 @@ def paper_case(case: int, obstacle_speed: float = 0.05, radius: float = 3.0) -> 
     base = Scenario.paper()
     _, route = shortest_path(base)
     arc = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(route, axis=0), axis=1))])
-    candidates = np.linspace(0.3, 0.7, 81) * arc[-1]
+    candidates = np.linspace(0.2, 0.8, 121) * arc[-1]
 
     def at(s: float) -> np.ndarray:
         return np.array([np.interp(s, arc, route[:, 0]), np.interp(s, arc, route[:, 1])])
+
+    def turn(s: float) -> float:
+        a, b = at(s) - at(s - 15.0), at(s + 15.0) - at(s)
+        return abs(math.atan2(a[0] * b[1] - a[1] * b[0], a @ b))
+
+    candidates = np.array([c for c in candidates if turn(c) < math.radians(2.0)])
 
     def clearance(p: np.ndarray) -> float:
         return min(

@@ -1,0 +1,38 @@
+"""The B-spline reference track, its exact check and repair."""
+
+from __future__ import annotations
+
+import numpy as np
+
+import uavpso_rs as up
+from uavpso_rs.spline import bspline_track, smooth_checked
+
+
+def test_track_starts_and_ends_at_the_ends_and_stays_in_the_hull():
+    control = np.array([[0.0, 0.0], [10.0, 20.0], [30.0, -5.0], [45.0, 10.0], [60.0, 0.0]])
+    track = bspline_track(control, spacing_km=0.1)
+    assert np.allclose(track[0], control[0]) and np.allclose(track[-1], control[-1])
+    assert track[:, 1].max() < 20.0 and track[:, 1].min() > -5.0  # strictly inside the hull's extent
+    steps = np.linalg.norm(np.diff(track, axis=0), axis=1)
+    assert steps.max() < 0.2
+
+
+def test_smoothing_that_cuts_a_corner_into_a_threat_is_repaired():
+    # The polygon clears the disc (its corner vertex is 12.5 km from the centre, r = 11), but the
+    # spline cuts the corner to about 10.3 km from it.
+    sc = up.Scenario(start=(0, 50), goal=(100, 50), threats=[up.CircleThreat(50, 50, 11)])
+    control = np.array([[0, 50], [25, 56], [50, 62.5], [75, 56], [100, 50]], dtype=float)
+    assert sc.world.path_clearance(control, 0, 1) > 0
+    raw = bspline_track(control)
+    assert sc.world.path_clearance(raw, 0, 1) < 0
+    track, how, clearance = smooth_checked(sc.world, control, 0.0, 1.0, margin=0.0)
+    assert how in ("bspline+repair", "polyline")
+    assert clearance >= 0 and sc.world.path_clearance(track, 0, 1) == clearance
+
+
+def test_plan_result_path_is_the_checked_smooth_track(paper):
+    r = up.plan(paper, up.PlannerConfig(seed=3, safety_margin=0.5))
+    assert r.smoothing.startswith("bspline")
+    assert len(r.path) > 10 * len(r.control_points)
+    assert r.feasible and paper.world.path_clearance(r.path, 0, paper.uav_speed) >= 0.5
+    assert r.length_km == np.sum(np.linalg.norm(np.diff(r.path, axis=0), axis=1))
