@@ -113,15 +113,14 @@ def _simulate_command(args: argparse.Namespace) -> int:
             f"re-plans     {lat['replans']} ({summary['adopted_replans']} adopted), cases {summary['cases']}"
         )
         print(
-            f"latency      p50 {lat['p50_ms']:.2f} ms, p99 {lat['p99_ms']:.2f} ms, max {lat['max_ms']:.2f} ms "
-            f"(budget {lat['budget_ms']:.1f} ms, overruns {lat['overruns']})"
+            f"latency      p50 {lat['p50_ms']:.2f} ms, p99 {lat['p99_ms']:.2f} ms, "
+            f"max {lat['max_ms']:.2f} ms (budget {lat['budget_ms']:.1f} ms, overruns {lat['overruns']})"
         )
         for i, sep in enumerate(result.separation_per_obstacle_km):
             print(f"separation   obstacle {i}: {sep:.3f} km from its boundary")
         print(f"clearance    {result.min_static_clearance_km:.3f} km from static threats")
-        print(
-            f"flown        {result.flown_length_km:.3f} km, goal {'reached' if result.reached_goal else 'NOT reached'}"
-        )
+        reached = "reached" if result.reached_goal else "NOT reached"
+        print(f"flown        {result.flown_length_km:.3f} km, goal {reached}")
         if args.out:
             print(f"wrote        {args.out}/fig6_tracking.png, fig7_map.png, fig8_3d.png, flight.gif")
     safe = result.reached_goal and result.min_separation_km >= 0 and result.min_static_clearance_km >= 0
