@@ -1,5 +1,5 @@
 # Two commands do everything on a fresh machine:
-#   make demo   plan the paper's scenario, write a summary and figures to results/
+#   make demo   plan the paper's scenario and simulate its case-4 encounter; summaries and figures in results/
 #   make test   lint, cargo tests, build the extension, pytest
 # Both create .venv and install what they need on first use.
 
@@ -24,6 +24,7 @@ dev: $(TOOLS)
 demo: dev
 	$(BIN)/uavpso plan --scenario paper --out results/paper
 	$(BIN)/uavpso plan --scenario paper --mode paper --out results/paper-mode
+	$(BIN)/uavpso simulate --scenario paper-case4 --out results/paper-case4
 	@echo "summaries and figures are in results/"
 
 lint: $(TOOLS)

@@ -97,36 +97,44 @@ def _arrow_samples(track: np.ndarray, every: int) -> np.ndarray:
     return track[:: max(1, every)]
 
 
-def plot_tracking(result: SimulationResult) -> Figure:
-    """Paper Fig. 6: each tracked obstacle's true positions, measurements and one-step predictions."""
+def plot_tracking(result: SimulationResult, every: int = 10) -> Figure:
+    """Paper Fig. 6: each tracked obstacle's true positions ("."), its one-step-ahead predictions
+    ("*"), and the prediction error over time."""
     plt = _pyplot()
-    fig, ax = plt.subplots(figsize=(7, 6))
+    fig, (ax, err_ax) = plt.subplots(1, 2, figsize=(12, 5))
     for i, rows in enumerate(result.tracking):
         if len(rows) == 0:
             continue
-        ax.plot(rows[:, 1], rows[:, 2], ".", ms=3, color="0.2", label="true position" if i == 0 else None)
+        shown = rows[::every]
+        ax.plot(shown[:, 1], shown[:, 2], ".", ms=5, color="0.1", label="true position" if i == 0 else None)
         ax.plot(
-            rows[:, 5],
-            rows[:, 6],
+            shown[:, 5],
+            shown[:, 6],
             "*",
-            ms=4,
+            ms=6,
             color="tab:orange",
+            mfc="none",
             label="predicted position" if i == 0 else None,
         )
         err = np.hypot(rows[:, 5] - rows[:, 1], rows[:, 6] - rows[:, 2])
-        ax.annotate(
-            f"obstacle {i}: median error {np.median(err) * 1000:.0f} m",
-            rows[len(rows) // 2, 1:3],
-            fontsize=8,
-            xytext=(8, 8),
-            textcoords="offset points",
+        meas = np.hypot(rows[:, 3] - rows[:, 1], rows[:, 4] - rows[:, 2])
+        err_ax.plot(
+            rows[:, 0],
+            1000 * err,
+            lw=1,
+            label=f"obstacle {i}: prediction (median {np.median(err) * 1000:.0f} m)",
         )
-    ax.set_aspect("equal")
+        err_ax.plot(rows[:, 0], 1000 * meas, lw=0.6, alpha=0.5, label=f"obstacle {i}: measurement noise")
     ax.set_xlabel("x (km)")
     ax.set_ylabel("y (km)")
-    ax.set_title("Kalman tracking of the moving obstacles (one step ahead)")
+    ax.set_title(f"{result.scenario.name}: tracking (every {every} s)")
     ax.legend(fontsize=8)
     ax.grid(alpha=0.3)
+    err_ax.set_xlabel("t (s)")
+    err_ax.set_ylabel("error (m)")
+    err_ax.set_title("one-step-ahead prediction error against the truth")
+    err_ax.legend(fontsize=8)
+    err_ax.grid(alpha=0.3)
     fig.tight_layout()
     return fig
 
@@ -260,3 +268,50 @@ def animate(result: SimulationResult, path: str | Path, frames: int = 80, fps: i
     anim.save(out, writer=PillowWriter(fps=fps))
     plt.close(fig)
     return out
+
+
+def plot_avoidance_cases() -> Figure:
+    """The geometry of the four encounter cases: the UAV's heading (blue), the obstacle's motion
+    (purple), its threat disc at the meeting time, and the manoeuvre: pass behind it, on the side it
+    comes from (dashed)."""
+    from matplotlib.patches import Circle
+
+    from .avoidance import classify, manoeuvre
+
+    plt = _pyplot()
+    fig, axes = plt.subplots(1, 4, figsize=(16, 4.4))
+    for ax, alpha in zip(axes, (45.0, 135.0, 225.0, 315.0), strict=True):
+        a = np.radians(alpha)
+        v = np.array([np.cos(a), np.sin(a)])
+        case = classify(alpha)
+        side, _ = manoeuvre(case, (0, 0), (1, 0), -4 * v + (6, 0), v, ahead_lead_s=1e9)
+        meet = np.array([6.0, 0.0])
+        ax.annotate(
+            "", xy=(12, 0), xytext=(0, 0), arrowprops={"arrowstyle": "->", "color": "tab:blue", "lw": 2}
+        )
+        ax.annotate(
+            "",
+            xy=meet + 3 * v,
+            xytext=meet - 4 * v,
+            arrowprops={"arrowstyle": "->", "color": "tab:purple", "lw": 2},
+        )
+        ax.add_patch(Circle(meet, 1.5, color="tab:purple", alpha=0.25))
+        sign = 1.0 if side == "left" else -1.0
+        # Behind the obstacle: bend toward the side it comes from, around where it has been.
+        back = meet - 2.5 * v
+        lateral = sign * max(2.5, abs(back[1]) + 1.5)
+        xs = [0, 3, 6, 9, 12]
+        ys = [0, 0.6 * lateral, lateral, 0.6 * lateral, 0]
+        ax.plot(xs, ys, "--", color="tab:blue", lw=1.5)
+        ax.text(0, -4.6, f"case {case}: alpha = {alpha:.0f} deg\npass {side}, behind it", fontsize=9)
+        ax.set_xlim(-1, 13)
+        ax.set_ylim(-5.5, 5.5)
+        ax.set_aspect("equal")
+        ax.set_xticks([])
+        ax.set_yticks([])
+        ax.set_title(f"case {case}")
+    fig.suptitle(
+        "Encounter cases by the angle alpha from the UAV heading (blue) to the obstacle motion (purple)"
+    )
+    fig.tight_layout()
+    return fig
