@@ -232,14 +232,24 @@ fn static_segment_terms(t: &Threat, a: &Point, b: &Point, margin: f64, band: f64
     if point_segment_distance(&t.center(), a, b) >= reach {
         return (0.0, 0.0);
     }
-    let violation = (margin - t.segment_clearance(a, b)).max(0.0);
-    let exposure = match t {
-        Threat::Circle { center, r } => circle_exposure(a, b, center, r + margin, band),
-        Threat::Ellipse(e) => {
-            quadrature_exposure((b - a).norm(), band, |s| e.signed_distance(&(a + (b - a) * s)) - margin)
+    match t {
+        Threat::Circle { center, r } => {
+            let violation = (margin - t.segment_clearance(a, b)).max(0.0);
+            (circle_exposure(a, b, center, r + margin, band), violation)
         }
-    };
-    (exposure, violation)
+        Threat::Ellipse(e) => {
+            // The exact distance is an iterative search: ask for it only where cheap bounds cannot
+            // settle the question.
+            let violation =
+                if t.segment_clear(a, b, margin) { 0.0 } else { (margin - t.segment_clearance(a, b)).max(0.0) };
+            if violation == 0.0 && t.segment_clear(a, b, margin + band) {
+                return (0.0, 0.0);
+            }
+            let exposure =
+                quadrature_exposure((b - a).norm(), band, |s| e.signed_distance(&(a + (b - a) * s)) - margin);
+            (exposure, violation)
+        }
+    }
 }
 
 fn moving_segment_terms(

@@ -14,10 +14,10 @@ import numpy as np
 
 from . import reference
 from .config import PlannerConfig
-from .errors import UavPsoError
+from .errors import InvalidConfigError, UavPsoError
 from .planner import plan
 from .realtime import simulate
-from .scenario import SCENARIO_DESCRIPTIONS, Scenario, scenario_names
+from .scenario import SCENARIO_DESCRIPTIONS, EllipseThreat, Scenario, scenario_names
 
 
 def _plan_command(args: argparse.Namespace) -> int:
@@ -39,7 +39,11 @@ def _plan_command(args: argparse.Namespace) -> int:
     }
     config = make(**overrides)
     result = plan(scenario, config)
-    ref_length, ref_path = reference.shortest_path(scenario, config.safety_margin)
+    if any(isinstance(t, EllipseThreat) for t in scenario.threats):
+        # The reference handles ellipses as 96-gons, quadratic in their vertices: too slow for DEMs.
+        ref_length, ref_path = math.nan, None
+    else:
+        ref_length, ref_path = reference.shortest_path(scenario, config.safety_margin)
     gap = result.gap(ref_length) if math.isfinite(ref_length) else math.nan
     summary = {
         "scenario": scenario.name,
@@ -56,23 +60,75 @@ def _plan_command(args: argparse.Namespace) -> int:
         from .plots import plot_plan, save
 
         save(plot_plan(scenario, result, ref_path), out / "plan.png")
+        if scenario.name == "jacksboro":
+            from .plots import plot_terrain
+            from .terrain import JACKSBORO_ALTITUDE_M, jacksboro_dem
+
+            dem = jacksboro_dem()
+            save(
+                plot_terrain(dem, list(scenario.threats), JACKSBORO_ALTITUDE_M, scenario, result),
+                out / "terrain.png",
+            )
         (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
         summary["out"] = str(out)
+    if args.export:
+        from .export import write
+
+        origin = _parse_origin(args.origin)
+        summary["export"] = str(write(result.path, args.export, origin, args.altitude_m, scenario))
     if args.json:
         print(json.dumps(summary))
     else:
         print(f"scenario     {scenario.name} ({config.algorithm}, {args.mode} mode, seed {result.seed})")
-        print(
-            f"length       {result.length_km:.3f} km "
-            f"(exact shortest {ref_length:.3f} km, gap {gap * 100:+.2f}%)"
-        )
+        if math.isfinite(ref_length):
+            reference_text = f"exact shortest {ref_length:.3f} km, gap {gap * 100:+.2f}%"
+        else:
+            reference_text = "no exact reference for elliptical threats"
+        print(f"length       {result.length_km:.3f} km ({reference_text})")
         print(f"clearance    {result.min_clearance_km:.3f} km (safety margin {config.safety_margin:g} km)")
         print(f"feasible     {'yes' if result.feasible else 'NO'}")
         print(f"status       {result.status}")
         print(f"time         {result.elapsed_ms:.2f} ms, {result.evaluations} evaluations")
         if args.out:
             print(f"wrote        {Path(args.out) / 'plan.png'}, {Path(args.out) / 'path.csv'}")
+        if args.export:
+            print(f"exported     {summary['export']}")
     return 0 if result.feasible else 3
+
+
+def _parse_origin(text: str | None) -> tuple[float, float, float]:
+    if text is None:
+        raise InvalidConfigError("origin: --export needs --origin LAT,LON,ALT")
+    try:
+        lat, lon, alt = (float(v) for v in text.split(","))
+    except ValueError:
+        raise InvalidConfigError(f"origin = {text!r}: must be LAT,LON,ALT") from None
+    return lat, lon, alt
+
+
+def _terrain_command(args: argparse.Namespace) -> int:
+    from .plots import plot_terrain, save
+    from .scenario_file import dump
+    from .terrain import load_dem, terrain_report
+
+    dem = load_dem(args.dem)
+    threats, report = terrain_report(dem.elevation, dem.cell_size_km, args.altitude, clearance=args.clearance)
+    width, height = dem.extent_km
+    out = Path(args.out or "terrain")
+    out.mkdir(parents=True, exist_ok=True)
+    sc = Scenario(start=(0.0, 0.0), goal=(width, height), threats=(), bounds=(0.0, width, 0.0, height))
+    scenario = dataclasses.replace(sc, threats=tuple(threats), name=Path(args.dem).stem)
+    dump(scenario, out / "threats.toml")
+    save(plot_terrain(dem, threats, args.altitude), out / "terrain.png")
+    rows, cols = dem.elevation.shape
+    dx, dy = (1000 * v for v in dem.cell_size_km)
+    size = f"{cols} x {rows} cells of {dx:.1f} x {dy:.1f} m ({width:.1f} x {height:.1f} km)"
+    print(f"dem          {args.dem}: {size}")
+    level = args.altitude - args.clearance
+    print(f"danger       {report.danger_cells} cells above {level:g}, {report.regions} regions")
+    print(f"threats      {report.ellipses} ellipses, area overhead {report.overhead:.2f}")
+    print(f"wrote        {out / 'threats.toml'} (edit start and goal), {out / 'terrain.png'}")
+    return 0
 
 
 def _load_scenario(name_or_file: str) -> Scenario:
@@ -155,6 +211,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--safety-margin", type=float)
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.add_argument("--out", help="folder for path.csv, plan.png and summary.json")
+    p.add_argument("--export", help="write the track as .csv, .geojson, .plan (QGroundControl) or .waypoints")
+    p.add_argument("--origin", help="geodetic origin of the map's (0, 0) for --export: LAT,LON,ALT_M")
+    p.add_argument(
+        "--altitude-m", type=float, default=100.0, help="waypoint altitude above home for --export"
+    )
     p.set_defaults(func=_plan_command)
     m = sub.add_parser("simulate", help="fly a scenario with real-time re-planning")
     m.add_argument("--scenario", default="paper-case4", help="scenario name or a .toml file")
@@ -163,6 +224,12 @@ def build_parser() -> argparse.ArgumentParser:
     m.add_argument("--json", action="store_true", help="print one JSON object")
     m.add_argument("--out", help="folder for the figures (Fig. 6-8), the flight GIF and summary.json")
     m.set_defaults(func=_simulate_command)
+    t = sub.add_parser("terrain", help="turn a DEM into elliptical threats")
+    t.add_argument("--dem", required=True, help=".npz with elevation and cell_size_km (or a geographic grid)")
+    t.add_argument("--altitude", type=float, required=True, help="flight altitude, in the DEM's units")
+    t.add_argument("--clearance", type=float, default=0.0, help="vertical clearance above the terrain")
+    t.add_argument("--out", help="folder for threats.toml and terrain.png (default: terrain/)")
+    t.set_defaults(func=_terrain_command)
     s = sub.add_parser("scenarios", help="list the shipped scenarios")
     s.set_defaults(func=_scenarios_command)
     return parser

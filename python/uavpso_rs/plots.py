@@ -17,6 +17,7 @@ if TYPE_CHECKING:
 
     from .planner import PlanResult
     from .realtime import SimulationResult
+    from .terrain import Dem
 
 
 def _pyplot():
@@ -313,5 +314,66 @@ def plot_avoidance_cases() -> Figure:
     fig.suptitle(
         "Encounter cases by the angle alpha from the UAV heading (blue) to the obstacle motion (purple)"
     )
+    fig.tight_layout()
+    return fig
+
+
+def plot_terrain(
+    dem: Dem,
+    threats: list,
+    altitude: float,
+    scenario: Scenario | None = None,
+    result: PlanResult | None = None,
+) -> Figure:
+    """Left: the DEM's contours, the danger contour at ``altitude`` and the fitted ellipses (with the
+    planned track, if any). Right: the terrain in 3-D with the track at flight altitude."""
+    from matplotlib.patches import Ellipse
+
+    plt = _pyplot()
+    fig = plt.figure(figsize=(14, 6.2))
+    ax = fig.add_subplot(1, 2, 1)
+    z = dem.elevation
+    dx, dy = dem.cell_size_km
+    x = (np.arange(z.shape[1]) + 0.5) * dx
+    y = (np.arange(z.shape[0]) + 0.5) * dy
+    ax.contour(x, y, z, levels=12, cmap="terrain", linewidths=0.6)
+    ax.contour(x, y, z, levels=[altitude], colors="tab:red", linewidths=1.2)
+    for t in threats:
+        ax.add_patch(
+            Ellipse(
+                (t.x, t.y),
+                2 * t.a,
+                2 * t.b,
+                angle=math.degrees(t.angle),
+                fill=False,
+                color="tab:red",
+                lw=0.9,
+                ls="--",
+            )
+        )
+    if result is not None:
+        ax.plot(result.path[:, 0], result.path[:, 1], color="tab:blue", lw=2, label="planned track")
+    if scenario is not None:
+        ax.plot(*scenario.start, "o", color="tab:green")
+        ax.plot(*scenario.goal, "*", color="tab:green", ms=12)
+    ax.set_aspect("equal")
+    ax.set_xlim(0, z.shape[1] * dx)
+    ax.set_ylim(0, z.shape[0] * dy)
+    ax.set_xlabel("x (km east)")
+    ax.set_ylabel("y (km north)")
+    ax.set_title(f"contours, danger above {altitude:.0f} m (red) and {len(threats)} fitted ellipses")
+    ax3 = fig.add_subplot(1, 2, 2, projection="3d")
+    step = max(1, z.shape[0] // 120)
+    gx, gy = np.meshgrid(x[::step], y[::step])
+    ax3.plot_surface(gx, gy, z[::step, ::step], cmap="terrain", linewidth=0, alpha=0.8)
+    if result is not None:
+        ax3.plot(
+            result.path[:, 0], result.path[:, 1], np.full(len(result.path), altitude), color="tab:blue", lw=2
+        )
+    ax3.set_xlabel("x (km)")
+    ax3.set_ylabel("y (km)")
+    ax3.set_zlabel("elevation (m)")
+    ax3.view_init(elev=45, azim=-110)
+    ax3.set_title(f"terrain with the track at {altitude:.0f} m")
     fig.tight_layout()
     return fig

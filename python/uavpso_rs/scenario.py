@@ -335,13 +335,21 @@ def paper_case(case: int, obstacle_speed: float = 0.05, radius: float = 3.0) -> 
     return base.replace(name=f"paper-case{case}", moving=[obstacle])
 
 
+def _jacksboro() -> Scenario:
+    from .terrain import jacksboro_scenario
+
+    return jacksboro_scenario()[0]
+
+
 _NAMED: dict[str, Callable[[], Scenario]] = {
+    "jacksboro": _jacksboro,
     "paper": Scenario.paper,
     "paper-axis": _paper_axis,
     **{f"paper-case{c}": (lambda c=c: paper_case(c)) for c in CASE_ANGLES_DEG},
 }
 
 SCENARIO_DESCRIPTIONS: dict[str, str] = {
+    "jacksboro": "a real DEM (north-east Tennessee, 30 x 32 km) flown at 800 m: 54 elliptical threats",
     "paper": "the paper's 100 x 100 km map with 8 circular threats, (0, 0) -> (100, 100)",
     "paper-axis": "the paper's map crossed left to right, (0, 50) -> (100, 50)",
     **{
