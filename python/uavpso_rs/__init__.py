@@ -6,7 +6,7 @@
 True
 """
 
-from . import maps, reference
+from . import avoidance, export, maps, reference, spline, terrain
 from .config import PlannerConfig
 from .errors import InvalidConfigError, InvalidScenarioError, UavPsoError
 from .kalman import KalmanPredictor
@@ -36,11 +36,15 @@ __all__ = [
     "SimulationResult",
     "SimulationSettings",
     "UavPsoError",
+    "avoidance",
+    "export",
     "maps",
     "path_cost",
     "plan",
     "reference",
     "scenario_names",
     "simulate",
+    "spline",
+    "terrain",
 ]
 __version__ = "0.1.0"
