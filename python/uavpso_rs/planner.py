@@ -81,6 +81,19 @@ class PlanResult:
         }
 
 
+def _problem(scenario: Scenario, config: PlannerConfig) -> tuple:
+    """The core's problem arguments: world, start, goal, start time, speed, margin, weights."""
+    return (
+        scenario.world,
+        scenario.start,
+        scenario.goal,
+        scenario.start_time,
+        scenario.uav_speed,
+        config.safety_margin,
+        config.weights(),
+    )
+
+
 def plan(
     scenario: Scenario,
     config: PlannerConfig | None = None,
@@ -96,13 +109,7 @@ def plan(
     """
     config = config or PlannerConfig()
     out = _core.plan(
-        scenario.world,
-        scenario.start,
-        scenario.goal,
-        scenario.start_time,
-        scenario.uav_speed,
-        config.safety_margin,
-        config.weights(),
+        *_problem(scenario, config),
         config.core_dict(),
         config.seed,
         list(restrictions or []),
@@ -148,14 +155,5 @@ def path_cost(
     ``exposure``, ``turn``, ``violation`` and the weighted ``cost``."""
     config = config or PlannerConfig()
     pts = np.ascontiguousarray(points, dtype=np.float64)
-    length, exposure, turn, violation, cost = _core.path_cost(
-        scenario.world,
-        scenario.start,
-        scenario.goal,
-        scenario.start_time,
-        scenario.uav_speed,
-        config.safety_margin,
-        config.weights(),
-        pts,
-    )
+    length, exposure, turn, violation, cost = _core.path_cost(*_problem(scenario, config), pts)
     return {"length": length, "exposure": exposure, "turn": turn, "violation": violation, "cost": cost}

@@ -144,7 +144,7 @@ def threats_from_dem(
     """Elliptical threats covering every cell of ``elevation`` (rows along y, row 0 at ``origin``'s y)
     above ``altitude - clearance``. Cell (i, j) covers [x0 + j dx, x0 + (j+1) dx] x [y0 + i dy,
     y0 + (i+1) dy]; every danger cell, corners included, lies inside a returned ellipse."""
-    return _threats(elevation, cell_size_km, altitude, origin, clearance, max_overhead)[0]
+    return terrain_report(elevation, cell_size_km, altitude, origin, clearance, max_overhead)[0]
 
 
 def terrain_report(
