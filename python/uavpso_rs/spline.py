@@ -37,7 +37,9 @@ def bspline_track(
     count = max(int(np.ceil(length / spacing_km)) + 1, 2 * n)
     out = curve(np.linspace(0.0, 1.0, count))
     out[0], out[-1] = pts[0], pts[-1]
-    return out
+    # The curve lies in the control polygon's hull; clipping to its box only removes rounding that
+    # would put a sample a hair outside a map edge the polygon touches.
+    return np.clip(out, pts.min(axis=0), pts.max(axis=0))
 
 
 def smooth_checked(
