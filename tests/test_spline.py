@@ -36,3 +36,11 @@ def test_plan_result_path_is_the_checked_smooth_track(paper):
     assert len(r.path) > 10 * len(r.control_points)
     assert r.feasible and paper.world.path_clearance(r.path, 0, paper.uav_speed) >= 0.5
     assert r.length_km == np.sum(np.linalg.norm(np.diff(r.path, axis=0), axis=1))
+
+
+def test_track_along_a_map_edge_stays_in_the_map():
+    # Control points on the map's edge: rounding in the spline must not put samples outside it.
+    sc = up.Scenario(start=(0, 0), goal=(100, 0), threats=[up.CircleThreat(50, 50, 5)])
+    control = np.array([[0, 0], [10, 0], [30, 0.0], [55, 0], [80, 3], [100, 0]], dtype=float)
+    track = bspline_track(control, spacing_km=0.05)
+    assert sc.world.bounds_margin(track) >= 0.0
