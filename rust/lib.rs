@@ -12,6 +12,7 @@ pub mod encoding;
 pub mod error;
 pub mod field;
 pub mod geometry;
+pub mod immune;
 pub mod swarm;
 pub mod termination;
 pub mod visibility;

@@ -7,6 +7,7 @@ use std::time::Instant;
 
 use crate::chaos::LogisticMap;
 use crate::error::{PlanError, Result};
+use crate::immune::{ImmuneMemory, ImmuneParams, ImmuneStep};
 use crate::termination::{BlockBudget, Status, Termination};
 
 /// Which PSO the planner runs.
@@ -18,6 +19,8 @@ pub enum Algorithm {
     Linear,
     /// The paper's improved PSO: eq. 3 inertia, eq. 4 learning factors, eq. 5 chaos; each switchable.
     Improved,
+    /// Linear inertia plus immune memory, vaccination and concentration-based selection (`immune`).
+    Immune,
 }
 
 impl Algorithm {
@@ -26,7 +29,8 @@ impl Algorithm {
             "standard" => Ok(Self::Standard),
             "linear" => Ok(Self::Linear),
             "improved" => Ok(Self::Improved),
-            other => Err(PlanError::config("algorithm", other, "must be one of standard, linear, improved")),
+            "immune" => Ok(Self::Immune),
+            other => Err(PlanError::config("algorithm", other, "must be one of standard, linear, improved, immune")),
         }
     }
 
@@ -35,6 +39,7 @@ impl Algorithm {
             Self::Standard => "standard",
             Self::Linear => "linear",
             Self::Improved => "improved",
+            Self::Immune => "immune",
         }
     }
 }
@@ -96,6 +101,8 @@ pub struct PsoParams {
     /// the whole box), within `init_spread` of each dimension's range.
     pub local_fraction: f64,
     pub init_spread: f64,
+    /// Operators of the `immune` algorithm.
+    pub immune: ImmuneParams,
 }
 
 impl Default for PsoParams {
@@ -121,6 +128,7 @@ impl Default for PsoParams {
             mu: 4.0,
             local_fraction: 0.5,
             init_spread: 0.05,
+            immune: ImmuneParams::default(),
         }
     }
 }
@@ -188,7 +196,9 @@ pub fn adaptive_learning(p: &PsoParams, t: f64, t_max: f64) -> (f64, f64) {
 pub fn coefficients(algorithm: Algorithm, p: &PsoParams, t: f64, t_max: f64) -> (f64, f64, f64, bool) {
     match algorithm {
         Algorithm::Standard => (p.inertia, p.c_standard, p.c_standard, false),
-        Algorithm::Linear => (linear_inertia(p.w_min, p.w_max, t, t_max), p.c_standard, p.c_standard, false),
+        Algorithm::Linear | Algorithm::Immune => {
+            (linear_inertia(p.w_min, p.w_max, t, t_max), p.c_standard, p.c_standard, false)
+        }
         Algorithm::Improved => {
             let w = if p.adaptive_inertia {
                 adaptive_inertia(p.w_min, p.w_max, p.lambda, t, t_max)
@@ -213,6 +223,22 @@ pub struct Swarm {
     pub best_cost: Vec<f64>,
     pub global_position: Vec<f64>,
     pub global_cost: f64,
+}
+
+impl Swarm {
+    /// After particle `i`'s position and cost changed: update its personal best and the global best.
+    pub fn update_bests(&mut self, i: usize) {
+        let row = i * self.dim..(i + 1) * self.dim;
+        let f = self.cost[i];
+        if f < self.best_cost[i] {
+            self.best_cost[i] = f;
+            self.best_position[row.clone()].copy_from_slice(&self.position[row.clone()]);
+        }
+        if f < self.global_cost {
+            self.global_cost = f;
+            self.global_position.copy_from_slice(&self.position[row]);
+        }
+    }
 }
 
 /// The result of optimising one block.
@@ -316,6 +342,7 @@ impl BlockSearch<'_> {
         let t_max = self.termination.iterations as f64;
         let mut chaos = LogisticMap::new(dim, self.params.mu, || rng.random::<f64>());
         let mut candidate = vec![0.0; dim];
+        let mut memory = ImmuneMemory::default();
         let mut stall = 0usize;
         let mut iterations = 0usize;
         let mut status = Status::MaxIterations;
@@ -399,6 +426,18 @@ impl BlockSearch<'_> {
                             swarm.best_position[row].copy_from_slice(&candidate);
                         }
                     }
+                }
+            }
+            if self.algorithm == Algorithm::Immune {
+                let step = ImmuneStep {
+                    params: &self.params.immune,
+                    lower: self.lower,
+                    upper: self.upper,
+                    budget: &self.budget,
+                };
+                if let Some(s) = step.apply(&mut swarm, &mut memory, objective, rng, &mut evaluations) {
+                    status = s;
+                    break 'outer;
                 }
             }
             iterations = t + 1;

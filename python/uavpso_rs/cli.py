@@ -183,6 +183,39 @@ def _simulate_command(args: argparse.Namespace) -> int:
     return 0 if safe else 3
 
 
+def _compare_command(args: argparse.Namespace) -> int:
+    from .compare import compare, plot_comparison
+
+    scenario = _load_scenario(args.scenario)
+    base = PlannerConfig.paper() if args.mode == "paper" else PlannerConfig()
+    algorithms = [a.strip() for a in args.algorithms.split(",") if a.strip()]
+    show = not args.json and sys.stderr.isatty()
+    result = compare(scenario, algorithms, args.runs, args.ablations, args.jobs, base, progress=show)
+    if args.out:
+        out = Path(args.out)
+        out.mkdir(parents=True, exist_ok=True)
+        result["figures"] = plot_comparison(result, str(out))
+        (out / "comparison.json").write_text(json.dumps(result, indent=1, default=float) + "\n")
+    if args.json:
+        print(json.dumps({k: v for k, v in result.items() if k != "rows"}, default=float))
+        return 0
+    head = f"scenario {result['scenario']}, {result['runs']} runs each"
+    print(f"{head}, reference {result['reference_km']:.3f} km")
+    print(f"{'algorithm':32s} {'success':>8s} {'median km':>10s} {'median gap':>11s} {'median ms':>10s}")
+    for name, s in result["algorithms"].items():
+        gap = s.get("median_gap", math.nan)
+        print(
+            f"{name:32s} {s['success_rate']:8.0%} {s.get('median_length_km', math.nan):10.3f} "
+            f"{gap * 100:10.2f}% {s.get('median_ms', math.nan):10.2f}"
+        )
+    for t in result["tests"]:
+        print(
+            f"improved vs {t['b']:28s} Mann-Whitney p = {t['p_value']:.2e} (Holm {t['p_holm']:.2e}), "
+            f"A12 = {t['a12']:.2f}"
+        )
+    return 0
+
+
 def _scenarios_command(_: argparse.Namespace) -> int:
     for name in scenario_names():
         print(f"{name:14s} {SCENARIO_DESCRIPTIONS.get(name, '')}")
@@ -195,7 +228,7 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", required=True)
     p = sub.add_parser("plan", help="plan a path across a scenario")
     p.add_argument("--scenario", default="paper", help="scenario name (see `uavpso scenarios`)")
-    p.add_argument("--algorithm", choices=["standard", "linear", "improved"])
+    p.add_argument("--algorithm", choices=["standard", "linear", "improved", "immune"])
     p.add_argument(
         "--mode",
         choices=["default", "paper"],
@@ -224,6 +257,16 @@ def build_parser() -> argparse.ArgumentParser:
     m.add_argument("--json", action="store_true", help="print one JSON object")
     m.add_argument("--out", help="folder for the figures (Fig. 6-8), the flight GIF and summary.json")
     m.set_defaults(func=_simulate_command)
+    c = sub.add_parser("compare", help="Monte Carlo comparison of the algorithms, with statistics")
+    c.add_argument("--scenario", default="paper", help="scenario name or a .toml file")
+    c.add_argument("--runs", type=int, default=30)
+    c.add_argument("--algorithms", default="standard,linear,immune,improved")
+    c.add_argument("--ablations", action="store_true", help="add improved with each improvement switched off")
+    c.add_argument("--mode", choices=["default", "paper"], default="default")
+    c.add_argument("--jobs", type=int, default=1, help="worker processes")
+    c.add_argument("--json", action="store_true", help="print one JSON object")
+    c.add_argument("--out", help="folder for comparison.json, boxplots.png and convergence.png")
+    c.set_defaults(func=_compare_command)
     t = sub.add_parser("terrain", help="turn a DEM into elliptical threats")
     t.add_argument("--dem", required=True, help=".npz with elevation and cell_size_km (or a geographic grid)")
     t.add_argument("--altitude", type=float, required=True, help="flight altitude, in the DEM's units")

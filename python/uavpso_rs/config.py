@@ -12,7 +12,7 @@ from .errors import InvalidConfigError
 
 _D = _core.default_config()
 
-Algorithm = Literal["standard", "linear", "improved"]
+Algorithm = Literal["standard", "linear", "improved", "immune"]
 CostToGo = Literal["field", "straight"]
 Encoding = Literal["guide", "straight"]
 Boundary = Literal["clamp", "reflect", "random"]
@@ -23,7 +23,8 @@ class PlannerConfig:
     """How to plan.
 
     ``algorithm``: ``"improved"`` (the paper's: eq. 3 inertia, eq. 4 learning factors, eq. 5 chaos),
-    ``"linear"`` (inertia 0.9 -> 0.4) or ``"standard"`` (inertia 1, c1 = c2 = 2).
+    ``"linear"`` (inertia 0.9 -> 0.4), ``"standard"`` (inertia 1, c1 = c2 = 2) or ``"immune"`` (linear
+    inertia plus immune memory, vaccination and concentration-based selection; see ``rust/immune.rs``).
     ``control_points`` (n) are searched in chain blocks of ``block_size`` (N); ``iterations`` and
     ``stall_iterations`` bound each block; ``deadline_ms`` and ``max_evaluations`` bound the whole plan
     (shared among blocks), after which the best path so far is returned. ``cost_to_go`` is how a block
@@ -98,7 +99,7 @@ class PlannerConfig:
                     raise InvalidConfigError(f"{f.name} = {value!r}: must be a number")
                 object.__setattr__(self, f.name, float(value))
         for name, allowed in (
-            ("algorithm", ("standard", "linear", "improved")),
+            ("algorithm", ("standard", "linear", "improved", "immune")),
             ("cost_to_go", ("field", "straight")),
             ("encoding", ("guide", "straight")),
             ("boundary", ("clamp", "reflect", "random")),

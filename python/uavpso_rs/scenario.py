@@ -226,6 +226,14 @@ class Scenario:
         object.__setattr__(self, "start_time", _number("start_time", self.start_time))
         _core.check_problem(self.world, self.start, self.goal, self.start_time, self.uav_speed)
 
+    def __getstate__(self) -> dict[str, Any]:
+        # The core world is rebuilt on demand: it does not pickle (process pools send scenarios).
+        return {k: v for k, v in self.__dict__.items() if k != "world"}
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        for k, v in state.items():
+            object.__setattr__(self, k, v)
+
     @cached_property
     def world(self) -> _core.World:
         """The validated core world (built once)."""
