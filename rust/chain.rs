@@ -191,7 +191,9 @@ impl Guidance {
     /// The exact tangent graph at the safety margin gives the field its anchors and a guide; the
     /// graph at margin + slack gives a guide whose station chords stay clear, preferred unless the
     /// slack closes a gap and costs more than 2% of length. Last resort: the field's own grid route.
-    fn build(problem: &Problem, config: &PlannerConfig) -> Self {
+    /// `deadline`: when the distance field is not finished by then, the plan does without it (the
+    /// straight-line cost-to-go), so a tight real-time budget is kept on maps where the field is slow.
+    fn build(problem: &Problem, config: &PlannerConfig, deadline: Option<Instant>) -> Self {
         let cells = match (config.cost_to_go, config.encoding) {
             (CostToGo::Field { cells }, _) => cells,
             (CostToGo::StraightLine, Encoding::Guide { .. }) => 64,
@@ -204,16 +206,18 @@ impl Guidance {
         let exact = graph(margin + 1e-6);
         let slack = graph(margin + FIELD_SLACK * problem.weights.danger_band);
         let anchors: Vec<(Point, f64)> = exact.anchors().collect();
-        let field = DistanceField::build_with_anchors(world, problem.goal, margin, cells, &anchors);
-        let clear = |g: &Vec<Point>| world.static_path_clearance(g) >= margin && world.path_bounds_margin(g) >= 0.0;
+        let (field, complete) = DistanceField::build_until(world, problem.goal, margin, cells, &anchors, deadline);
+        let clear = |g: &Vec<Point>| world.static_path_clear(g, margin) && world.path_bounds_margin(g) >= 0.0;
         let mut candidates = Vec::with_capacity(3);
         if slack.start_distance() <= 1.02 * exact.start_distance() {
             candidates.push(slack.route(ARC_STEP));
         }
         candidates.push(exact.route(ARC_STEP));
-        candidates.push(field.guide(world, problem.start, margin));
+        if complete {
+            candidates.push(field.guide(world, problem.start, margin));
+        }
         let guide = candidates.into_iter().flatten().find(clear);
-        let field = (config.cost_to_go != CostToGo::StraightLine).then_some(field);
+        let field = (complete && config.cost_to_go != CostToGo::StraightLine).then_some(field);
         Self { field, guide }
     }
 }
@@ -322,7 +326,8 @@ pub fn plan_restricted(
 ) -> Result<Outcome> {
     config.validate()?;
     let began = Instant::now();
-    let guidance = Guidance::build(problem, config);
+    // Guidance may use half of a deadline; the swarm gets the rest (and whatever guidance left).
+    let guidance = Guidance::build(problem, config, config.termination.deadline.map(|d| began + d / 2));
     let frame = match (&config.encoding, &guidance.guide) {
         (Encoding::Guide { corridor }, Some(g)) => {
             Frame::along_route(g, config.control_points, &problem.world.bounds, *corridor)?
@@ -360,7 +365,7 @@ pub fn plan_restricted(
 pub fn plan_in_frame(problem: &Problem, frame: &Frame, config: &PlannerConfig, seed: Option<u64>) -> Result<Outcome> {
     config.validate()?;
     let began = Instant::now();
-    let guidance = Guidance::build(problem, config);
+    let guidance = Guidance::build(problem, config, config.termination.deadline.map(|d| began + d / 2));
     let mut out = search(problem, frame, config, seed, &guidance, began)?;
     out.guide = guidance.guide;
     Ok(out)

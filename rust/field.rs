@@ -10,6 +10,7 @@
 
 use std::cmp::Reverse;
 use std::collections::BinaryHeap;
+use std::time::Instant;
 
 use crate::geometry::Point;
 use crate::world::{Threat, World};
@@ -55,6 +56,19 @@ impl DistanceField {
     /// As `build`, with extra sources: points with exact distances to the goal (the tangent graph's
     /// nodes), so routes through gaps narrower than a cell reach the nodes beyond them.
     pub fn build_with_anchors(world: &World, goal: Point, margin: f64, cells: usize, extra: &[(Point, f64)]) -> Self {
+        Self::build_until(world, goal, margin, cells, extra, None).0
+    }
+
+    /// As `build_with_anchors`, giving up at `deadline`: the second value is false when it did, and
+    /// the field is then incomplete (nodes not yet reached read as unreachable) and must not be used.
+    pub fn build_until(
+        world: &World,
+        goal: Point,
+        margin: f64,
+        cells: usize,
+        extra: &[(Point, f64)],
+        deadline: Option<Instant>,
+    ) -> (Self, bool) {
         let b = &world.bounds;
         let (w, h) = (b.xmax - b.xmin, b.ymax - b.ymin);
         let step = w.max(h) / cells.max(2) as f64;
@@ -95,9 +109,16 @@ impl DistanceField {
                 }
             }
         }
+        let mut complete = true;
+        let mut expanded = 0usize;
         while let Some((Reverse(bits), k)) = heap.pop() {
             if closed[k] || f64::from_bits(bits) > field.values[k] {
                 continue;
+            }
+            expanded += 1;
+            if expanded.is_multiple_of(256) && deadline.is_some_and(|d| Instant::now() >= d) {
+                complete = false;
+                break;
             }
             closed[k] = true;
             let pk = field.node(k);
@@ -143,7 +164,7 @@ impl DistanceField {
                 *v = field.unreachable;
             }
         }
-        field
+        (field, complete)
     }
 
     #[inline]
@@ -270,6 +291,15 @@ mod tests {
         let route = f.guide(&w, Point::new(10.0, 50.0), 1.0).expect("a route exists");
         assert!(w.path_clearance(&route, 0.0, 1.0) >= 1.0);
         assert_eq!(route.last(), Some(&goal));
+    }
+
+    #[test]
+    fn a_passed_deadline_leaves_the_field_incomplete() {
+        let w = world(vec![Threat::circle(0, 50.0, 50.0, 20.0).unwrap()]);
+        let (_, complete) = DistanceField::build_until(&w, Point::new(90.0, 50.0), 0.0, 64, &[], Some(Instant::now()));
+        assert!(!complete);
+        let (_, complete) = DistanceField::build_until(&w, Point::new(90.0, 50.0), 0.0, 64, &[], None);
+        assert!(complete);
     }
 
     #[test]

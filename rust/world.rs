@@ -109,6 +109,23 @@ impl Threat {
         }
     }
 
+    /// A cheap lower bound on `segment_clearance` (exact for circles).
+    pub fn clearance_lower_bound(&self, a: &Point, b: &Point) -> f64 {
+        match self {
+            Self::Circle { center, r } => segment_circle_clearance(a, b, center, *r),
+            Self::Ellipse(e) => {
+                let outer = point_segment_distance(&e.center, a, b) - e.bounding_radius();
+                let (pa, pb) = (e.to_local(a), e.to_local(b));
+                let ua = Point::new(pa.x / e.a, pa.y / e.b);
+                let ub = Point::new(pb.x / e.a, pb.y / e.b);
+                let scaled = point_segment_distance(&Point::zeros(), &ua, &ub) - 1.0;
+                // Inside, the depth is at most the larger semi-axis.
+                let inner = if scaled >= 0.0 { scaled * e.a.min(e.b) } else { -e.a.max(e.b) };
+                outer.max(inner)
+            }
+        }
+    }
+
     /// Whether segment `a`-`b` stays at least `margin` from the threat: exact, but settles most cases
     /// with cheap bounds before the exact distance (which for an ellipse is an iterative search).
     pub fn segment_clear(&self, a: &Point, b: &Point, margin: f64) -> bool {
@@ -242,7 +259,19 @@ impl World {
 
     /// Smallest signed clearance of the segment from any static threat.
     pub fn static_clearance(&self, a: &Point, b: &Point) -> f64 {
-        self.threats.iter().map(|t| t.segment_clearance(a, b)).fold(f64::INFINITY, f64::min)
+        let mut best = f64::INFINITY;
+        for t in &self.threats {
+            // A threat that cannot come closer than the best so far needs no exact (iterative) distance.
+            if t.clearance_lower_bound(a, b) < best {
+                best = best.min(t.segment_clearance(a, b));
+            }
+        }
+        best
+    }
+
+    /// Whether the polyline keeps `margin` from every static threat (exact, with cheap bounds first).
+    pub fn static_path_clear(&self, points: &[Point], margin: f64) -> bool {
+        points.windows(2).all(|w| self.threats.iter().all(|t| t.segment_clear(&w[0], &w[1], margin)))
     }
 
     /// Smallest clearance of a polyline from the static threats alone.
@@ -347,6 +376,20 @@ mod tests {
                 let exact = e.segment_clearance(&a, &b) >= margin;
                 assert_eq!(e.segment_clear(&a, &b, margin), exact, "{a:?} {b:?} {margin}");
             }
+        }
+    }
+
+    #[test]
+    fn lower_bound_never_exceeds_the_exact_clearance() {
+        let e = Threat::ellipse(0, 50.0, 50.0, 12.0, 3.0, 0.4).unwrap();
+        let mut k = 7u64;
+        let mut next = || {
+            k = k.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (k >> 11) as f64 / (1u64 << 53) as f64 * 100.0
+        };
+        for _ in 0..2000 {
+            let (a, b) = (p(next(), next()), p(next(), next()));
+            assert!(e.clearance_lower_bound(&a, &b) <= e.segment_clearance(&a, &b) + 1e-9);
         }
     }
 
