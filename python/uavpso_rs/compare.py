@@ -27,7 +27,7 @@ from .config import PlannerConfig
 from .planner import plan
 from .realtime import simulate
 from .reference import shortest_path
-from .scenario import Scenario
+from .scenario import CircleThreat, Scenario
 
 ABLATIONS = {
     "improved-no-adaptive-inertia": {"adaptive_inertia": False},
@@ -166,7 +166,7 @@ def compare(
     static = scenario.replace(moving=())
     reference = (
         shortest_path(static, base.safety_margin)[0]
-        if all(type(t).__name__ == "CircleThreat" for t in scenario.threats)
+        if all(isinstance(t, CircleThreat) for t in scenario.threats)
         else math.nan
     )
     tasks = [
