@@ -17,9 +17,10 @@ $(TOOLS): pyproject.toml
 		"pytest>=8" "ruff>=0.6" "hypothesis>=6" "pymap3d>=3.0"
 	touch $@
 
-# Builds the Rust extension (release) and installs the package in editable mode.
+# Builds the Rust extension (release) and installs the package in editable mode, with the test-only
+# panic probe (see rust/python.rs).
 dev: $(TOOLS)
-	$(BIN)/pip install --quiet --no-build-isolation -e .
+	MATURIN_PEP517_ARGS="--features panic-probe" $(BIN)/pip install --quiet --no-build-isolation -e .
 
 demo: dev
 	$(BIN)/uavpso plan --scenario paper --out results/paper

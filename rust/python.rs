@@ -30,6 +30,34 @@ fn to_py(py: Python<'_>, err: PlanError) -> PyErr {
     }
 }
 
+/// The message of a caught panic.
+fn panic_message(payload: &(dyn std::any::Any + Send)) -> String {
+    payload
+        .downcast_ref::<&str>()
+        .map(|s| (*s).to_string())
+        .or_else(|| payload.downcast_ref::<String>().cloned())
+        .unwrap_or_else(|| "unknown panic".to_string())
+}
+
+fn internal_error(py: Python<'_>, message: String) -> PyErr {
+    let message = format!("internal error (please report): {message}");
+    match py
+        .import("uavpso_rs.errors")
+        .and_then(|m| m.getattr("InternalError"))
+        .and_then(|c| c.call1((message.clone(),)))
+    {
+        Ok(exc) => PyErr::from_value(exc),
+        Err(_) => pyo3::exceptions::PyRuntimeError::new_err(message),
+    }
+}
+
+/// Runs `f` with the GIL released and turns a panic into the package's `InternalError`: a pyo3
+/// panic would surface as `PanicException`, a `BaseException` that `except Exception` misses.
+fn guarded<T: Send>(py: Python<'_>, f: impl FnOnce() -> T + Send) -> PyResult<T> {
+    py.detach(move || std::panic::catch_unwind(std::panic::AssertUnwindSafe(f)))
+        .map_err(|payload| internal_error(py, panic_message(payload.as_ref())))
+}
+
 fn points_from(array: &PyReadonlyArray2<'_, f64>, field: &str) -> PyResult<Vec<Point>> {
     let view = array.as_array();
     if view.ncols() != 2 {
@@ -154,11 +182,11 @@ impl World {
         }
         let query = points_from(&points, "points")?;
         let world = self.inner.clone();
-        let (values, guide) = py.detach(move || {
+        let (values, guide) = guarded(py, move || {
             let f = DistanceField::build(&world, Point::new(goal.0, goal.1), margin, cells);
             let values: Vec<f64> = query.iter().map(|p| f.value(p)).collect();
             (values, f.guide(&world, Point::new(start.0, start.1), margin))
-        });
+        })?;
         let guide = guide.map(|g| points_to(py, &g)).transpose()?;
         Ok((PyArray1::from_vec(py, values), guide))
     }
@@ -347,8 +375,8 @@ fn plan<'py>(
         };
         sides.push(SideRestriction { obstacle, side, extra });
     }
-    let out =
-        py.detach(move || crate::chain::plan_restricted(&problem, &config, seed, &sides)).map_err(|e| to_py(py, e))?;
+    let out = guarded(py, move || crate::chain::plan_restricted(&problem, &config, seed, &sides))?
+        .map_err(|e| to_py(py, e))?;
     let d = PyDict::new(py);
     d.set_item("control_points", points_to(py, &out.control_points)?)?;
     d.set_item("offsets", PyArray1::from_vec(py, out.offsets))?;
@@ -401,6 +429,14 @@ fn path_cost(
     Ok((t.length, t.exposure, t.turn, t.violation, ev.total(&t, 0.0)))
 }
 
+/// Panics on purpose, through the same guard as every entry point: proves the guard works. Built only
+/// with the `panic-probe` feature (the test build), never in a released wheel.
+#[cfg(feature = "panic-probe")]
+#[pyfunction]
+fn _panic_probe(py: Python<'_>) -> PyResult<()> {
+    guarded(py, || panic!("deliberate panic from the probe"))
+}
+
 #[pymodule(gil_used = false)]
 #[pyo3(name = "_core")]
 fn core_module(m: &Bound<'_, PyModule>) -> PyResult<()> {
@@ -409,5 +445,7 @@ fn core_module(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(path_cost, m)?)?;
     m.add_function(wrap_pyfunction!(default_config, m)?)?;
     m.add_function(wrap_pyfunction!(check_problem, m)?)?;
+    #[cfg(feature = "panic-probe")]
+    m.add_function(wrap_pyfunction!(_panic_probe, m)?)?;
     Ok(())
 }

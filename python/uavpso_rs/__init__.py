@@ -8,7 +8,7 @@ True
 
 from . import avoidance, export, maps, reference, spline, terrain
 from .config import PlannerConfig
-from .errors import InvalidConfigError, InvalidScenarioError, UavPsoError
+from .errors import InternalError, InvalidConfigError, InvalidScenarioError, UavPsoError
 from .kalman import KalmanPredictor
 from .planner import PlanResult, path_cost, plan
 from .realtime import RealtimePlanner, Replan, SimulationResult, simulate
@@ -24,6 +24,7 @@ from .scenario import (
 __all__ = [
     "CircleThreat",
     "EllipseThreat",
+    "InternalError",
     "InvalidConfigError",
     "InvalidScenarioError",
     "KalmanPredictor",

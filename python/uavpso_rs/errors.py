@@ -11,3 +11,7 @@ class InvalidScenarioError(UavPsoError, ValueError):
 
 class InvalidConfigError(UavPsoError, ValueError):
     """A planner setting is unusable or contradicts another; the message names the field."""
+
+
+class InternalError(UavPsoError, RuntimeError):
+    """A bug inside the library (a Rust panic, caught at the boundary); the message says where."""
