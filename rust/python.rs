@@ -111,12 +111,18 @@ impl World {
 
     /// Smallest exact clearance of the polyline flown at `speed` from `start_time` (km, negative
     /// inside a threat or moving obstacle; `inf` in an empty world).
-    fn path_clearance(&self, points: PyReadonlyArray2<'_, f64>, start_time: f64, speed: f64) -> PyResult<f64> {
+    fn path_clearance(
+        &self,
+        py: Python<'_>,
+        points: PyReadonlyArray2<'_, f64>,
+        start_time: f64,
+        speed: f64,
+    ) -> PyResult<f64> {
         let pts = points_from(&points, "points")?;
         if !(speed.is_finite() && speed > 0.0) {
             return Err(PyValueError::new_err(format!("speed = {speed}: must be finite and > 0")));
         }
-        Ok(self.inner.path_clearance(&pts, start_time, speed))
+        guarded(py, || self.inner.path_clearance(&pts, start_time, speed))
     }
 
     /// Exact clearance of each segment from the static threats alone.
@@ -126,7 +132,8 @@ impl World {
         points: PyReadonlyArray2<'_, f64>,
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
         let pts = points_from(&points, "points")?;
-        let out: Vec<f64> = pts.windows(2).map(|w| self.inner.static_clearance(&w[0], &w[1])).collect();
+        let out: Vec<f64> =
+            guarded(py, || pts.windows(2).map(|w| self.inner.static_clearance(&w[0], &w[1])).collect())?;
         Ok(PyArray1::from_vec(py, out))
     }
 
@@ -148,21 +155,25 @@ impl World {
         if t.len() != pts.len() {
             return Err(PyValueError::new_err(format!("times: {} values for {} points", t.len(), pts.len())));
         }
-        let out: Vec<f64> = (1..pts.len())
-            .map(|k| {
-                self.inner
-                    .moving
-                    .iter()
-                    .map(|m| m.segment_clearance(&pts[k - 1], t[k - 1], &pts[k], t[k]))
-                    .fold(f64::INFINITY, f64::min)
-            })
-            .collect();
+        let t = t.to_vec();
+        let out: Vec<f64> = guarded(py, || {
+            (1..pts.len())
+                .map(|k| {
+                    self.inner
+                        .moving
+                        .iter()
+                        .map(|m| m.segment_clearance(&pts[k - 1], t[k - 1], &pts[k], t[k]))
+                        .fold(f64::INFINITY, f64::min)
+                })
+                .collect()
+        })?;
         Ok(PyArray1::from_vec(py, out))
     }
 
     /// Smallest margin of the polyline's vertices inside the map (negative outside).
-    fn bounds_margin(&self, points: PyReadonlyArray2<'_, f64>) -> PyResult<f64> {
-        Ok(self.inner.path_bounds_margin(&points_from(&points, "points")?))
+    fn bounds_margin(&self, py: Python<'_>, points: PyReadonlyArray2<'_, f64>) -> PyResult<f64> {
+        let pts = points_from(&points, "points")?;
+        guarded(py, || self.inner.path_bounds_margin(&pts))
     }
 
     /// Values of the obstacle-aware distance-to-goal field at `points`, and the field's guide route
@@ -424,9 +435,11 @@ fn path_cost(
 ) -> PyResult<(f64, f64, f64, f64, f64)> {
     let problem = problem_from(py, world, start, goal, start_time, speed, safety_margin, weights)?;
     let pts = points_from(&points, "points")?;
-    let ev = Evaluator::new(&problem, pts.len().saturating_sub(1), 0.0);
-    let t = ev.terms(&pts, start_time, None);
-    Ok((t.length, t.exposure, t.turn, t.violation, ev.total(&t, 0.0)))
+    guarded(py, || {
+        let ev = Evaluator::new(&problem, pts.len().saturating_sub(1), 0.0);
+        let t = ev.terms(&pts, start_time, None);
+        (t.length, t.exposure, t.turn, t.violation, ev.total(&t, 0.0))
+    })
 }
 
 /// Panics on purpose, through the same guard as every entry point: proves the guard works. Built only
