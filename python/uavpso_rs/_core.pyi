@@ -50,6 +50,5 @@ def path_cost(
     weights: _Weights,
     points: _F64,
 ) -> tuple[float, float, float, float, float]: ...
-
 def _panic_probe() -> None:
     """Only in test builds (feature ``panic-probe``): panics inside the boundary guard."""
