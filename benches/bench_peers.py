@@ -1,0 +1,110 @@
+"""Speed and quality against the PSO a user would build today: PySwarms' GlobalBestPSO over the
+paper's encoding (the 20 lateral offsets of the straight start-goal axis) with the cost written in
+vectorised numpy, at the evaluation count uavpso_rs used for the same seed.
+
+    .venv/bin/pip install pyswarms && .venv/bin/python benches/bench_peers.py [--seeds 10]
+
+Both results are checked the same way: exact clearance of the returned polyline, and its length
+against the exact shortest path. PySwarms is not a dependency of the package.
+"""
+
+from __future__ import annotations
+
+import argparse
+import logging
+import time
+
+import numpy as np
+
+import uavpso_rs as up
+
+
+def numpy_cost(scenario: up.Scenario, n: int, band: float = 1.0):  # noqa: ANN201 - returns a closure
+    """The cost a user would write for PySwarms: length, turning, a danger-band term and a collision
+    penalty, vectorised over the swarm (offsets of shape (particles, n))."""
+    start, goal = np.array(scenario.start), np.array(scenario.goal)
+    axis = goal - start
+    normal = np.array([-axis[1], axis[0]]) / np.linalg.norm(axis)
+    stations = start + np.outer(np.arange(1, n + 1) / (n + 1), axis)
+    circles = np.array([(t.x, t.y, t.r) for t in scenario.threats])
+
+    def cost(x: np.ndarray) -> np.ndarray:
+        pts = stations[None] + x[:, :, None] * normal[None, None]
+        pts = np.concatenate(
+            [np.broadcast_to(start, (len(x), 1, 2)), pts, np.broadcast_to(goal, (len(x), 1, 2))], 1
+        )
+        seg = np.diff(pts, axis=1)
+        lengths = np.linalg.norm(seg, axis=2)
+        heading = np.arctan2(seg[..., 1], seg[..., 0])
+        turn = np.abs((np.diff(heading, axis=1) + np.pi) % (2 * np.pi) - np.pi).sum(1)
+        a, ab = pts[:, :-1], seg
+        total = lengths.sum(1) + 0.5 * turn
+        for cx, cy, r in circles:
+            rel = np.array([cx, cy]) - a
+            t = np.clip((rel * ab).sum(2) / np.maximum((ab * ab).sum(2), 1e-12), 0, 1)
+            d = np.linalg.norm(a + ab * t[..., None] - np.array([cx, cy]), axis=2) - r
+            total += (np.clip(1 - d / band, 0, 1) ** 2 * np.minimum(lengths, band)).sum(1)
+            total += np.where(d < 0, 1e4 + 100 * (-d), 0.0).sum(1)
+        return total
+
+    return cost, stations, normal
+
+
+def main() -> None:
+    """Command-line entry point."""
+    import pyswarms as ps
+
+    logging.getLogger("pyswarms").setLevel(logging.ERROR)
+    parser = argparse.ArgumentParser(description=__doc__)
+    parser.add_argument("--seeds", type=int, default=10)
+    args = parser.parse_args()
+    sc = up.Scenario.paper()
+    optimum, _ = up.reference.shortest_path(sc)
+    n, particles = 20, 20
+    cost, stations, normal = numpy_cost(sc, n)
+    frame_bounds = []
+    for s in stations:  # the same per-station offset bounds as the core's straight frame
+        ts = []
+        for k, (lo, hi) in enumerate(((0, 100), (0, 100))):
+            if abs(normal[k]) > 1e-12:
+                ts += sorted(((lo - s[k]) / normal[k], (hi - s[k]) / normal[k]))
+        frame_bounds.append((max(ts[0], ts[2]), min(ts[1], ts[3])))
+    lower, upper = np.array(frame_bounds).T
+    rows = {"uavpso_rs default": [], "uavpso_rs paper mode": [], "PySwarms GlobalBestPSO": []}
+    for seed in range(args.seeds):
+        for name, cfg in (
+            ("uavpso_rs default", up.PlannerConfig(seed=seed)),
+            ("uavpso_rs paper mode", up.PlannerConfig.paper(seed=seed)),
+        ):
+            t = time.perf_counter()
+            r = up.plan(sc, cfg)
+            rows[name].append(((time.perf_counter() - t) * 1e3, r.evaluations, r.gap(optimum), r.feasible))
+        evaluations = rows["uavpso_rs paper mode"][-1][1]
+        np.random.seed(seed)  # PySwarms draws from numpy's global generator
+        opt = ps.single.GlobalBestPSO(
+            n_particles=particles,
+            dimensions=n,
+            bounds=(lower, upper),
+            options={"c1": 2.0, "c2": 2.0, "w": 0.7},
+        )
+        t = time.perf_counter()
+        _, best = opt.optimize(cost, iters=max(1, evaluations // particles), verbose=False)
+        ms = (time.perf_counter() - t) * 1e3
+        path = np.vstack([sc.start, stations + best[:, None] * normal, sc.goal])
+        length = float(np.sum(np.linalg.norm(np.diff(path, axis=0), axis=1)))
+        feasible = sc.world.path_clearance(path, 0.0, 1.0) >= 0 and sc.world.bounds_margin(path) >= 0
+        rows["PySwarms GlobalBestPSO"].append((ms, evaluations, length / optimum - 1, feasible))
+    base = np.median([r[0] for r in rows["PySwarms GlobalBestPSO"]])
+    print(f"paper scenario, {args.seeds} seeds, PySwarms at the evaluations of uavpso_rs's paper mode")
+    print("| planner | median ms | speed-up vs PySwarms | median evaluations | median gap | feasible |")
+    print("|---|---|---|---|---|---|")
+    for name, rs in rows.items():
+        ms = float(np.median([r[0] for r in rs]))
+        print(
+            f"| {name} | {ms:.2f} | {base / ms:.0f}x | {np.median([r[1] for r in rs]):.0f} "
+            f"| {100 * np.median([r[2] for r in rs]):.2f}% | {sum(r[3] for r in rs)}/{len(rs)} |"
+        )
+
+
+if __name__ == "__main__":
+    main()
