@@ -58,6 +58,19 @@ fn benches(c: &mut Criterion) {
     c.bench_function("field/build 64 cells", |b| {
         b.iter(|| DistanceField::build(black_box(&problem.world), problem.goal, 0.5, 64))
     });
+    c.bench_function("field/build 64 cells, seeded from the tangent graph (as plan does)", |b| {
+        b.iter(|| {
+            let graph = uavpso_rs::visibility::TangentGraph::build(
+                &problem.world.threats,
+                1e-6,
+                problem.start,
+                problem.goal,
+                &problem.world.bounds,
+            );
+            let anchors: Vec<(Point, f64)> = graph.anchors().collect();
+            DistanceField::build_with_anchors(black_box(&problem.world), problem.goal, 0.0, 64, &anchors)
+        })
+    });
     let field = DistanceField::build(&problem.world, problem.goal, 0.5, 64);
     c.bench_function("field/lookup", |b| b.iter(|| field.value(black_box(&Point::new(37.3, 61.7)))));
     c.bench_function("search/one block (N = 5)", |b| {
