@@ -14,7 +14,7 @@ $(TOOLS): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/pip install --quiet --upgrade pip
 	$(BIN)/pip install --quiet "maturin>=1.9.4,<2" "numpy>=1.24" "scipy>=1.10" "matplotlib>=3.7" \
-		"pytest>=8" "ruff>=0.6" "hypothesis>=6" "pymap3d>=3.0"
+		"pytest>=8" "ruff>=0.6" "hypothesis>=6" "pymap3d>=3.0" "mypy>=1.10"
 	touch $@
 
 # Builds the Rust extension (release) and installs the package in editable mode, with the test-only
@@ -39,6 +39,7 @@ test-rust:
 	cargo test
 
 test-python: dev
+	$(BIN)/python -m mypy.stubtest uavpso_rs._core --allowlist .stubtest-allowlist
 	$(BIN)/pytest
 
 test: lint test-rust test-python

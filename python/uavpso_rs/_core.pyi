@@ -1,13 +1,16 @@
 """Type stubs for the Rust extension ``uavpso_rs._core`` (see ``rust/python.rs``)."""
 
-from typing import Any
+from typing import Any, final
 
 import numpy as np
 import numpy.typing as npt
 
+__all__ = ["World", "check_problem", "default_config", "path_cost", "plan"]
+
 _F64 = npt.NDArray[np.float64]
 _Weights = tuple[float, float, float, float, float]
 
+@final
 class World:
     def __new__(
         cls,
