@@ -10,28 +10,10 @@ use rand::rngs::Xoshiro256PlusPlus;
 use uavpso_rs::field::DistanceField;
 use uavpso_rs::swarm::BlockSearch;
 use uavpso_rs::termination::BlockBudget;
-use uavpso_rs::{Bounds, CostWeights, Evaluator, Frame, PlannerConfig, Point, Problem, Threat, World, plan};
-
-fn paper_problem() -> Problem {
-    let threats = [
-        (23.0, 70.0, 12.0),
-        (25.0, 20.0, 12.0),
-        (45.0, 55.0, 11.0),
-        (75.0, 70.0, 11.0),
-        (75.0, 25.0, 9.0),
-        (47.0, 25.0, 7.0),
-        (55.0, 80.0, 8.0),
-        (85.0, 45.0, 7.0),
-    ];
-    let threats =
-        threats.iter().enumerate().map(|(i, &(x, y, r))| Threat::circle(i, x, y, r).expect("valid threat")).collect();
-    let world = World::new(Bounds::new(0.0, 100.0, 0.0, 100.0).expect("valid bounds"), threats, vec![]);
-    Problem::new(world, Point::new(0.0, 0.0), Point::new(100.0, 100.0), 0.0, 0.1, 0.0, CostWeights::default())
-        .expect("valid problem")
-}
+use uavpso_rs::{Evaluator, Frame, PlannerConfig, Point, plan};
 
 fn benches(c: &mut Criterion) {
-    let problem = paper_problem();
+    let problem = uavpso_rs::scenarios::paper_problem().expect("the paper's scenario is valid");
     let config = PlannerConfig::default();
     let frame = Frame::straight(problem.start, problem.goal, config.control_points, &problem.world.bounds)
         .expect("valid frame");

@@ -295,20 +295,7 @@ mod tests {
     }
 
     fn paper() -> Vec<Threat> {
-        [
-            (23.0, 70.0, 12.0),
-            (25.0, 20.0, 12.0),
-            (45.0, 55.0, 11.0),
-            (75.0, 70.0, 11.0),
-            (75.0, 25.0, 9.0),
-            (47.0, 25.0, 7.0),
-            (55.0, 80.0, 8.0),
-            (85.0, 45.0, 7.0),
-        ]
-        .iter()
-        .enumerate()
-        .map(|(i, &(x, y, r))| Threat::circle(i, x, y, r).unwrap())
-        .collect()
+        crate::scenarios::paper_threats().unwrap()
     }
 
     #[test]
