@@ -431,10 +431,7 @@ fn search(
                 scratch.push(problem.goal);
             }
             let mut terms = evaluator.terms(&scratch, anchor_time, heading);
-            terms.length += prefix.length;
-            terms.exposure += prefix.exposure;
-            terms.turn += prefix.turn;
-            terms.violation += prefix.violation;
+            terms.add(&prefix);
             let end = scratch[scratch.len() - 1];
             let to_go = match field {
                 _ if is_last => 0.0,
@@ -452,10 +449,7 @@ fn search(
         let mut points = vec![anchor];
         points.extend(out.best.iter().enumerate().map(|(k, &y)| frame.point(lo + k, y)));
         let terms = evaluator.terms(&points, anchor_time, heading);
-        prefix.length += terms.length;
-        prefix.exposure += terms.exposure;
-        prefix.turn += terms.turn;
-        prefix.violation += terms.violation;
+        prefix.add(&terms);
         anchor_time += terms.length / problem.speed;
         if let [.., before, last] = points.as_slice()
             && last != before

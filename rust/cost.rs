@@ -122,7 +122,8 @@ pub struct CostTerms {
 }
 
 impl CostTerms {
-    fn add(&mut self, other: &CostTerms) {
+    /// Adds `other`'s terms to these (the terms of a polyline are the sums over its parts).
+    pub fn add(&mut self, other: &CostTerms) {
         self.length += other.length;
         self.exposure += other.exposure;
         self.turn += other.turn;

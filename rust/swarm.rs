@@ -388,17 +388,9 @@ impl BlockSearch<'_> {
                     swarm.position[k] = nx;
                     swarm.velocity[k] = v;
                 }
-                let f = objective(&swarm.position[row.clone()]);
+                swarm.cost[i] = objective(&swarm.position[row]);
                 evaluations += 1;
-                swarm.cost[i] = f;
-                if f < swarm.best_cost[i] {
-                    swarm.best_cost[i] = f;
-                    swarm.best_position[row.clone()].copy_from_slice(&swarm.position[row.clone()]);
-                    if f < swarm.global_cost {
-                        swarm.global_cost = f;
-                        swarm.global_position.copy_from_slice(&swarm.position[row]);
-                    }
-                }
+                swarm.update_bests(i);
             }
             if use_chaos {
                 let radius = self.params.chaos_radius * (1.0 - t as f64 / t_max);
@@ -415,16 +407,11 @@ impl BlockSearch<'_> {
                     let f = objective(&candidate);
                     evaluations += 1;
                     if f < swarm.global_cost {
-                        swarm.global_cost = f;
-                        swarm.global_position.copy_from_slice(&candidate);
+                        // The better candidate replaces the worst particle and so becomes the best.
                         let worst = (0..m).max_by(|&a, &b| swarm.cost[a].total_cmp(&swarm.cost[b])).unwrap_or(0);
-                        let row = worst * dim..(worst + 1) * dim;
-                        swarm.position[row.clone()].copy_from_slice(&candidate);
+                        swarm.position[worst * dim..(worst + 1) * dim].copy_from_slice(&candidate);
                         swarm.cost[worst] = f;
-                        if f < swarm.best_cost[worst] {
-                            swarm.best_cost[worst] = f;
-                            swarm.best_position[row].copy_from_slice(&candidate);
-                        }
+                        swarm.update_bests(worst);
                     }
                 }
             }

@@ -362,14 +362,18 @@ mod tests {
         assert!(exact <= sampled + 1e-12 && sampled - exact < 1e-6, "{exact} {sampled}");
     }
 
+    /// A deterministic stream of coordinates in [0, 100) (a 64-bit LCG), for sweeps over segments.
+    fn coordinates(mut state: u64) -> impl FnMut() -> f64 {
+        move || {
+            state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (state >> 11) as f64 / (1u64 << 53) as f64 * 100.0
+        }
+    }
+
     #[test]
     fn segment_clear_agrees_with_the_exact_clearance() {
         let e = Threat::ellipse(0, 50.0, 50.0, 12.0, 3.0, 0.4).unwrap();
-        let mut k = 0u64;
-        let mut next = || {
-            k = k.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-            (k >> 11) as f64 / (1u64 << 53) as f64 * 100.0
-        };
+        let mut next = coordinates(0u64);
         for _ in 0..2000 {
             let (a, b) = (p(next(), next()), p(next(), next()));
             for margin in [0.0, 0.5, 2.0] {
@@ -382,11 +386,7 @@ mod tests {
     #[test]
     fn lower_bound_never_exceeds_the_exact_clearance() {
         let e = Threat::ellipse(0, 50.0, 50.0, 12.0, 3.0, 0.4).unwrap();
-        let mut k = 7u64;
-        let mut next = || {
-            k = k.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-            (k >> 11) as f64 / (1u64 << 53) as f64 * 100.0
-        };
+        let mut next = coordinates(7u64);
         for _ in 0..2000 {
             let (a, b) = (p(next(), next()), p(next(), next()));
             assert!(e.clearance_lower_bound(&a, &b) <= e.segment_clearance(&a, &b) + 1e-9);
