@@ -28,13 +28,7 @@ fn benches(c: &mut Criterion) {
     });
     c.bench_function("guide/tangent graph", |b| {
         b.iter(|| {
-            uavpso_rs::visibility::TangentGraph::build(
-                black_box(&problem.world.threats),
-                0.0,
-                problem.start,
-                problem.goal,
-                &problem.world.bounds,
-            )
+            uavpso_rs::visibility::TangentGraph::build(black_box(&problem.world), 0.0, problem.start, problem.goal)
         })
     });
     c.bench_function("field/build 64 cells", |b| {
@@ -42,13 +36,7 @@ fn benches(c: &mut Criterion) {
     });
     c.bench_function("field/build 64 cells, seeded from the tangent graph (as plan does)", |b| {
         b.iter(|| {
-            let graph = uavpso_rs::visibility::TangentGraph::build(
-                &problem.world.threats,
-                1e-6,
-                problem.start,
-                problem.goal,
-                &problem.world.bounds,
-            );
+            let graph = uavpso_rs::visibility::TangentGraph::build(&problem.world, 1e-6, problem.start, problem.goal);
             let anchors: Vec<(Point, f64)> = graph.anchors().collect();
             DistanceField::build_with_anchors(black_box(&problem.world), problem.goal, 0.0, 64, &anchors)
         })

@@ -20,7 +20,7 @@ use std::time::{Duration, Instant};
 
 use crate::cost::{CostTerms, Evaluator, Problem};
 use crate::encoding::Frame;
-use crate::error::{PlanError, Result};
+use crate::error::{MAX_COORDINATE, PlanError, Result};
 use crate::field::DistanceField;
 use crate::geometry::Point;
 use crate::swarm::{Algorithm, BlockSearch, PsoParams};
@@ -31,6 +31,10 @@ use crate::visibility::TangentGraph;
 /// taut guide touches the inflated threats, so chords between its station crossings would cut into
 /// them; the slack lets those chords, which seed the swarm, start feasible.
 const FIELD_SLACK: f64 = 0.5;
+
+/// Most static threats for which the exact tangent graph is built (its cost grows with the square of
+/// the count: about 1 ms at 30 threats, 14 ms at 100 on the benchmark machine).
+pub const TANGENT_GRAPH_LIMIT: usize = 48;
 
 /// Largest angle, rad, between the vertices that stand for an arc of the guide.
 const ARC_STEP: f64 = 0.1;
@@ -126,9 +130,9 @@ impl PlannerConfig {
             return Err(PlanError::config("field_cells", cells, "must be between 2 and 4096"));
         }
         if let Encoding::Guide { corridor } = self.encoding
-            && !(corridor.is_finite() && corridor > 0.0)
+            && !(corridor.is_finite() && corridor > 0.0 && corridor <= MAX_COORDINATE)
         {
-            return Err(PlanError::config("corridor", corridor, "must be finite and > 0"));
+            return Err(PlanError::config("corridor", corridor, format!("must be > 0 and <= {MAX_COORDINATE} km")));
         }
         if self.termination.max_evaluations == Some(0) {
             return Err(PlanError::config("max_evaluations", 0, "must be >= 1 (or None)"));
@@ -200,19 +204,22 @@ impl Guidance {
             (CostToGo::StraightLine, Encoding::Straight) => return Self { field: None, guide: None },
         };
         let (world, margin) = (&problem.world, problem.safety_margin);
-        let graph =
-            |inflation: f64| TangentGraph::build(&world.threats, inflation, problem.start, problem.goal, &world.bounds);
-        // A hair beyond the margin, so tangent segments that touch a disc clear it by rounding too.
-        let exact = graph(margin + 1e-6);
-        let slack = graph(margin + FIELD_SLACK * problem.weights.danger_band);
-        let anchors: Vec<(Point, f64)> = exact.anchors().collect();
-        let (field, complete) = DistanceField::build_until(world, problem.goal, margin, cells, &anchors, deadline);
         let clear = |g: &Vec<Point>| world.static_path_clear(g, margin) && world.path_bounds_margin(g) >= 0.0;
         let mut candidates = Vec::with_capacity(3);
-        if slack.start_distance() <= 1.02 * exact.start_distance() {
-            candidates.push(slack.route(ARC_STEP));
+        let mut anchors: Vec<(Point, f64)> = Vec::new();
+        // The graph has O(T^2) candidate edges; past the limit the field alone guides.
+        if world.threats().len() <= TANGENT_GRAPH_LIMIT {
+            let graph = |inflation: f64| TangentGraph::build(world, inflation, problem.start, problem.goal);
+            // A hair beyond the margin, so tangent segments that touch a disc clear it by rounding too.
+            let exact = graph(margin + 1e-6);
+            let slack = graph(margin + FIELD_SLACK * problem.weights.danger_band);
+            anchors.extend(exact.anchors());
+            if slack.start_distance() <= 1.02 * exact.start_distance() {
+                candidates.push(slack.route(ARC_STEP));
+            }
+            candidates.push(exact.route(ARC_STEP));
         }
-        candidates.push(exact.route(ARC_STEP));
+        let (field, complete) = DistanceField::build_until(world, problem.goal, margin, cells, &anchors, deadline);
         if complete {
             candidates.push(field.guide(world, problem.start, margin));
         }

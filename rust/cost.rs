@@ -8,7 +8,7 @@
 //! integral form of the literature's per-segment threat cost (anchors section 4): it does not depend
 //! on how finely the path is divided, and for circles it has a closed form, so it is exact.
 
-use crate::error::{PlanError, Result, finite, positive};
+use crate::error::{MAX_COORDINATE, PlanError, Result, finite, positive};
 use crate::geometry::{Point, point_segment_distance, turn_angle};
 use crate::world::{MovingObstacle, Threat, World};
 
@@ -45,8 +45,12 @@ impl CostWeights {
                 return Err(PlanError::config(name, v, "must be finite and >= 0"));
             }
         }
-        if !(self.danger_band.is_finite() && self.danger_band > 0.0) {
-            return Err(PlanError::config("weights.danger_band", self.danger_band, "must be finite and > 0"));
+        if !(self.danger_band.is_finite() && self.danger_band > 0.0 && self.danger_band <= MAX_COORDINATE) {
+            return Err(PlanError::config(
+                "weights.danger_band",
+                self.danger_band,
+                format!("must be > 0 and <= {MAX_COORDINATE} km"),
+            ));
         }
         Ok(())
     }
@@ -83,7 +87,7 @@ impl Problem {
             if !world.bounds.contains(&p) {
                 return Err(PlanError::input(name, format!("({}, {})", p.x, p.y), "lies outside the map bounds"));
             }
-            for (i, t) in world.threats.iter().enumerate() {
+            for (i, t) in world.threats().iter().enumerate() {
                 if t.point_clearance(&p) < 0.0 {
                     return Err(PlanError::input(
                         name,
@@ -98,15 +102,19 @@ impl Problem {
         }
         finite("start_time", start_time)?;
         positive("uav_speed", speed)?;
-        if !(safety_margin.is_finite() && safety_margin >= 0.0) {
-            return Err(PlanError::config("safety_margin", safety_margin, "must be finite and >= 0"));
+        if !(safety_margin.is_finite() && (0.0..=MAX_COORDINATE).contains(&safety_margin)) {
+            return Err(PlanError::config(
+                "safety_margin",
+                safety_margin,
+                format!("must be >= 0 and <= {MAX_COORDINATE} km"),
+            ));
         }
         weights.validate()?;
         Ok(Self { world, start, goal, start_time, speed, safety_margin, weights })
     }
 
     fn obstacle_count(&self) -> usize {
-        self.world.threats.len() + self.world.moving.len()
+        self.world.threats().len() + self.world.moving.len()
     }
 }
 
@@ -184,7 +192,10 @@ pub fn circle_exposure(a: &Point, b: &Point, center: &Point, radius: f64, band: 
     // F(u) = integral of (outer - rho)^2 du with rho = sqrt(h^2 + u^2).
     let antiderivative = |u: f64| {
         let rho = (h * h + u * u).sqrt();
-        let sqrt_integral = 0.5 * (u * rho + if h > 0.0 { h * h * (u / h).asinh() } else { 0.0 });
+        // asinh(u / h) = ln((|u| + rho) / h) with u's sign: one logarithm, where `f64::asinh` costs a
+        // hypot and a log1p (a quarter of the whole plan's time with many threats).
+        let asinh = || ((u.abs() + rho) / h).ln().copysign(u);
+        let sqrt_integral = 0.5 * (u * rho + if h > 0.0 { h * h * asinh() } else { 0.0 });
         outer * outer * u - 2.0 * outer * sqrt_integral + h * h * u + u * u * u / 3.0
     };
     for (lo, hi) in [overlap(-band_outer, -band_inner), overlap(band_inner, band_outer)] {
@@ -230,12 +241,14 @@ fn quadrature_exposure(len: f64, band: f64, clearance: impl Fn(f64) -> f64) -> f
 fn static_segment_terms(t: &Threat, a: &Point, b: &Point, margin: f64, band: f64) -> (f64, f64) {
     // Cheap rejection: no part of the threat can be within margin + band of the segment.
     let reach = t.bounding_radius() + margin + band;
-    if point_segment_distance(&t.center(), a, b) >= reach {
+    let centre_distance = point_segment_distance(&t.center(), a, b);
+    if centre_distance >= reach {
         return (0.0, 0.0);
     }
     match t {
         Threat::Circle { center, r } => {
-            let violation = (margin - t.segment_clearance(a, b)).max(0.0);
+            // For a disc the centre distance is the clearance plus the radius.
+            let violation = (margin + r - centre_distance).max(0.0);
             (circle_exposure(a, b, center, r + margin, band), violation)
         }
         Threat::Ellipse(e) => {
@@ -322,11 +335,11 @@ impl<'a> Evaluator<'a> {
                 }
                 prev_dir = Some(d);
             }
-            for threat in &pb.world.threats {
+            pb.world.threats_near_segment(a, b, margin + band, |_, threat| {
                 let (e, v) = static_segment_terms(threat, a, b, margin, band);
                 seg.exposure += e;
                 seg.violation += v;
-            }
+            });
             for m in &pb.world.moving {
                 let (e, v) = moving_segment_terms(m, a, t, b, t1, margin, band);
                 seg.exposure += e;

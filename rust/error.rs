@@ -38,3 +38,27 @@ pub(crate) fn positive(field: &str, value: f64) -> Result<f64> {
         Err(PlanError::input(field, value, "must be finite and > 0"))
     }
 }
+
+/// Largest magnitude, km, of any coordinate or size: ten times the Earth's circumference, so no real
+/// map is refused, and squares of differences stay far from overflow (the geometry relies on it).
+pub const MAX_COORDINATE: f64 = 4.0e5;
+
+/// Rejects a coordinate that is not finite or lies beyond `MAX_COORDINATE`.
+pub(crate) fn coordinate(field: &str, value: f64) -> Result<f64> {
+    finite(field, value)?;
+    if value.abs() <= MAX_COORDINATE {
+        Ok(value)
+    } else {
+        Err(PlanError::input(field, value, format!("must lie within +-{MAX_COORDINATE} km")))
+    }
+}
+
+/// Rejects a size (radius, semi-axis) that is not finite and positive or exceeds `MAX_COORDINATE`.
+pub(crate) fn size(field: &str, value: f64) -> Result<f64> {
+    positive(field, value)?;
+    if value <= MAX_COORDINATE {
+        Ok(value)
+    } else {
+        Err(PlanError::input(field, value, format!("must not exceed {MAX_COORDINATE} km")))
+    }
+}

@@ -13,7 +13,7 @@ use std::collections::BinaryHeap;
 use std::time::Instant;
 
 use crate::geometry::Point;
-use crate::world::{Threat, World};
+use crate::world::World;
 
 #[derive(Clone, Debug)]
 pub struct DistanceField {
@@ -33,17 +33,17 @@ pub struct DistanceField {
 }
 
 struct Clearance<'a> {
-    threats: &'a [Threat],
+    world: &'a World,
     margin: f64,
 }
 
 impl Clearance<'_> {
     fn blocked(&self, p: &Point) -> bool {
-        self.threats.iter().any(|t| t.point_clearance(p) < self.margin)
+        self.world.point_blocked(p, self.margin)
     }
 
     fn visible(&self, a: &Point, b: &Point) -> bool {
-        self.threats.iter().all(|t| t.segment_clear(a, b, self.margin))
+        self.world.static_segment_clear(a, b, self.margin)
     }
 }
 
@@ -89,7 +89,7 @@ impl DistanceField {
             goal,
             unreachable: f64::INFINITY,
         };
-        let env = Clearance { threats: &world.threats, margin };
+        let env = Clearance { world, margin };
         let blocked: Vec<bool> = (0..count).map(|k| env.blocked(&field.node(k))).collect();
         let mut closed = vec![false; count];
         let mut heap = BinaryHeap::new();
@@ -111,6 +111,10 @@ impl DistanceField {
         }
         let mut complete = true;
         let mut expanded = 0usize;
+        // Lazy Theta*: a relaxation assumes the neighbour sees its new parent; the one line-of-sight
+        // check is made when the node is expanded, and a node that does not see its parent takes the
+        // best closed neighbour that it does see instead. That is one long check per node rather
+        // than one per neighbour, which is most of the sweep's cost on maps with many threats.
         while let Some((Reverse(bits), k)) = heap.pop() {
             if closed[k] || f64::from_bits(bits) > field.values[k] {
                 continue;
@@ -120,15 +124,26 @@ impl DistanceField {
                 complete = false;
                 break;
             }
-            closed[k] = true;
             let pk = field.node(k);
-            let (ik, jk) = (k % nx, k / nx);
-            for (di, dj) in [(-1i64, -1i64), (0, -1), (1, -1), (-1, 0), (1, 0), (-1, 1), (0, 1), (1, 1)] {
-                let (i, j) = (ik as i64 + di, jk as i64 + dj);
-                if i < 0 || j < 0 || i >= nx as i64 || j >= ny as i64 {
-                    continue;
+            let (pp, _) = field.parent_point(field.parent[k]);
+            if !env.visible(&pp, &pk) {
+                match field.best_closed_neighbour(k, &closed, &env) {
+                    Some((g, n)) => {
+                        field.values[k] = g;
+                        field.parent[k] = n as u32;
+                    }
+                    None => {
+                        // Seen by no settled node: not reached (yet); a later relaxation may retry it.
+                        field.values[k] = f64::INFINITY;
+                        field.parent[k] = count as u32;
+                        continue;
+                    }
                 }
-                let n = j as usize * nx + i as usize;
+            }
+            closed[k] = true;
+            let par = field.parent[k];
+            let (pp, gp) = field.parent_point(par);
+            for n in field.neighbours(k) {
                 if closed[n] {
                     continue;
                 }
@@ -141,20 +156,20 @@ impl DistanceField {
                     }
                     continue;
                 }
-                let par = field.parent[k];
-                let (pp, gp) = field.parent_point(par);
-                let (g, p) = if env.visible(&pp, &pn) {
-                    (gp + (pn - pp).norm(), par)
-                } else if env.visible(&pk, &pn) {
-                    (field.values[k] + (pn - pk).norm(), k as u32)
-                } else {
-                    continue;
-                };
+                let g = gp + (pn - pp).norm();
                 if g < field.values[n] {
                     field.values[n] = g;
-                    field.parent[n] = p;
+                    field.parent[n] = par;
                     heap.push((Reverse(g.to_bits()), n));
                 }
+            }
+        }
+        // Blocked nodes never enter the heap; their values were set from settled neighbours. Nodes
+        // left tentative (a deadline, or unseen) must not read as reached.
+        for k in 0..count {
+            if !closed[k] && !blocked[k] {
+                field.values[k] = f64::INFINITY;
+                field.parent[k] = count as u32;
             }
         }
         let max_finite = field.values.iter().copied().filter(|v| v.is_finite()).fold(0.0, f64::max);
@@ -165,6 +180,35 @@ impl DistanceField {
             }
         }
         (field, complete)
+    }
+
+    /// The 8-connected neighbours of node `k` on the grid.
+    fn neighbours(&self, k: usize) -> impl Iterator<Item = usize> + use<> {
+        let (nx, ny) = (self.nx as i64, self.ny as i64);
+        let (ik, jk) = ((k % self.nx) as i64, (k / self.nx) as i64);
+        [(-1i64, -1i64), (0, -1), (1, -1), (-1, 0), (1, 0), (-1, 1), (0, 1), (1, 1)].into_iter().filter_map(
+            move |(di, dj)| {
+                let (i, j) = (ik + di, jk + dj);
+                (i >= 0 && j >= 0 && i < nx && j < ny).then_some((j * nx + i) as usize)
+            },
+        )
+    }
+
+    /// The closed neighbour of `k` that `k` sees with the smallest value through it.
+    fn best_closed_neighbour(&self, k: usize, closed: &[bool], env: &Clearance<'_>) -> Option<(f64, usize)> {
+        let pk = self.node(k);
+        let mut best: Option<(f64, usize)> = None;
+        for n in self.neighbours(k) {
+            if !closed[n] {
+                continue;
+            }
+            let pn = self.node(n);
+            let g = self.values[n] + (pk - pn).norm();
+            if best.is_none_or(|(b, _)| g < b) && env.visible(&pn, &pk) {
+                best = Some((g, n));
+            }
+        }
+        best
     }
 
     #[inline]
@@ -210,7 +254,7 @@ impl DistanceField {
     /// The taut route from `start` to the goal through the field's parents (start and goal included),
     /// or `None` when no cell corner around `start` both sees it and reaches the goal.
     pub fn guide(&self, world: &World, start: Point, margin: f64) -> Option<Vec<Point>> {
-        let env = Clearance { threats: &world.threats, margin };
+        let env = Clearance { world, margin };
         if env.visible(&start, &self.goal) {
             return Some(vec![start, self.goal]);
         }
@@ -254,7 +298,7 @@ impl DistanceField {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::world::Bounds;
+    use crate::world::{Bounds, Threat};
 
     fn world(threats: Vec<Threat>) -> World {
         World::new(Bounds::new(0.0, 100.0, 0.0, 100.0).unwrap(), threats, vec![])

@@ -13,6 +13,7 @@ pub mod error;
 pub mod field;
 pub mod geometry;
 pub mod immune;
+pub mod index;
 pub mod scenarios;
 pub mod swarm;
 pub mod termination;

@@ -10,7 +10,7 @@ use std::time::Duration;
 
 use crate::chain::{CostToGo, Encoding, PlannerConfig, Side, SideRestriction, Source};
 use crate::cost::{CostWeights, Evaluator, Problem};
-use crate::error::PlanError;
+use crate::error::{MAX_COORDINATE, PlanError};
 use crate::field::DistanceField;
 use crate::geometry::Point;
 use crate::swarm::{Algorithm, BoundaryPolicy};
@@ -56,6 +56,15 @@ fn internal_error(py: Python<'_>, message: String) -> PyErr {
 fn guarded<T: Send>(py: Python<'_>, f: impl FnOnce() -> T + Send) -> PyResult<T> {
     py.detach(move || std::panic::catch_unwind(std::panic::AssertUnwindSafe(f)))
         .map_err(|payload| internal_error(py, panic_message(payload.as_ref())))
+}
+
+/// A clearance margin: finite, >= 0 and within the coordinate range.
+fn check_margin(py: Python<'_>, field: &str, value: f64) -> PyResult<()> {
+    if value.is_finite() && (0.0..=MAX_COORDINATE).contains(&value) {
+        Ok(())
+    } else {
+        Err(to_py(py, PlanError::config(field, value, format!("must be >= 0 and <= {MAX_COORDINATE} km"))))
+    }
 }
 
 fn points_from(array: &PyReadonlyArray2<'_, f64>, field: &str) -> PyResult<Vec<Point>> {
@@ -176,6 +185,23 @@ impl World {
         guarded(py, || self.inner.path_bounds_margin(&pts))
     }
 
+    /// Length of the shortest route from `start` to `goal` around the threats inflated by `inflation`
+    /// (the tangent visibility graph: exact for circles, ellipses by their bounding discs; `inf` when
+    /// there is none). Map bounds are obstacles here.
+    fn shortest_distance(&self, py: Python<'_>, start: (f64, f64), goal: (f64, f64), inflation: f64) -> PyResult<f64> {
+        check_margin(py, "inflation", inflation)?;
+        let (s, g) = (Point::new(start.0, start.1), Point::new(goal.0, goal.1));
+        for (name, p) in [("start", s), ("goal", g)] {
+            if !self.inner.bounds.contains(&p) {
+                return Err(to_py(
+                    py,
+                    PlanError::input(name, format!("({}, {})", p.x, p.y), "lies outside the map bounds"),
+                ));
+            }
+        }
+        guarded(py, || crate::visibility::TangentGraph::build(&self.inner, inflation, s, g).start_distance())
+    }
+
     /// Values of the obstacle-aware distance-to-goal field at `points`, and the field's guide route
     /// from `start` (`None` when the goal cannot be reached).
     #[allow(clippy::type_complexity)]
@@ -191,6 +217,7 @@ impl World {
         if !(2..=4096).contains(&cells) {
             return Err(to_py(py, PlanError::config("field_cells", cells, "must be between 2 and 4096")));
         }
+        check_margin(py, "margin", margin)?;
         let query = points_from(&points, "points")?;
         let world = self.inner.clone();
         let (values, guide) = guarded(py, move || {
@@ -442,6 +469,22 @@ fn path_cost(
     })
 }
 
+/// The benchmarks' scale family (see `scenarios::scattered_threats`) as rows `(x, y, r)`.
+#[pyfunction]
+fn scattered_threats<'py>(
+    py: Python<'py>,
+    count: usize,
+    coverage: f64,
+    seed: u64,
+) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    if count > 1_000_000 {
+        return Err(to_py(py, PlanError::input("count", count, "must be <= 1000000")));
+    }
+    let threats = crate::scenarios::scattered_threats(count, coverage, seed).map_err(|e| to_py(py, e))?;
+    let rows: Vec<Vec<f64>> = threats.iter().map(|t| vec![t.center().x, t.center().y, t.bounding_radius()]).collect();
+    PyArray2::from_vec2(py, &rows).map_err(|e| PyValueError::new_err(e.to_string()))
+}
+
 /// Panics on purpose, through the same guard as every entry point: proves the guard works. Built only
 /// with the `panic-probe` feature (the test build), never in a released wheel.
 #[cfg(feature = "panic-probe")]
@@ -458,6 +501,7 @@ fn core_module(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(path_cost, m)?)?;
     m.add_function(wrap_pyfunction!(default_config, m)?)?;
     m.add_function(wrap_pyfunction!(check_problem, m)?)?;
+    m.add_function(wrap_pyfunction!(scattered_threats, m)?)?;
     #[cfg(feature = "panic-probe")]
     m.add_function(wrap_pyfunction!(_panic_probe, m)?)?;
     Ok(())

@@ -9,9 +9,10 @@
 use std::cmp::Reverse;
 use std::collections::BinaryHeap;
 use std::f64::consts::TAU;
+use std::ops::ControlFlow;
 
 use crate::geometry::{Point, point_segment_distance};
-use crate::world::{Bounds, Threat};
+use crate::world::{Bounds, World};
 
 #[derive(Clone, Copy, Debug)]
 struct Disc {
@@ -32,7 +33,9 @@ enum Edge {
 
 /// Exact distances to the goal over the tangent graph, and the route from the start.
 #[derive(Clone, Debug)]
-pub struct TangentGraph {
+pub struct TangentGraph<'w> {
+    world: &'w World,
+    inflation: f64,
     discs: Vec<Disc>,
     nodes: Vec<Point>,
     adjacency: Vec<Vec<(usize, f64, Edge)>>,
@@ -45,13 +48,14 @@ const GOAL: usize = 0;
 const START: usize = 1;
 const EPS: f64 = 1e-9;
 
-impl TangentGraph {
-    /// The graph of `threats` inflated by `inflation`, with `start` and `goal`; tangent points
-    /// outside `bounds` are dropped.
-    pub fn build(threats: &[Threat], inflation: f64, start: Point, goal: Point, bounds: &Bounds) -> Self {
+impl<'w> TangentGraph<'w> {
+    /// The graph of `world`'s threats inflated by `inflation`, with `start` and `goal`; tangent
+    /// points outside the map are dropped.
+    pub fn build(world: &'w World, inflation: f64, start: Point, goal: Point) -> Self {
+        let bounds = &world.bounds;
         let discs: Vec<Disc> =
-            threats.iter().map(|t| Disc { c: t.center(), r: t.bounding_radius() + inflation }).collect();
-        let mut g = Self { discs, nodes: vec![], adjacency: vec![], distance: vec![], next: vec![] };
+            world.threats().iter().map(|t| Disc { c: t.center(), r: t.bounding_radius() + inflation }).collect();
+        let mut g = Self { world, inflation, discs, nodes: vec![], adjacency: vec![], distance: vec![], next: vec![] };
         let mut on_disc: Vec<Vec<usize>> = vec![Vec::new(); g.discs.len()];
         g.add_node(goal);
         g.add_node(start);
@@ -110,12 +114,34 @@ impl TangentGraph {
         }
     }
 
+    // The index holds the threats' bounding discs; a disc here blocks only what comes within
+    // `inflation` of its threat's bounding disc, so that is the reach of the queries.
     fn segment_free(&self, a: &Point, b: &Point) -> bool {
-        self.discs.iter().all(|d| point_segment_distance(&d.c, a, b) >= d.r - EPS * d.r.max(1.0))
+        self.world
+            .index()
+            .near_segment(a, b, self.inflation, |i| {
+                let d = &self.discs[i];
+                if point_segment_distance(&d.c, a, b) >= d.r - EPS * d.r.max(1.0) {
+                    ControlFlow::Continue(())
+                } else {
+                    ControlFlow::Break(())
+                }
+            })
+            .is_continue()
     }
 
     fn point_free(&self, p: &Point, skip: usize) -> bool {
-        self.discs.iter().enumerate().all(|(i, d)| i == skip || (p - d.c).norm() >= d.r - EPS * d.r.max(1.0))
+        self.world
+            .index()
+            .near_point(p, self.inflation, |i| {
+                let d = &self.discs[i];
+                if i == skip || (p - d.c).norm() >= d.r - EPS * d.r.max(1.0) {
+                    ControlFlow::Continue(())
+                } else {
+                    ControlFlow::Break(())
+                }
+            })
+            .is_continue()
     }
 
     /// Arcs between angularly consecutive nodes on disc `i` that no other disc overlaps and that stay
@@ -289,30 +315,37 @@ fn arc_in_bounds(d: &Disc, from: f64, sweep: f64, bounds: &Bounds) -> bool {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::world::Threat;
 
     fn bounds() -> Bounds {
         Bounds::new(0.0, 100.0, 0.0, 100.0).unwrap()
     }
 
-    fn paper() -> Vec<Threat> {
-        crate::scenarios::paper_threats().unwrap()
+    fn paper() -> World {
+        world(crate::scenarios::paper_threats().unwrap())
+    }
+
+    fn world(threats: Vec<Threat>) -> World {
+        World::new(bounds(), threats, vec![])
     }
 
     #[test]
     fn known_values_on_the_paper_map() {
         let (s, g) = (Point::new(0.0, 0.0), Point::new(100.0, 100.0));
-        let d0 = TangentGraph::build(&paper(), 0.0, s, g, &bounds()).start_distance();
+        let d0 = TangentGraph::build(&paper(), 0.0, s, g).start_distance();
         assert!((d0 - 146.2488).abs() < 5e-5, "{d0}");
-        let d1 = TangentGraph::build(&paper(), 1.0, s, g, &bounds()).start_distance();
+        let d1 = TangentGraph::build(&paper(), 1.0, s, g).start_distance();
         assert!((d1 - 147.3431).abs() < 5e-5, "{d1}");
-        let axis = TangentGraph::build(&paper(), 0.0, Point::new(0.0, 50.0), Point::new(100.0, 50.0), &bounds());
+        let map = paper();
+        let axis = TangentGraph::build(&map, 0.0, Point::new(0.0, 50.0), Point::new(100.0, 50.0));
         assert!((axis.start_distance() - 101.3550).abs() < 5e-5);
     }
 
     #[test]
     fn one_circle_closed_form_and_route_clearance() {
         let threats = vec![Threat::circle(0, 50.0, 50.0, 15.0).unwrap()];
-        let g = TangentGraph::build(&threats, 0.0, Point::new(10.0, 50.0), Point::new(90.0, 50.0), &bounds());
+        let w = world(threats.clone());
+        let g = TangentGraph::build(&w, 0.0, Point::new(10.0, 50.0), Point::new(90.0, 50.0));
         let (half, r) = (40.0_f64, 15.0_f64);
         let exact = 2.0 * (half * half - r * r).sqrt() + r * (std::f64::consts::PI - 2.0 * (r / half).acos());
         assert!((g.start_distance() - exact).abs() < 1e-9);
@@ -327,7 +360,8 @@ mod tests {
     #[test]
     fn overlapping_discs_block_their_lens() {
         let threats = vec![Threat::circle(0, 50.0, 42.0, 10.0).unwrap(), Threat::circle(1, 50.0, 58.0, 10.0).unwrap()];
-        let g = TangentGraph::build(&threats, 0.0, Point::new(0.0, 50.0), Point::new(100.0, 50.0), &bounds());
+        let w = world(threats.clone());
+        let g = TangentGraph::build(&w, 0.0, Point::new(0.0, 50.0), Point::new(100.0, 50.0));
         let route = g.route(0.05).unwrap();
         for t in &threats {
             let c = route.windows(2).map(|w| t.segment_clearance(&w[0], &w[1])).fold(f64::INFINITY, f64::min);

@@ -1,10 +1,13 @@
 //! The world a plan lives in: map bounds, static threats and moving obstacles, with exact clearance
 //! queries for straight segments flown at constant speed.
 
-use crate::error::{PlanError, Result, finite, positive};
+use std::ops::ControlFlow;
+
+use crate::error::{PlanError, Result, coordinate, finite, positive, size};
 use crate::geometry::{
     EllipseShape, Point, closest_approach, point_segment_distance, segment_circle_clearance, segment_ellipse_clearance,
 };
+use crate::index::ThreatIndex;
 
 /// Axis-aligned map rectangle, km.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -18,7 +21,7 @@ pub struct Bounds {
 impl Bounds {
     pub fn new(xmin: f64, xmax: f64, ymin: f64, ymax: f64) -> Result<Self> {
         for (name, v) in [("bounds.xmin", xmin), ("bounds.xmax", xmax), ("bounds.ymin", ymin), ("bounds.ymax", ymax)] {
-            finite(name, v)?;
+            coordinate(name, v)?;
         }
         if xmax <= xmin {
             return Err(PlanError::input("bounds.xmax", xmax, format!("must exceed bounds.xmin = {xmin}")));
@@ -39,7 +42,8 @@ impl Bounds {
     pub fn outside_distance(&self, p: &Point) -> f64 {
         let dx = (self.xmin - p.x).max(0.0).max(p.x - self.xmax);
         let dy = (self.ymin - p.y).max(0.0).max(p.y - self.ymax);
-        dx.hypot(dy)
+        // Coordinates are bounded (see `error::coordinate`): no overflow, and faster than `hypot`.
+        (dx * dx + dy * dy).sqrt()
     }
 
     /// Signed distance from `p` to the rectangle's edges: positive inside, negative outside.
@@ -67,18 +71,18 @@ pub enum Threat {
 impl Threat {
     /// A disc of radius `r` km about (x, y); `index` names it in errors.
     pub fn circle(index: usize, x: f64, y: f64, r: f64) -> Result<Self> {
-        finite(&format!("threats[{index}].x"), x)?;
-        finite(&format!("threats[{index}].y"), y)?;
-        positive(&format!("threats[{index}].r"), r)?;
+        coordinate(&format!("threats[{index}].x"), x)?;
+        coordinate(&format!("threats[{index}].y"), y)?;
+        size(&format!("threats[{index}].r"), r)?;
         Ok(Self::Circle { center: Point::new(x, y), r })
     }
 
     /// An ellipse with semi-axes `a`, `b` km, its `a` axis at `angle` rad counter-clockwise from +x.
     pub fn ellipse(index: usize, x: f64, y: f64, a: f64, b: f64, angle: f64) -> Result<Self> {
-        finite(&format!("threats[{index}].x"), x)?;
-        finite(&format!("threats[{index}].y"), y)?;
-        positive(&format!("threats[{index}].a"), a)?;
-        positive(&format!("threats[{index}].b"), b)?;
+        coordinate(&format!("threats[{index}].x"), x)?;
+        coordinate(&format!("threats[{index}].y"), y)?;
+        size(&format!("threats[{index}].a"), a)?;
+        size(&format!("threats[{index}].b"), b)?;
         finite(&format!("threats[{index}].angle"), angle)?;
         Ok(Self::Ellipse(EllipseShape::new(Point::new(x, y), a, b, angle)))
     }
@@ -180,10 +184,10 @@ impl MovingObstacle {
             return Err(PlanError::input(format!("moving[{index}].positions"), "[]", "needs at least one position"));
         }
         for (k, p) in positions.iter().enumerate() {
-            finite(&format!("moving[{index}].positions[{k}][0]"), p.x)?;
-            finite(&format!("moving[{index}].positions[{k}][1]"), p.y)?;
+            coordinate(&format!("moving[{index}].positions[{k}][0]"), p.x)?;
+            coordinate(&format!("moving[{index}].positions[{k}][1]"), p.y)?;
         }
-        positive(&format!("moving[{index}].radius"), radius)?;
+        size(&format!("moving[{index}].radius"), radius)?;
         finite(&format!("moving[{index}].t0"), t0)?;
         positive(&format!("moving[{index}].dt"), dt)?;
         Ok(Self { positions, radius, t0, dt })
@@ -244,34 +248,80 @@ impl MovingObstacle {
     }
 }
 
-/// Map bounds, static threats and moving obstacles.
+/// Map bounds, static threats and moving obstacles. The threats are fixed at construction, with a
+/// spatial index over them, so queries cost in proportion to the threats near them.
 #[derive(Clone, Debug, PartialEq)]
 pub struct World {
     pub bounds: Bounds,
-    pub threats: Vec<Threat>,
+    threats: Vec<Threat>,
+    index: ThreatIndex,
     pub moving: Vec<MovingObstacle>,
 }
 
 impl World {
     pub fn new(bounds: Bounds, threats: Vec<Threat>, moving: Vec<MovingObstacle>) -> Self {
-        Self { bounds, threats, moving }
+        let index = ThreatIndex::build(&threats);
+        Self { bounds, threats, index, moving }
     }
 
-    /// Smallest signed clearance of the segment from any static threat.
+    pub fn threats(&self) -> &[Threat] {
+        &self.threats
+    }
+
+    pub fn index(&self) -> &ThreatIndex {
+        &self.index
+    }
+
+    /// Calls `visit` on every threat whose bounding disc may come within `reach` of segment `a`-`b`
+    /// (all that do, and perhaps a few more).
+    #[inline]
+    pub fn threats_near_segment(&self, a: &Point, b: &Point, reach: f64, mut visit: impl FnMut(usize, &Threat)) {
+        let _ = self.index.near_segment::<()>(a, b, reach, |i| {
+            visit(i, &self.threats[i]);
+            ControlFlow::Continue(())
+        });
+    }
+
+    /// Smallest signed clearance of the segment from any static threat (`INFINITY` with none).
     pub fn static_clearance(&self, a: &Point, b: &Point) -> f64 {
-        let mut best = f64::INFINITY;
-        for t in &self.threats {
+        self.index.min_over_segment(a, b, |i, best| {
+            let t = &self.threats[i];
             // A threat that cannot come closer than the best so far needs no exact (iterative) distance.
-            if t.clearance_lower_bound(a, b) < best {
-                best = best.min(t.segment_clearance(a, b));
-            }
-        }
-        best
+            if t.clearance_lower_bound(a, b) < best { t.segment_clearance(a, b) } else { best }
+        })
+    }
+
+    /// Whether segment `a`-`b` keeps `margin` (>= 0) from every static threat, exactly.
+    #[inline]
+    pub fn static_segment_clear(&self, a: &Point, b: &Point, margin: f64) -> bool {
+        self.index
+            .near_segment(a, b, margin, |i| {
+                if self.threats[i].segment_clear(a, b, margin) {
+                    ControlFlow::Continue(())
+                } else {
+                    ControlFlow::Break(())
+                }
+            })
+            .is_continue()
+    }
+
+    /// Whether `p` is closer than `margin` (>= 0) to some static threat (or inside one).
+    #[inline]
+    pub fn point_blocked(&self, p: &Point, margin: f64) -> bool {
+        self.index
+            .near_point(p, margin, |i| {
+                if self.threats[i].point_clearance(p) < margin {
+                    ControlFlow::Break(())
+                } else {
+                    ControlFlow::Continue(())
+                }
+            })
+            .is_break()
     }
 
     /// Whether the polyline keeps `margin` from every static threat (exact, with cheap bounds first).
     pub fn static_path_clear(&self, points: &[Point], margin: f64) -> bool {
-        points.windows(2).all(|w| self.threats.iter().all(|t| t.segment_clear(&w[0], &w[1], margin)))
+        points.windows(2).all(|w| self.static_segment_clear(&w[0], &w[1], margin))
     }
 
     /// Smallest clearance of a polyline from the static threats alone.

@@ -9,6 +9,9 @@ line, always with a route (checked with the exact reference planner), in four fa
   route first flies away from the goal, plus 4-10 random circles.
 
 The same ``(seed, family)`` gives the same map (numpy's PCG64 ``Generator``).
+
+``scattered(count, seed)`` is the scale family: ``count`` equal discs covering 10% of the map at
+random, corner to corner (generated in the Rust core, so ``cargo bench`` plans the same maps).
 """
 
 from __future__ import annotations
@@ -17,6 +20,7 @@ import math
 
 import numpy as np
 
+from . import _core
 from .reference import shortest_path
 from .scenario import CircleThreat, Scenario
 
@@ -98,3 +102,12 @@ def random_map(seed: int, family: str = "standard") -> Scenario:
         if math.isfinite(length) and sc.world.bounds_margin(path) >= 0.0:
             return sc
     raise RuntimeError(f"no feasible {family} map found for seed {seed}")  # pragma: no cover
+
+
+def scattered(count: int, seed: int = 0, coverage: float = 0.1) -> Scenario:
+    """``count`` equal discs at random on 100 x 100 km covering about ``coverage`` of it, from (0, 0)
+    to (100, 100); none within 2 km of either corner. Not checked for a route (dense coverages may
+    have none)."""
+    rows = _core.scattered_threats(count, coverage, seed)
+    threats = [CircleThreat(float(x), float(y), float(r)) for x, y, r in rows]
+    return Scenario(start=(0.0, 0.0), goal=(100.0, 100.0), threats=threats, name=f"scattered-{count}-{seed}")
