@@ -84,9 +84,10 @@ def main() -> None:
     print("| threats | median ms | p90 ms | collision-free | median gap | worst gap |")
     print("|---|---|---|---|---|---|")
     for r in rows:
+        ok, gap, worst = (100 * r[k] for k in ("collision_free", "median_gap", "worst_gap"))
         print(
             f"| {r['threats']:,} | {r['median_ms']:.2f} | {r['p90_ms']:.2f} "
-            f"| {100 * r['collision_free']:.0f}% | {100 * r['median_gap']:.2f}% | {100 * r['worst_gap']:.2f}% |"
+            f"| {ok:.0f}% | {gap:.2f}% | {worst:.2f}% |"
         )
     points = (5, 10, 20, 40, 80)
     particles = (10, 20, 40, 80)
