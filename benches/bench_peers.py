@@ -1,6 +1,8 @@
 """Speed and quality against the PSO a user would build today: PySwarms' GlobalBestPSO over the
 paper's encoding (the 20 lateral offsets of the straight start-goal axis) with the cost written in
-vectorised numpy, at the evaluation count uavpso_rs used for the same seed.
+vectorised numpy, at the evaluation count uavpso_rs used for the same seed; and against the project's
+numpy reference of the same algorithm (``uavpso_rs.numpy_reference``: the paper's mode, chain blocks,
+eq. 1-5 and the core's exact cost), which shows what the Rust core itself buys.
 
     .venv/bin/pip install pyswarms && .venv/bin/python benches/bench_peers.py [--seeds 10]
 
@@ -17,6 +19,7 @@ import time
 import numpy as np
 
 import uavpso_rs as up
+from uavpso_rs import numpy_reference
 
 
 def numpy_cost(scenario: up.Scenario, n: int, band: float = 1.0):  # noqa: ANN201 - returns a closure
@@ -70,7 +73,12 @@ def main() -> None:
                 ts += sorted(((lo - s[k]) / normal[k], (hi - s[k]) / normal[k]))
         frame_bounds.append((max(ts[0], ts[2]), min(ts[1], ts[3])))
     lower, upper = np.array(frame_bounds).T
-    rows = {"uavpso_rs default": [], "uavpso_rs paper mode": [], "PySwarms GlobalBestPSO": []}
+    rows: dict[str, list[tuple[float, int, float, bool]]] = {
+        "uavpso_rs default": [],
+        "uavpso_rs paper mode": [],
+        "numpy reference (paper mode)": [],
+        "PySwarms GlobalBestPSO": [],
+    }
     for seed in range(args.seeds):
         for name, cfg in (
             ("uavpso_rs default", up.PlannerConfig(seed=seed)),
@@ -79,6 +87,12 @@ def main() -> None:
             t = time.perf_counter()
             r = up.plan(sc, cfg)
             rows[name].append(((time.perf_counter() - t) * 1e3, r.evaluations, r.gap(optimum), r.feasible))
+        t = time.perf_counter()
+        mine = numpy_reference.plan(sc, up.PlannerConfig.paper(), seed=seed)
+        ms = (time.perf_counter() - t) * 1e3
+        ok = sc.world.path_clearance(mine.points, 0.0, 1.0) >= 0 and sc.world.bounds_margin(mine.points) >= 0
+        length = float(np.sum(np.linalg.norm(np.diff(mine.points, axis=0), axis=1)))
+        rows["numpy reference (paper mode)"].append((ms, mine.evaluations, length / optimum - 1, ok))
         evaluations = rows["uavpso_rs paper mode"][-1][1]
         np.random.seed(seed)  # PySwarms draws from numpy's global generator
         opt = ps.single.GlobalBestPSO(
@@ -95,13 +109,18 @@ def main() -> None:
         feasible = sc.world.path_clearance(path, 0.0, 1.0) >= 0 and sc.world.bounds_margin(path) >= 0
         rows["PySwarms GlobalBestPSO"].append((ms, evaluations, length / optimum - 1, feasible))
     base = np.median([r[0] for r in rows["PySwarms GlobalBestPSO"]])
+    numpy_ms = np.median([r[0] for r in rows["numpy reference (paper mode)"]])
     print(f"paper scenario, {args.seeds} seeds, PySwarms at the evaluations of uavpso_rs's paper mode")
-    print("| planner | median ms | speed-up vs PySwarms | median evaluations | median gap | feasible |")
-    print("|---|---|---|---|---|---|")
+    print(
+        "| planner | median ms | speed-up vs PySwarms | speed-up vs numpy reference "
+        "| median evaluations | median gap | feasible |"
+    )
+    print("|---|---|---|---|---|---|---|")
     for name, rs in rows.items():
         ms = float(np.median([r[0] for r in rs]))
+        evals = np.median([r[1] for r in rs])
         print(
-            f"| {name} | {ms:.2f} | {base / ms:.0f}x | {np.median([r[1] for r in rs]):.0f} "
+            f"| {name} | {ms:.2f} | {base / ms:.0f}x | {numpy_ms / ms:.0f}x | {evals:.0f} "
             f"| {100 * np.median([r[2] for r in rs]):.2f}% | {sum(r[3] for r in rs)}/{len(rs)} |"
         )
 

@@ -146,25 +146,35 @@ impl ThreatIndex {
     /// are no threats.
     pub fn min_over_segment(&self, a: &Point, b: &Point, mut measure: impl FnMut(usize, f64) -> f64) -> f64 {
         let mut best = f64::INFINITY;
-        let mut stack = [0u32; MAX_DEPTH];
+        // Nearer child first, so the first leaves reached are close and prune the rest.
+        let mut stack = [(0u32, 0.0f64); MAX_DEPTH];
         let mut top = usize::from(!self.nodes.is_empty());
+        // Outside a box, its threats are at least that far; touching it, they may be any depth.
+        let pruned = |d: f64, best: f64| d > 0.0 && d >= best;
         while top > 0 {
             top -= 1;
-            let id = stack[top];
-            let node = &self.nodes[id as usize];
-            // Outside a box, its threats are at least that far; touching it, they may be any depth.
-            let d = node.bounds.segment_distance(a, b);
-            if d > 0.0 && d >= best {
+            let (id, d) = stack[top];
+            if pruned(d, best) {
                 continue;
             }
+            let node = &self.nodes[id as usize];
             if node.count > 0 {
                 for &i in &self.order[node.first as usize..(node.first + node.count) as usize] {
                     best = best.min(measure(i as usize, best));
                 }
-            } else {
-                stack[top] = node.first;
-                stack[top + 1] = id + 1;
-                top += 2;
+                continue;
+            }
+            let (left, right) = (id + 1, node.first);
+            let dl = self.nodes[left as usize].bounds.segment_distance(a, b);
+            let dr = self.nodes[right as usize].bounds.segment_distance(a, b);
+            let (near, far) = if dl <= dr { ((left, dl), (right, dr)) } else { ((right, dr), (left, dl)) };
+            if !pruned(far.1, best) {
+                stack[top] = far;
+                top += 1;
+            }
+            if !pruned(near.1, best) {
+                stack[top] = near;
+                top += 1;
             }
         }
         best
