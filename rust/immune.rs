@@ -16,7 +16,6 @@
 
 use rand::RngExt;
 use rand::rngs::Xoshiro256PlusPlus;
-use std::time::Instant;
 
 use crate::swarm::Swarm;
 use crate::termination::{BlockBudget, Status};
@@ -81,7 +80,7 @@ impl ImmuneStep<'_> {
             if rng.random::<f64>() >= p.vaccination {
                 continue;
             }
-            if let Some(s) = self.budget.expired(Instant::now(), *evaluations) {
+            if let Some(s) = self.budget.expired(*evaluations) {
                 return Some(s);
             }
             let row = i * dim..(i + 1) * dim;
@@ -101,7 +100,7 @@ impl ImmuneStep<'_> {
         let mut pool_x: Vec<f64> = swarm.position.clone();
         let mut pool_f: Vec<f64> = swarm.cost.clone();
         for k in 0..count {
-            if let Some(s) = self.budget.expired(Instant::now(), *evaluations) {
+            if let Some(s) = self.budget.expired(*evaluations) {
                 return Some(s);
             }
             let around = (k % 2 == 0).then(|| &memory.entries[rng.random_range(0..memory.entries.len())].0);

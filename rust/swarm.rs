@@ -3,7 +3,6 @@
 
 use rand::RngExt;
 use rand::rngs::Xoshiro256PlusPlus;
-use std::time::Instant;
 
 use crate::chaos::LogisticMap;
 use crate::error::{PlanError, Result};
@@ -307,10 +306,9 @@ impl BlockSearch<'_> {
         }
         let mut status = None;
         for i in 0..m {
-            let now = Instant::now();
             // Always score at least one particle, so every block has a real best.
             if i > 0
-                && let Some(s) = self.budget.expired(now, evaluations)
+                && let Some(s) = self.budget.expired(evaluations)
             {
                 status = Some(s);
                 // Unscored particles never become a best.
@@ -356,7 +354,7 @@ impl BlockSearch<'_> {
             let before = swarm.global_cost;
             let (w, c1, c2, use_chaos) = coefficients(self.algorithm, self.params, t as f64, t_max);
             for i in 0..m {
-                if let Some(s) = self.budget.expired(Instant::now(), evaluations) {
+                if let Some(s) = self.budget.expired(evaluations) {
                     status = s;
                     break 'outer;
                 }
@@ -395,7 +393,7 @@ impl BlockSearch<'_> {
             if use_chaos {
                 let radius = self.params.chaos_radius * (1.0 - t as f64 / t_max);
                 for _ in 0..self.params.chaos_candidates {
-                    if let Some(s) = self.budget.expired(Instant::now(), evaluations) {
+                    if let Some(s) = self.budget.expired(evaluations) {
                         status = s;
                         break 'outer;
                     }

@@ -83,8 +83,15 @@ impl BlockBudget {
         Self { deadline, max_evaluations }
     }
 
-    pub fn expired(&self, now: Instant, evaluations: u64) -> Option<Status> {
-        if self.deadline.is_some_and(|d| now >= d) {
+    /// Whether a budget ran out after `evaluations`; reads the clock only when there is a deadline.
+    #[inline]
+    pub fn expired(&self, evaluations: u64) -> Option<Status> {
+        self.expired_at(Instant::now, evaluations)
+    }
+
+    /// As `expired`, with the clock given (`now` is called only when there is a deadline).
+    pub fn expired_at(&self, now: impl FnOnce() -> Instant, evaluations: u64) -> Option<Status> {
+        if self.deadline.is_some_and(|d| now() >= d) {
             Some(Status::Deadline)
         } else if self.max_evaluations.is_some_and(|m| evaluations >= m) {
             Some(Status::EvaluationBudget)
@@ -104,8 +111,8 @@ mod tests {
         let b = BlockBudget::share(Some(now + Duration::from_millis(90)), Some(900), 3, now);
         assert_eq!(b.max_evaluations, Some(300));
         assert_eq!(b.deadline.map(|d| d - now), Some(Duration::from_millis(30)));
-        assert_eq!(b.expired(now, 299), None);
-        assert_eq!(b.expired(now, 300), Some(Status::EvaluationBudget));
-        assert_eq!(b.expired(now + Duration::from_millis(31), 0), Some(Status::Deadline));
+        assert_eq!(b.expired_at(|| now, 299), None);
+        assert_eq!(b.expired_at(|| now, 300), Some(Status::EvaluationBudget));
+        assert_eq!(b.expired_at(|| now + Duration::from_millis(31), 0), Some(Status::Deadline));
     }
 }
