@@ -65,3 +65,28 @@ def test_dynamic_scenario_reports_separation():
     s = result["algorithms"]["improved"]
     assert s["success_rate"] == 1.0 and s["median_min_separation_km"] > 0
     assert np.isfinite(s["median_replan_p50_ms"])
+
+
+def test_dask_local_cluster_gives_the_same_runs_as_sequential():
+    from dask.distributed import LocalCluster  # the dev tools install it (make dev)
+
+    sc = up.Scenario.paper()
+    one = compare(sc, ["standard", "improved"], runs=3, jobs=1)
+    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True) as cluster:
+        two = compare(
+            sc, ["standard", "improved"], runs=3, backend="dask", scheduler=cluster.scheduler_address
+        )
+    # Rows come back in task order, so they line up one to one.
+    for a, b in zip(one["rows"], two["rows"], strict=True):
+        assert (a["algorithm"], a["seed"]) == (b["algorithm"], b["seed"])
+        assert a["length_km"] == b["length_km"] and a["evaluations"] == b["evaluations"]
+    assert one["tests"][0]["p_value"] == two["tests"][0]["p_value"]
+
+
+def test_bad_backend_settings_name_the_field():
+    with pytest.raises(up.InvalidConfigError, match="backend = 'spark'"):
+        compare(up.Scenario.paper(), ["improved"], runs=1, backend="spark")
+    with pytest.raises(up.InvalidConfigError, match="scheduler"):
+        compare(up.Scenario.paper(), ["improved"], runs=1, scheduler="tcp://127.0.0.1:8786")
+    with pytest.raises(up.InvalidConfigError, match="jobs = 0"):
+        compare(up.Scenario.paper(), ["improved"], runs=1, jobs=0)

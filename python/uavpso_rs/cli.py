@@ -190,7 +190,17 @@ def _compare_command(args: argparse.Namespace) -> int:
     base = PlannerConfig.paper() if args.mode == "paper" else PlannerConfig()
     algorithms = [a.strip() for a in args.algorithms.split(",") if a.strip()]
     show = not args.json and sys.stderr.isatty()
-    result = compare(scenario, algorithms, args.runs, args.ablations, args.jobs, base, progress=show)
+    result = compare(
+        scenario,
+        algorithms,
+        args.runs,
+        args.ablations,
+        args.jobs,
+        base,
+        progress=show,
+        backend=args.backend,
+        scheduler=args.scheduler,
+    )
     if args.out:
         out = Path(args.out)
         out.mkdir(parents=True, exist_ok=True)
@@ -263,7 +273,9 @@ def build_parser() -> argparse.ArgumentParser:
     c.add_argument("--algorithms", default="standard,linear,immune,improved")
     c.add_argument("--ablations", action="store_true", help="add improved with each improvement switched off")
     c.add_argument("--mode", choices=["default", "paper"], default="default")
-    c.add_argument("--jobs", type=int, default=1, help="worker processes")
+    c.add_argument("--jobs", type=int, default=1, help="worker processes (or local Dask workers)")
+    c.add_argument("--backend", choices=["process", "dask"], default="process")
+    c.add_argument("--scheduler", help="Dask scheduler address (default: a local cluster of --jobs workers)")
     c.add_argument("--json", action="store_true", help="print one JSON object")
     c.add_argument("--out", help="folder for comparison.json, boxplots.png and convergence.png")
     c.set_defaults(func=_compare_command)

@@ -24,10 +24,13 @@ import numpy as np
 from scipy.stats import mannwhitneyu
 
 from .config import PlannerConfig
+from .errors import InvalidConfigError
 from .planner import plan
 from .realtime import simulate
 from .reference import shortest_path
 from .scenario import CircleThreat, Scenario
+
+BACKENDS = ("process", "dask")
 
 ABLATIONS = {
     "improved-no-adaptive-inertia": {"adaptive_inertia": False},
@@ -154,9 +157,21 @@ def compare(
     jobs: int = 1,
     base: PlannerConfig | None = None,
     progress: bool = False,
+    backend: str = "process",
+    scheduler: str | None = None,
 ) -> dict[str, object]:
     """Runs each algorithm ``runs`` times (seeds 0..runs-1, the same for every algorithm) and returns
-    ``{"scenario", "runs", "algorithms": {name: summary}, "tests": [...], "rows": [...]}``."""
+    ``{"scenario", "runs", "algorithms": {name: summary}, "tests": [...], "rows": [...]}``.
+
+    ``backend="process"`` spreads runs over ``jobs`` local processes; ``backend="dask"`` submits each
+    run as a pure task to the Dask scheduler at ``scheduler`` (``None``: a local cluster of ``jobs``
+    workers), for sweeps larger than one machine. Both give the same rows as a sequential run."""
+    if backend not in BACKENDS:
+        raise InvalidConfigError(f"backend = {backend!r}: must be one of {', '.join(BACKENDS)}")
+    if scheduler is not None and backend != "dask":
+        raise InvalidConfigError(f"scheduler = {scheduler!r}: only the dask backend takes a scheduler")
+    if jobs < 1:
+        raise InvalidConfigError(f"jobs = {jobs}: must be >= 1")
     base = base or PlannerConfig()
     variants = {a: base.replace(algorithm=a) for a in algorithms}
     if ablations:
@@ -173,7 +188,9 @@ def compare(
         Task(name, scenario, cfg, seed, reference) for name, cfg in variants.items() for seed in range(runs)
     ]
     rows: list[dict] = []
-    if jobs > 1:
+    if backend == "dask":
+        rows = _run_on_dask(tasks, scheduler, jobs, progress)
+    elif jobs > 1:
         with ProcessPoolExecutor(max_workers=jobs) as pool:
             for k, row in enumerate(pool.map(run_task, tasks, chunksize=max(1, len(tasks) // (8 * jobs)))):
                 rows.append(row)
@@ -210,6 +227,28 @@ def compare(
         "tests": tests,
         "rows": rows,
     }
+
+
+def _run_on_dask(tasks: list[Task], scheduler: str | None, jobs: int, progress: bool) -> list[dict]:
+    """Each run as a pure Dask task (keyed by its content, so a resubmitted sweep reuses results);
+    rows come back in task order whatever order the workers finish in."""
+    try:
+        from dask.distributed import Client, LocalCluster, as_completed
+    except ImportError:
+        raise InvalidConfigError(
+            "backend = 'dask': needs dask.distributed (pip install 'uavpso_rs[dask]')"
+        ) from None
+    cluster = LocalCluster(n_workers=jobs, threads_per_worker=1) if scheduler is None else None
+    with Client(scheduler if cluster is None else cluster) as client:
+        futures = client.map(run_task, tasks, pure=True)
+        index = {f.key: k for k, f in enumerate(futures)}
+        rows: list[dict | None] = [None] * len(tasks)
+        for done, future in enumerate(as_completed(futures), start=1):
+            rows[index[future.key]] = future.result()
+            _progress(progress, done, len(tasks))
+    if cluster is not None:
+        cluster.close()
+    return [r for r in rows if r is not None]
 
 
 def _progress(enabled: bool, done: int, total: int) -> None:
