@@ -105,6 +105,8 @@ def main() -> None:
         ax.loglog([r["threats"] for r in rows], [r["p90_ms"] for r in rows], "s--", label="p90")
         ax.axhline(10.0, color="grey", lw=0.8, ls=":", label="10 ms")
         ax.set(xlabel="threats", ylabel="plan time, ms", title="threats (scale family)")
+        ax.set_xticks(COUNTS, [f"{c:,}" for c in COUNTS], rotation=45)
+        ax.minorticks_off()
         ax.legend()
         for ax, (knob, values, curves) in zip(
             axes[1:],
@@ -114,6 +116,8 @@ def main() -> None:
             for name, medians in curves.items():
                 ax.loglog(values, medians, "o-", label=name)
             ax.set(xlabel=knob, ylabel="median plan time, ms", title=knob)
+            ax.set_xticks(values, [str(v) for v in values])
+            ax.minorticks_off()
             ax.legend()
         fig.tight_layout()
         fig.savefig(args.plot, dpi=110)

@@ -39,6 +39,16 @@ pub const TANGENT_GRAPH_LIMIT: usize = 48;
 /// Largest angle, rad, between the vertices that stand for an arc of the guide.
 const ARC_STEP: f64 = 0.1;
 
+/// Most control points a plan accepts (far beyond any useful path; bounds the allocations).
+pub const MAX_CONTROL_POINTS: usize = 10_000;
+
+/// Most iterations per block a plan accepts.
+pub const MAX_ITERATIONS: usize = 10_000_000;
+
+/// Longest deadline a plan accepts: a day (a longer one is a unit mistake, and `Instant + Duration`
+/// must not overflow).
+pub const MAX_DEADLINE: Duration = Duration::from_secs(86_400);
+
 /// How a chain block values the route beyond its last point.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum CostToGo {
@@ -96,8 +106,28 @@ impl Default for PlannerConfig {
 impl PlannerConfig {
     pub fn validate(&self) -> Result<()> {
         self.pso.validate()?;
-        if self.control_points == 0 {
-            return Err(PlanError::config("control_points", self.control_points, "must be >= 1"));
+        if !(1..=MAX_CONTROL_POINTS).contains(&self.control_points) {
+            return Err(PlanError::config(
+                "control_points",
+                self.control_points,
+                format!("must be between 1 and {MAX_CONTROL_POINTS}"),
+            ));
+        }
+        if self.termination.iterations > MAX_ITERATIONS {
+            return Err(PlanError::config(
+                "iterations",
+                self.termination.iterations,
+                format!("must be <= {MAX_ITERATIONS}"),
+            ));
+        }
+        if let Some(d) = self.termination.deadline
+            && d > MAX_DEADLINE
+        {
+            return Err(PlanError::config(
+                "deadline_ms",
+                d.as_secs_f64() * 1e3,
+                format!("must be <= {} ms", MAX_DEADLINE.as_millis()),
+            ));
         }
         if self.chain && (self.block_size == 0 || self.block_size > self.control_points) {
             return Err(PlanError::config(

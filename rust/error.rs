@@ -25,9 +25,19 @@ impl PlanError {
 
 pub type Result<T> = std::result::Result<T, PlanError>;
 
+/// A number as an error message shows it: plainly, or in exponent form beyond 1e15 (where plain
+/// decimals run to hundreds of digits).
+pub fn number(value: f64) -> String {
+    if value.is_finite() && value != 0.0 && !(1e-6..1e15).contains(&value.abs()) {
+        format!("{value:e}")
+    } else {
+        value.to_string()
+    }
+}
+
 /// Rejects NaN and infinities in a named field.
 pub(crate) fn finite(field: &str, value: f64) -> Result<f64> {
-    if value.is_finite() { Ok(value) } else { Err(PlanError::input(field, value, "must be finite")) }
+    if value.is_finite() { Ok(value) } else { Err(PlanError::input(field, number(value), "must be finite")) }
 }
 
 /// Rejects anything but a finite, strictly positive number.
@@ -35,7 +45,7 @@ pub(crate) fn positive(field: &str, value: f64) -> Result<f64> {
     if value.is_finite() && value > 0.0 {
         Ok(value)
     } else {
-        Err(PlanError::input(field, value, "must be finite and > 0"))
+        Err(PlanError::input(field, number(value), "must be finite and > 0"))
     }
 }
 
@@ -44,12 +54,12 @@ pub(crate) fn positive(field: &str, value: f64) -> Result<f64> {
 pub const MAX_COORDINATE: f64 = 4.0e5;
 
 /// Rejects a coordinate that is not finite or lies beyond `MAX_COORDINATE`.
-pub(crate) fn coordinate(field: &str, value: f64) -> Result<f64> {
+pub fn coordinate(field: &str, value: f64) -> Result<f64> {
     finite(field, value)?;
     if value.abs() <= MAX_COORDINATE {
         Ok(value)
     } else {
-        Err(PlanError::input(field, value, format!("must lie within +-{MAX_COORDINATE} km")))
+        Err(PlanError::input(field, number(value), format!("must lie within +-{MAX_COORDINATE} km")))
     }
 }
 
@@ -59,6 +69,6 @@ pub(crate) fn size(field: &str, value: f64) -> Result<f64> {
     if value <= MAX_COORDINATE {
         Ok(value)
     } else {
-        Err(PlanError::input(field, value, format!("must not exceed {MAX_COORDINATE} km")))
+        Err(PlanError::input(field, number(value), format!("must not exceed {MAX_COORDINATE} km")))
     }
 }

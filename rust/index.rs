@@ -144,8 +144,20 @@ impl ThreatIndex {
     /// clearance) is never below the distance from the segment to the threat's bounding box when
     /// that is positive: subtrees farther than the best so far are skipped. `INFINITY` when there
     /// are no threats.
-    pub fn min_over_segment(&self, a: &Point, b: &Point, mut measure: impl FnMut(usize, f64) -> f64) -> f64 {
-        let mut best = f64::INFINITY;
+    pub fn min_over_segment(&self, a: &Point, b: &Point, measure: impl FnMut(usize, f64) -> f64) -> f64 {
+        self.min_over_segment_below(a, b, f64::INFINITY, measure)
+    }
+
+    /// As `min_over_segment`, starting from the known value `bound`: the result is the smaller of
+    /// `bound` and the smallest measure, and subtrees that cannot beat `bound` are never visited.
+    pub fn min_over_segment_below(
+        &self,
+        a: &Point,
+        b: &Point,
+        bound: f64,
+        mut measure: impl FnMut(usize, f64) -> f64,
+    ) -> f64 {
+        let mut best = bound;
         // Nearer child first, so the first leaves reached are close and prune the rest.
         let mut stack = [(0u32, 0.0f64); MAX_DEPTH];
         let mut top = usize::from(!self.nodes.is_empty());

@@ -6,11 +6,11 @@ use numpy::{PyArray1, PyArray2, PyReadonlyArray2};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
-use std::time::Duration;
+use std::time::{Duration, Instant};
 
-use crate::chain::{CostToGo, Encoding, PlannerConfig, Side, SideRestriction, Source};
+use crate::chain::{CostToGo, Encoding, MAX_DEADLINE, PlannerConfig, Side, SideRestriction, Source};
 use crate::cost::{CostWeights, Evaluator, Problem};
-use crate::error::{MAX_COORDINATE, PlanError};
+use crate::error::{MAX_COORDINATE, PlanError, coordinate, number};
 use crate::field::DistanceField;
 use crate::geometry::Point;
 use crate::swarm::{Algorithm, BoundaryPolicy};
@@ -58,6 +58,28 @@ fn guarded<T: Send>(py: Python<'_>, f: impl FnOnce() -> T + Send) -> PyResult<T>
         .map_err(|payload| internal_error(py, panic_message(payload.as_ref())))
 }
 
+/// A time budget in milliseconds as a `Duration`: finite, >= 0 and at most `MAX_DEADLINE` (beyond,
+/// the conversion itself would panic).
+fn milliseconds(field: &str, ms: f64) -> Result<Duration, PlanError> {
+    let max_ms = MAX_DEADLINE.as_secs_f64() * 1e3;
+    if ms.is_finite() && (0.0..=max_ms).contains(&ms) {
+        Ok(Duration::from_secs_f64(ms / 1e3))
+    } else {
+        Err(PlanError::config(field, number(ms), format!("must be >= 0 and <= {max_ms} ms")))
+    }
+}
+
+/// A flight's start time (finite) and speed (finite, > 0).
+fn check_flight(py: Python<'_>, start_time: f64, speed: f64) -> PyResult<()> {
+    if !start_time.is_finite() {
+        return Err(to_py(py, PlanError::input("start_time", number(start_time), "must be finite")));
+    }
+    if !(speed.is_finite() && speed > 0.0) {
+        return Err(to_py(py, PlanError::input("speed", number(speed), "must be finite and > 0")));
+    }
+    Ok(())
+}
+
 /// A clearance margin: finite, >= 0 and within the coordinate range.
 fn check_margin(py: Python<'_>, field: &str, value: f64) -> PyResult<()> {
     if value.is_finite() && (0.0..=MAX_COORDINATE).contains(&value) {
@@ -67,12 +89,21 @@ fn check_margin(py: Python<'_>, field: &str, value: f64) -> PyResult<()> {
     }
 }
 
-fn points_from(array: &PyReadonlyArray2<'_, f64>, field: &str) -> PyResult<Vec<Point>> {
+/// Rows of a (K, 2) array as points, each coordinate finite and within range: a NaN would slip
+/// through every comparison of the geometry and read as clear.
+fn points_from(py: Python<'_>, array: &PyReadonlyArray2<'_, f64>, field: &str) -> PyResult<Vec<Point>> {
     let view = array.as_array();
     if view.ncols() != 2 {
-        return Err(PyValueError::new_err(format!("{field}: expected shape (K, 2), got {:?}", view.shape())));
+        return Err(to_py(py, PlanError::input(field, format!("shape {:?}", view.shape()), "must have shape (K, 2)")));
     }
-    Ok(view.rows().into_iter().map(|r| Point::new(r[0], r[1])).collect())
+    let mut out = Vec::with_capacity(view.nrows());
+    for (k, r) in view.rows().into_iter().enumerate() {
+        for (d, v) in [r[0], r[1]].into_iter().enumerate() {
+            coordinate(&format!("{field}[{k}][{d}]"), v).map_err(|e| to_py(py, e))?;
+        }
+        out.push(Point::new(r[0], r[1]));
+    }
+    Ok(out)
 }
 
 fn points_to<'py>(py: Python<'py>, points: &[Point]) -> PyResult<Bound<'py, PyArray2<f64>>> {
@@ -112,7 +143,7 @@ impl World {
         }
         let mut tracks = Vec::with_capacity(moving.len());
         for (i, (positions, radius, t0, dt)) in moving.iter().enumerate() {
-            let pts = points_from(positions, &format!("moving[{i}].positions"))?;
+            let pts = points_from(py, positions, &format!("moving[{i}].positions"))?;
             tracks.push(MovingObstacle::new(i, pts, *radius, *t0, *dt).map_err(|e| to_py(py, e))?);
         }
         Ok(Self { inner: crate::world::World::new(bounds, list, tracks) })
@@ -127,10 +158,8 @@ impl World {
         start_time: f64,
         speed: f64,
     ) -> PyResult<f64> {
-        let pts = points_from(&points, "points")?;
-        if !(speed.is_finite() && speed > 0.0) {
-            return Err(PyValueError::new_err(format!("speed = {speed}: must be finite and > 0")));
-        }
+        let pts = points_from(py, &points, "points")?;
+        check_flight(py, start_time, speed)?;
         guarded(py, || self.inner.path_clearance(&pts, start_time, speed))
     }
 
@@ -140,10 +169,33 @@ impl World {
         py: Python<'py>,
         points: PyReadonlyArray2<'_, f64>,
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
-        let pts = points_from(&points, "points")?;
+        let pts = points_from(py, &points, "points")?;
         let out: Vec<f64> =
             guarded(py, || pts.windows(2).map(|w| self.inner.static_clearance(&w[0], &w[1])).collect())?;
         Ok(PyArray1::from_vec(py, out))
+    }
+
+    /// Exact check of a track flown at `speed` from `start_time`: `(smallest clearance, indices of the
+    /// segments closer than margin)`, or `None` when `budget_ms` ran out first.
+    #[allow(clippy::type_complexity)]
+    fn check_track<'py>(
+        &self,
+        py: Python<'py>,
+        points: PyReadonlyArray2<'_, f64>,
+        start_time: f64,
+        speed: f64,
+        margin: f64,
+        budget_ms: Option<f64>,
+    ) -> PyResult<Option<(f64, Bound<'py, PyArray1<usize>>)>> {
+        let pts = points_from(py, &points, "points")?;
+        check_flight(py, start_time, speed)?;
+        check_margin(py, "margin", margin)?;
+        let deadline = match budget_ms {
+            Some(ms) => Some(Instant::now() + milliseconds("budget_ms", ms).map_err(|e| to_py(py, e))?),
+            None => None,
+        };
+        let out = guarded(py, || self.inner.check_track(&pts, start_time, speed, margin, deadline))?;
+        Ok(out.map(|(clearance, violating)| (clearance, PyArray1::from_vec(py, violating))))
     }
 
     /// Whether the world has moving obstacles.
@@ -159,12 +211,15 @@ impl World {
         points: PyReadonlyArray2<'_, f64>,
         times: numpy::PyReadonlyArray1<'_, f64>,
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
-        let pts = points_from(&points, "points")?;
+        let pts = points_from(py, &points, "points")?;
         let t = times.as_array();
         if t.len() != pts.len() {
             return Err(PyValueError::new_err(format!("times: {} values for {} points", t.len(), pts.len())));
         }
         let t = t.to_vec();
+        if let Some(k) = t.iter().position(|v| !v.is_finite()) {
+            return Err(to_py(py, PlanError::input(format!("times[{k}]"), number(t[k]), "must be finite")));
+        }
         let out: Vec<f64> = guarded(py, || {
             (1..pts.len())
                 .map(|k| {
@@ -181,7 +236,7 @@ impl World {
 
     /// Smallest margin of the polyline's vertices inside the map (negative outside).
     fn bounds_margin(&self, py: Python<'_>, points: PyReadonlyArray2<'_, f64>) -> PyResult<f64> {
-        let pts = points_from(&points, "points")?;
+        let pts = points_from(py, &points, "points")?;
         guarded(py, || self.inner.path_bounds_margin(&pts))
     }
 
@@ -218,7 +273,7 @@ impl World {
             return Err(to_py(py, PlanError::config("field_cells", cells, "must be between 2 and 4096")));
         }
         check_margin(py, "margin", margin)?;
-        let query = points_from(&points, "points")?;
+        let query = points_from(py, &points, "points")?;
         let world = self.inner.clone();
         let (values, guide) = guarded(py, move || {
             let f = DistanceField::build(&world, Point::new(goal.0, goal.1), margin, cells);
@@ -269,10 +324,7 @@ fn config_from(py: Python<'_>, d: &Bound<'_, PyDict>) -> PyResult<PlannerConfig>
     c.termination.target_cost = get(d, "target_cost")?;
     c.termination.max_evaluations = get(d, "max_evaluations")?;
     if let Some(ms) = get::<f64>(d, "deadline_ms")? {
-        if !(ms.is_finite() && ms >= 0.0) {
-            return Err(err(PlanError::config("deadline_ms", ms, "must be finite and >= 0")));
-        }
-        c.termination.deadline = Some(Duration::from_secs_f64(ms / 1e3));
+        c.termination.deadline = Some(milliseconds("deadline_ms", ms).map_err(err)?);
     }
     match get::<String>(d, "cost_to_go")?.as_deref() {
         None | Some("field") => c.cost_to_go = CostToGo::Field { cells: get(d, "field_cells")?.unwrap_or(64) },
@@ -461,7 +513,7 @@ fn path_cost(
     points: PyReadonlyArray2<'_, f64>,
 ) -> PyResult<(f64, f64, f64, f64, f64)> {
     let problem = problem_from(py, world, start, goal, start_time, speed, safety_margin, weights)?;
-    let pts = points_from(&points, "points")?;
+    let pts = points_from(py, &points, "points")?;
     guarded(py, || {
         let ev = Evaluator::new(&problem, pts.len().saturating_sub(1), 0.0);
         let t = ev.terms(&pts, start_time, None);

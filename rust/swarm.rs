@@ -65,6 +65,9 @@ impl BoundaryPolicy {
     }
 }
 
+/// Most particles per swarm (and chaos candidates, immune memory entries) a plan accepts.
+pub const MAX_PARTICLES: usize = 100_000;
+
 /// Swarm parameters. Defaults follow the paper where it gives values and the usual literature values
 /// where it does not (time-varying acceleration coefficients 2.5 -> 0.5 and 0.5 -> 2.5).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -134,8 +137,28 @@ impl Default for PsoParams {
 
 impl PsoParams {
     pub fn validate(&self) -> Result<()> {
+        // Upper limits keep every allocation and loop of a plan bounded: an absurd count is an error,
+        // not an out-of-memory abort or a hang.
+        for (name, v, max) in [
+            ("particles", self.particles, MAX_PARTICLES),
+            ("chaos_candidates", self.chaos_candidates, MAX_PARTICLES),
+            ("immune.memory", self.immune.memory, MAX_PARTICLES),
+        ] {
+            if v > max {
+                return Err(PlanError::config(name, v, format!("must be <= {max}")));
+            }
+        }
         if self.particles == 0 {
             return Err(PlanError::config("particles", self.particles, "must be >= 1"));
+        }
+        for (name, v) in [
+            ("immune.vaccination", self.immune.vaccination),
+            ("immune.new_fraction", self.immune.new_fraction),
+            ("immune.alpha", self.immune.alpha),
+        ] {
+            if !(0.0..=1.0).contains(&v) {
+                return Err(PlanError::config(name, v, "must be in [0, 1]"));
+            }
         }
         for (name, v) in [
             ("inertia", self.inertia),

@@ -284,7 +284,13 @@ impl World {
 
     /// Smallest signed clearance of the segment from any static threat (`INFINITY` with none).
     pub fn static_clearance(&self, a: &Point, b: &Point) -> f64 {
-        self.index.min_over_segment(a, b, |i, best| {
+        self.static_clearance_below(a, b, f64::INFINITY)
+    }
+
+    /// The smaller of `bound` and the segment's static clearance; threats that cannot come closer
+    /// than `bound` cost nothing (for the minimum over a long polyline).
+    pub fn static_clearance_below(&self, a: &Point, b: &Point, bound: f64) -> f64 {
+        self.index.min_over_segment_below(a, b, bound, |i, best| {
             let t = &self.threats[i];
             // A threat that cannot come closer than the best so far needs no exact (iterative) distance.
             if t.clearance_lower_bound(a, b) < best { t.segment_clearance(a, b) } else { best }
@@ -346,6 +352,36 @@ impl World {
             t += dt;
         }
         best
+    }
+
+    /// Exact check of a track flown at `speed` from `start_time` against `margin`: its smallest
+    /// clearance from anything, and the indices of the segments closer than `margin` to something.
+    /// `None` when `deadline` passed first (the check is then unfinished and says nothing).
+    pub fn check_track(
+        &self,
+        points: &[Point],
+        start_time: f64,
+        speed: f64,
+        margin: f64,
+        deadline: Option<std::time::Instant>,
+    ) -> Option<(f64, Vec<usize>)> {
+        let mut best = f64::INFINITY;
+        let mut violating = Vec::new();
+        let mut t = start_time;
+        for (k, w) in points.windows(2).enumerate() {
+            if k % 64 == 63 && deadline.is_some_and(|d| std::time::Instant::now() >= d) {
+                return None;
+            }
+            let (a, b) = (&w[0], &w[1]);
+            let t1 = t + (b - a).norm() / speed;
+            let moving = self.moving.iter().map(|m| m.segment_clearance(a, t, b, t1)).fold(f64::INFINITY, f64::min);
+            if moving < margin || !self.static_segment_clear(a, b, margin) {
+                violating.push(k);
+            }
+            best = self.static_clearance_below(a, b, best.min(moving));
+            t = t1;
+        }
+        Some((best, violating))
     }
 
     /// Smallest signed margin of the polyline's vertices inside the map (negative outside). The map is
@@ -448,5 +484,31 @@ mod tests {
         let b = Bounds::new(0.0, 100.0, 0.0, 50.0).unwrap();
         assert_eq!(b.inside_margin(&p(10.0, 20.0)), 10.0);
         assert!((b.inside_margin(&p(103.0, 54.0)) + 5.0).abs() < 1e-15);
+    }
+
+    #[test]
+    fn check_track_matches_the_segment_queries_and_gives_up_at_a_deadline() {
+        let threats =
+            vec![Threat::circle(0, 30.0, 30.0, 8.0).unwrap(), Threat::ellipse(1, 70.0, 60.0, 12.0, 4.0, 0.7).unwrap()];
+        let m = MovingObstacle::new(0, vec![p(50.0, 0.0), p(50.0, 100.0)], 2.0, 0.0, 100.0).unwrap();
+        let w = World::new(Bounds::new(0.0, 100.0, 0.0, 100.0).unwrap(), threats, vec![m]);
+        let mut next = coordinates(3u64);
+        let track: Vec<Point> = (0..300).map(|_| p(next(), next())).collect();
+        let (clearance, violating) = w.check_track(&track, 0.0, 1.0, 1.0, None).unwrap();
+        let mut t = 0.0;
+        let mut expected = Vec::new();
+        let mut best = f64::INFINITY;
+        for (k, s) in track.windows(2).enumerate() {
+            let t1 = t + (s[1] - s[0]).norm();
+            let c = w.segment_clearance(&s[0], t, &s[1], t1);
+            best = best.min(c);
+            if c < 1.0 {
+                expected.push(k);
+            }
+            t = t1;
+        }
+        assert_eq!(clearance, best);
+        assert_eq!(violating, expected);
+        assert!(w.check_track(&track, 0.0, 1.0, 1.0, Some(std::time::Instant::now())).is_none());
     }
 }

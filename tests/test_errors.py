@@ -70,7 +70,7 @@ def test_bad_scenarios(build, field):
         ({"particles": 2.5}, "particles = 2.5"),
         ({"chaos": "yes"}, "chaos = 'yes'"),
         ({"safety_margin": -1.0}, "safety_margin = -1"),
-        ({"deadline_ms": math.nan}, "deadline_ms = NaN"),
+        ({"deadline_ms": math.nan}, "deadline_ms = nan"),
         ({"w_min": 0.95}, "w_min = 0.95"),
         ({"mu": 5.0}, "mu = 5"),
         ({"danger_band": 0.0}, "danger_band = 0"),
@@ -90,3 +90,94 @@ def test_wrong_shapes_are_value_errors(paper):
         paper.world.path_clearance(np.zeros((3, 3)), 0.0, 1.0)
     with pytest.raises(ValueError, match="speed"):
         paper.world.path_clearance(np.zeros((3, 2)), 0.0, 0.0)
+
+
+@pytest.mark.parametrize(
+    ("build", "field"),
+    [
+        (lambda: up.Scenario(start=(0, 0), goal=(1, 1), threats=None), "threats = None"),
+        (lambda: up.Scenario(start=(0, 0), goal=(1, 1), threats="abc"), "threats = 'abc'"),
+        (lambda: up.Scenario(start=(0, 0), goal=(1, 1), moving=3), "moving = 3"),
+        (
+            lambda: up.Scenario(start=(0, 0), goal=(1, 1), threats=[up.CircleThreat(1e300, 5, 1)]),
+            "threats[0].x = 1e300",
+        ),
+        (
+            lambda: up.Scenario(start=(0, 0), goal=(1, 1), threats=[up.CircleThreat(50, 50, 1e7)]),
+            "threats[0].r = 10000000: must not exceed",
+        ),
+        (lambda: up.Scenario(start=(0, 0), goal=(1, 1), bounds=(0, 1e300, 0, 100)), "bounds.xmax = 1e300"),
+        (lambda: up.MovingObstacle([[0, 0], [1]], 1.0), "moving.positions"),
+        (lambda: up.MovingObstacle("ab", 1.0), "moving.positions"),
+    ],
+)
+def test_bad_containers_and_magnitudes(build, field):
+    with pytest.raises(up.InvalidScenarioError) as info:
+        build()
+    assert field in str(info.value), str(info.value)
+
+
+@pytest.mark.parametrize(
+    ("changes", "field"),
+    [
+        ({"particles": 10**12}, "particles = 1000000000000: must be <= 100000"),
+        ({"control_points": 10**9, "block_size": 5}, "control_points = 1000000000"),
+        ({"iterations": 10**15}, "iterations = 1000000000000000"),
+        ({"chaos_candidates": 10**9}, "chaos_candidates = 1000000000"),
+        ({"deadline_ms": 1e300}, "deadline_ms = 1e+300"),
+        ({"corridor": 1e300}, "corridor"),
+        ({"safety_margin": 1e9}, "safety_margin"),
+        ({"danger_band": 1e9}, "danger_band"),
+    ],
+)
+def test_absurd_sizes_are_refused_before_anything_is_allocated(paper, changes, field):
+    with pytest.raises(up.InvalidConfigError) as info:
+        up.plan(paper, up.PlannerConfig(**changes))
+    assert field in str(info.value), str(info.value)
+
+
+@pytest.mark.parametrize(
+    ("points", "field"),
+    [
+        ([["a", "b"]], "points = [['a', 'b']]"),
+        ([[0, 0], [1]], "points"),
+        (np.zeros((3, 3)), "points: shape (3, 3)"),
+        ([[0, 0], [math.nan, 1]], "points[1][0] = nan"),
+        ([[0, 0], [math.inf, 1]], "points[1][0] = inf"),
+    ],
+)
+def test_bad_point_arrays(paper, points, field):
+    with pytest.raises(up.InvalidScenarioError) as info:
+        up.path_cost(paper, points)
+    assert field in str(info.value), str(info.value)
+
+
+def test_core_queries_refuse_non_finite_values(paper):
+    pts = np.array([[0.0, 0.0], [10.0, 10.0]])
+    with pytest.raises(up.InvalidScenarioError, match=r"points\[1\]\[1\] = NaN"):
+        paper.world.segment_clearances(np.array([[0.0, 0.0], [1.0, math.nan]]))
+    with pytest.raises(up.InvalidScenarioError, match="start_time = NaN"):
+        paper.world.path_clearance(pts, math.nan, 1.0)
+    with pytest.raises(up.InvalidScenarioError, match=r"times\[1\] = inf"):
+        paper.world.moving_segment_clearances(pts, np.array([0.0, math.inf]))
+    with pytest.raises(up.InvalidConfigError, match="budget_ms = -1"):
+        paper.world.check_track(pts, 0.0, 1.0, 0.0, -1.0)
+    with pytest.raises(up.InvalidConfigError, match="inflation = NaN"):
+        paper.world.shortest_distance((0, 0), (1, 1), math.nan)
+
+
+def test_other_entry_points_name_the_field(tmp_path):
+    from uavpso_rs import export, scenario_file, terrain
+
+    with pytest.raises(up.InvalidScenarioError, match=r"points_km\[0\]\[0\] = nan"):
+        export.to_geodetic([[math.nan, 0.0]], (10.0, 0.0, 0.0))
+    with pytest.raises(up.InvalidScenarioError, match="elevation"):
+        terrain.threats_from_dem([["a"]], 1.0, 1.0)
+    with pytest.raises(up.InvalidConfigError, match="seed = -1"):
+        up.simulate(up.Scenario.named("paper-case1"), seed=-1)
+    with pytest.raises(up.InvalidScenarioError, match="file"):
+        scenario_file.load(tmp_path)  # a directory
+    deep = tmp_path / "deep.toml"
+    deep.write_text("x = " + "[" * 50_000 + "]" * 50_000 + "\n")
+    with pytest.raises(up.InvalidScenarioError, match="not valid TOML"):
+        scenario_file.load(deep)

@@ -44,3 +44,30 @@ def test_track_along_a_map_edge_stays_in_the_map():
     control = np.array([[0, 0], [10, 0], [30, 0.0], [55, 0], [80, 3], [100, 0]], dtype=float)
     track = bspline_track(control, spacing_km=0.05)
     assert sc.world.bounds_margin(track) >= 0.0
+
+
+def test_check_track_agrees_with_per_segment_clearances(paper):
+    # With a moving obstacle too: the one-call check against the segment-by-segment queries.
+    mover = up.MovingObstacle(np.array([[60.0, 0.0], [60.0, 100.0]]), 3.0, t0=0.0, dt=1500.0)
+    sc = paper.replace(moving=[mover])
+    rng = np.random.default_rng(2)
+    for _ in range(20):
+        pts = np.vstack([sc.start, rng.uniform(0, 100, size=(30, 2)), sc.goal])
+        times = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(pts, axis=0), axis=1))]) / 0.1
+        per_segment = np.minimum(
+            sc.world.segment_clearances(pts), sc.world.moving_segment_clearances(pts, times)
+        )
+        for margin in (0.0, 2.0):
+            clearance, violating = sc.world.check_track(pts, 0.0, 0.1, margin, None)
+            assert clearance == per_segment.min()
+            assert list(violating) == list(np.flatnonzero(per_segment < margin))
+
+
+def test_a_spent_deadline_returns_the_checked_control_polygon(paper):
+    # deadline_ms = 0: no time to smooth, so the track is the control polygon with the core's
+    # exact clearance, and feasibility is what an independent check of that polygon says.
+    r = up.plan(paper, up.PlannerConfig(seed=1, deadline_ms=0.0))
+    assert r.smoothing == "polyline (deadline)" and r.search_status == "deadline"
+    assert np.array_equal(r.path, r.control_points)
+    exact = paper.world.path_clearance(r.path, 0.0, paper.uav_speed)
+    assert r.min_clearance_km == exact and r.feasible == (exact >= 0.0 and r.bounds_margin_km >= 0.0)

@@ -5,7 +5,7 @@ from typing import Any, final
 import numpy as np
 import numpy.typing as npt
 
-__all__ = ["World", "check_problem", "default_config", "path_cost", "plan"]
+__all__ = ["World", "check_problem", "default_config", "path_cost", "plan", "scattered_threats"]
 
 _F64 = npt.NDArray[np.float64]
 _Weights = tuple[float, float, float, float, float]
@@ -22,6 +22,9 @@ class World:
     def segment_clearances(self, points: _F64) -> _F64: ...
     def bounds_margin(self, points: _F64) -> float: ...
     def has_moving(self) -> bool: ...
+    def check_track(
+        self, points: _F64, start_time: float, speed: float, margin: float, budget_ms: float | None
+    ) -> tuple[float, npt.NDArray[np.uintp]] | None: ...
     def moving_segment_clearances(self, points: _F64, times: _F64) -> _F64: ...
     def shortest_distance(
         self, start: tuple[float, float], goal: tuple[float, float], inflation: float

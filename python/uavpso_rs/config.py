@@ -18,6 +18,18 @@ Encoding = Literal["guide", "straight"]
 Boundary = Literal["clamp", "reflect", "random"]
 
 
+#: The longest deadline a plan accepts (a day), as the core's ``MAX_DEADLINE``.
+MAX_DEADLINE_MS = 86_400_000.0
+
+
+def check_seed(name: str, value: object) -> None:
+    """A seed is ``None`` or an integer in [0, 2**64), or an error naming ``name``."""
+    if value is None:
+        return
+    if isinstance(value, bool) or not isinstance(value, int) or not 0 <= value < 2**64:
+        raise InvalidConfigError(f"{name} = {value!r}: must be an integer in [0, 2**64) or None")
+
+
 @dataclass(frozen=True)
 class PlannerConfig:
     """How to plan.
@@ -27,7 +39,9 @@ class PlannerConfig:
     inertia plus immune memory, vaccination and concentration-based selection; see ``rust/immune.rs``).
     ``control_points`` (n) are searched in chain blocks of ``block_size`` (N); ``iterations`` and
     ``stall_iterations`` bound each block; ``deadline_ms`` and ``max_evaluations`` bound the whole plan
-    (shared among blocks), after which the best path so far is returned. ``cost_to_go`` is how a block
+    (shared among blocks), after which the best path so far is returned. ``deadline_ms`` covers the
+    whole ``plan()`` call, smoothing and its exact check included (the smoothing gives way to the
+    checked control polygon when time runs out). ``cost_to_go`` is how a block
     values the rest of the route: ``"field"`` (obstacle-aware distance to the goal, the default) or
     ``"straight"`` (the paper's straight line). ``encoding`` is the axis of the control points: the
     field's ``"guide"`` route (a curvilinear frame, offsets within ``corridor`` km; the default) or the
@@ -90,10 +104,10 @@ class PlannerConfig:
             elif kind.startswith("int"):
                 if isinstance(value, bool) or not isinstance(value, int):
                     raise InvalidConfigError(f"{f.name} = {value!r}: must be an integer")
-                if value < 0 or (f.name != "seed" and value == 0 and f.name != "chaos_candidates"):
+                if f.name == "seed":
+                    check_seed("seed", value)
+                elif value < 0 or (value == 0 and f.name != "chaos_candidates"):
                     raise InvalidConfigError(f"{f.name} = {value!r}: must be >= 1")
-                if f.name == "seed" and value >= 2**64:
-                    raise InvalidConfigError(f"seed = {value!r}: must be below 2**64")
             elif kind.startswith("float"):
                 if isinstance(value, bool) or not isinstance(value, (int, float)):
                     raise InvalidConfigError(f"{f.name} = {value!r}: must be a number")
@@ -108,6 +122,11 @@ class PlannerConfig:
                 raise InvalidConfigError(
                     f"{name} = {getattr(self, name)!r}: must be one of {', '.join(allowed)}"
                 )
+        if self.deadline_ms is not None and not 0.0 <= self.deadline_ms <= MAX_DEADLINE_MS:
+            # Checked here, not only in the core: plan() hands the core a share of it.
+            raise InvalidConfigError(
+                f"deadline_ms = {self.deadline_ms!r}: must be >= 0 and <= {MAX_DEADLINE_MS:.0f} ms"
+            )
         if self.block_size > self.control_points and self.chain:
             raise InvalidConfigError(
                 f"block_size = {self.block_size}: must not exceed control_points = {self.control_points}"

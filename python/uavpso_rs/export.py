@@ -21,7 +21,7 @@ import numpy.typing as npt
 import pymap3d
 
 from .errors import InvalidConfigError
-from .scenario import CircleThreat, EllipseThreat, Scenario
+from .scenario import CircleThreat, EllipseThreat, Scenario, points_array
 
 FloatArray = npt.NDArray[np.float64]
 
@@ -47,7 +47,7 @@ def to_geodetic(points_km: npt.ArrayLike, origin: tuple[float, float, float]) ->
     origin's ellipsoidal height, not on the tangent plane, which at 100 km is some 800 m above it;
     so :func:`to_local` inverts this exactly."""
     lat0, lon0, alt0 = _origin(origin)
-    p = np.asarray(points_km, dtype=np.float64).reshape(-1, 2) * 1000.0
+    p = points_array("points_km", points_km) * 1000.0
     up = np.zeros(len(p))
     for _ in range(4):  # the height error shrinks by (distance / earth radius)^2 per step
         lat, lon, h = pymap3d.enu2geodetic(p[:, 0], p[:, 1], up, lat0, lon0, alt0)
@@ -58,7 +58,7 @@ def to_geodetic(points_km: npt.ArrayLike, origin: tuple[float, float, float]) ->
 def to_local(latlon: npt.ArrayLike, origin: tuple[float, float, float]) -> FloatArray:
     """(N, 2) latitude and longitude in degrees -> (N, 2) local km east and north (the inverse)."""
     lat0, lon0, alt0 = _origin(origin)
-    g = np.asarray(latlon, dtype=np.float64).reshape(-1, 2)
+    g = points_array("latlon", latlon)
     e, n, _ = pymap3d.geodetic2enu(g[:, 0], g[:, 1], np.full(len(g), alt0), lat0, lon0, alt0)
     return np.column_stack([e, n]) / 1000.0
 
@@ -89,7 +89,7 @@ def waypoints(
     """The fewest vertices of ``path`` (Douglas-Peucker, from ``tolerance_km`` down) whose straight
     legs keep ``margin`` from every threat of ``scenario`` (checked exactly); ``path`` itself when no
     thinning keeps it, or when no scenario is given."""
-    p = np.ascontiguousarray(path, dtype=np.float64)
+    p = np.ascontiguousarray(points_array("path", path))
     if scenario is None or len(p) <= 2:
         return p.copy()
     world = scenario.replace(moving=()).world
@@ -104,7 +104,7 @@ def waypoints(
 
 def to_csv(path: npt.ArrayLike, file: str | Path, origin: tuple[float, float, float] | None = None) -> Path:
     """Writes ``x_km,y_km`` (and ``lat,lon`` with an origin) per track point."""
-    p = np.asarray(path, dtype=np.float64)
+    p = points_array("path", path)
     out = Path(file)
     if origin is None:
         np.savetxt(out, p, delimiter=",", header="x_km,y_km", comments="", fmt="%.9f")
@@ -143,7 +143,7 @@ def to_geojson(
         {
             "type": "Feature",
             "properties": {"kind": "track"},
-            "geometry": {"type": "LineString", "coordinates": ring(np.asarray(path, dtype=np.float64))},
+            "geometry": {"type": "LineString", "coordinates": ring(points_array("path", path))},
         }
     ]
     for i, t in enumerate(scenario.threats if scenario else ()):

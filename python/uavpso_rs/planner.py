@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import time
 from dataclasses import dataclass
 
 import numpy as np
@@ -9,8 +10,11 @@ import numpy.typing as npt
 
 from . import _core
 from .config import PlannerConfig
-from .scenario import Scenario
+from .scenario import Scenario, points_array
 from .spline import smooth_checked
+
+#: The share of ``deadline_ms`` the core's search may use; the rest is for smoothing and its check.
+SEARCH_SHARE = 0.8
 
 FloatArray = npt.NDArray[np.float64]
 
@@ -108,17 +112,27 @@ def plan(
     same path.
     """
     config = config or PlannerConfig()
-    out = _core.plan(
-        *_problem(scenario, config),
-        config.core_dict(),
-        config.seed,
-        list(restrictions or []),
-    )
+    began = time.perf_counter()
+    deadline = None if config.deadline_ms is None else began + config.deadline_ms / 1e3
+    core = config.core_dict()
+    if config.deadline_ms is not None and smooth:
+        # The deadline covers the whole call: the core gets most of it, smoothing and its exact check
+        # the rest (and they give up for the checked control polygon when it runs out).
+        core["deadline_ms"] = SEARCH_SHARE * config.deadline_ms
+    out = _core.plan(*_problem(scenario, config), core, config.seed, list(restrictions or []))
     points = out["control_points"]
     points.setflags(write=False)
     world, t0, speed = scenario.world, scenario.start_time, scenario.uav_speed
     if smooth:
-        path, smoothing, clearance = smooth_checked(world, points, t0, speed, config.safety_margin)
+        path, smoothing, clearance = smooth_checked(
+            world,
+            points,
+            t0,
+            speed,
+            config.safety_margin,
+            deadline=deadline,
+            control_clearance=float(out["min_clearance"]),
+        )
     else:
         path, smoothing, clearance = points.copy(), "polyline", float(out["min_clearance"])
     path.setflags(write=False)
@@ -154,6 +168,6 @@ def path_cost(
     """The core's cost terms of any polyline flown from ``scenario.start_time``: ``length``,
     ``exposure``, ``turn``, ``violation`` and the weighted ``cost``."""
     config = config or PlannerConfig()
-    pts = np.ascontiguousarray(points, dtype=np.float64)
+    pts = np.ascontiguousarray(points_array("points", points))
     length, exposure, turn, violation, cost = _core.path_cost(*_problem(scenario, config), pts)
     return {"length": length, "exposure": exposure, "turn": turn, "violation": violation, "cost": cost}

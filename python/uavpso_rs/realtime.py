@@ -18,7 +18,7 @@ import numpy as np
 import numpy.typing as npt
 
 from .avoidance import Encounter, closest_approach, detect
-from .config import PlannerConfig
+from .config import PlannerConfig, check_seed
 from .kalman import KalmanPredictor
 from .planner import PlanResult, plan
 from .scenario import MovingObstacle, Scenario
@@ -144,6 +144,7 @@ class RealtimePlanner:
     def __init__(
         self, scenario: Scenario, config: PlannerConfig | None = None, seed: int | None = None
     ) -> None:
+        check_seed("seed", seed)
         self.scenario = scenario
         self.settings = scenario.simulation
         self.rng = np.random.default_rng(seed)

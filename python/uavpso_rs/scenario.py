@@ -29,6 +29,34 @@ def _number(field_name: str, value: object) -> float:
     return float(value)
 
 
+def points_array(field_name: str, value: object, allow_empty: bool = True, finite: bool = True) -> FloatArray:
+    """``value`` as a float array of shape (K, 2), finite unless ``finite`` is off (then the core
+    checks the values, naming the field in full), or an error naming ``field_name``. Coordinate
+    ranges are the core's."""
+    try:
+        pts = np.array(value, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise InvalidScenarioError(f"{field_name} = {value!r}: must be numbers of shape (K, 2)") from None
+    if pts.ndim != 2 or pts.shape[1] != 2 or (pts.shape[0] == 0 and not allow_empty):
+        least = "" if allow_empty else " with K >= 1"
+        raise InvalidScenarioError(f"{field_name}: shape {pts.shape}: must be (K, 2){least}")
+    bad = np.argwhere(~np.isfinite(pts)) if finite else ()
+    if len(bad):
+        k, d = bad[0]
+        raise InvalidScenarioError(f"{field_name}[{k}][{d}] = {pts[k, d]}: must be finite")
+    return pts
+
+
+def _items(field_name: str, value: object) -> tuple[Any, ...]:
+    """``value`` as a tuple of its items (a sequence is needed, not a single object or None)."""
+    if isinstance(value, (str, bytes)):
+        raise InvalidScenarioError(f"{field_name} = {value!r}: must be a sequence")
+    try:
+        return tuple(value)  # type: ignore[call-overload]
+    except TypeError:
+        raise InvalidScenarioError(f"{field_name} = {value!r}: must be a sequence") from None
+
+
 def _point(field_name: str, value: object) -> tuple[float, float]:
     try:
         x, y = value  # type: ignore[misc]
@@ -90,14 +118,7 @@ class MovingObstacle:
     dt: float = 1.0
 
     def __post_init__(self) -> None:
-        try:
-            pos = np.array(self.positions, dtype=np.float64)
-        except (TypeError, ValueError):
-            raise InvalidScenarioError(
-                f"moving.positions = {self.positions!r}: must be numbers of shape (K, 2)"
-            ) from None
-        if pos.ndim != 2 or pos.shape[1] != 2 or pos.shape[0] == 0:
-            raise InvalidScenarioError(f"moving.positions: shape {pos.shape}: must be (K, 2) with K >= 1")
+        pos = points_array("moving.positions", self.positions, allow_empty=False, finite=False)
         pos.setflags(write=False)
         object.__setattr__(self, "positions", pos)
         for name in ("radius", "t0", "dt"):
@@ -214,14 +235,15 @@ class Scenario:
         names = ("xmin", "xmax", "ymin", "ymax")
         checked = tuple(_number(f"bounds.{n}", v) for n, v in zip(names, bounds, strict=True))
         object.__setattr__(self, "bounds", checked)
-        for i, t in enumerate(self.threats):
+        threats, moving = _items("threats", self.threats), _items("moving", self.moving)
+        for i, t in enumerate(threats):
             if not isinstance(t, (CircleThreat, EllipseThreat)):
                 raise InvalidScenarioError(f"threats[{i}] = {t!r}: must be a CircleThreat or EllipseThreat")
-        for i, m in enumerate(self.moving):
+        for i, m in enumerate(moving):
             if not isinstance(m, MovingObstacle):
                 raise InvalidScenarioError(f"moving[{i}] = {m!r}: must be a MovingObstacle")
-        object.__setattr__(self, "threats", tuple(self.threats))
-        object.__setattr__(self, "moving", tuple(self.moving))
+        object.__setattr__(self, "threats", threats)
+        object.__setattr__(self, "moving", moving)
         object.__setattr__(self, "uav_speed", _number("uav_speed", self.uav_speed))
         object.__setattr__(self, "start_time", _number("start_time", self.start_time))
         _core.check_problem(self.world, self.start, self.goal, self.start_time, self.uav_speed)

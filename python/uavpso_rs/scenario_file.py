@@ -189,8 +189,15 @@ def load(path: str | Path) -> Scenario:
     if size > MAX_FILE_BYTES:
         raise InvalidScenarioError(f"file = {str(p)!r}: {size} bytes, more than {MAX_FILE_BYTES}")
     try:
-        data = tomllib.loads(p.read_text(encoding="utf-8"))
-    except (tomllib.TOMLDecodeError, UnicodeDecodeError, RecursionError) as exc:
+        text = p.read_text(encoding="utf-8")
+    except OSError as exc:
+        raise InvalidScenarioError(f"file = {str(p)!r}: {exc.strerror or exc}") from None
+    except UnicodeDecodeError as exc:
+        raise InvalidScenarioError(f"file = {str(p)!r}: not UTF-8 text ({exc})") from None
+    try:
+        # Deeply nested arrays or tables exhaust tomllib's recursion: a malformed file, not a crash.
+        data = tomllib.loads(text)
+    except (tomllib.TOMLDecodeError, RecursionError) as exc:
         raise InvalidScenarioError(f"file = {str(p)!r}: not valid TOML ({exc})") from None
     return from_dict(data, default_name=p.stem)
 

@@ -8,6 +8,9 @@ clearance check of that polyline is the check of the track itself.
 
 from __future__ import annotations
 
+import math
+import time
+
 import numpy as np
 import numpy.typing as npt
 from scipy.interpolate import BSpline
@@ -50,44 +53,53 @@ def smooth_checked(
     margin: float,
     spacing_km: float = 0.2,
     rounds: int = 3,
+    deadline: float | None = None,
+    control_clearance: float | None = None,
 ) -> tuple[FloatArray, str, float]:
     """The smoothed track, how it was obtained, and its exact clearance (static threats and,
     time-indexed, moving obstacles). ``"bspline"``; ``"bspline+repair"`` after pulling the curve toward
     the control points nearest to where it lost clearance (up to ``rounds`` times); or ``"polyline"``
-    (the control polygon itself) when repair does not restore the clearance the polygon has."""
+    (the control polygon itself) when repair does not restore the clearance the polygon has.
+
+    ``deadline`` (a ``time.perf_counter()`` instant): past it, smoothing stops and the control polygon
+    is returned as ``"polyline (deadline)"`` with ``control_clearance``, its clearance as the core
+    computed it exactly (checked here when not given), so a late smoothing never delays a re-plan and
+    never reports an unchecked track."""
     pts = np.asarray(control, dtype=np.float64)
     multiplicity = np.ones(len(pts), dtype=int)
-    polyline_clearance: float | None = None
+
+    def check(track: FloatArray) -> tuple[float, npt.NDArray[np.intp]] | None:
+        budget = None if deadline is None else max(0.0, (deadline - time.perf_counter()) * 1e3)
+        return world.check_track(np.ascontiguousarray(track), start_time, speed, margin, budget)
+
+    def polygon(how: str) -> tuple[FloatArray, str, float]:
+        clearance = control_clearance
+        if clearance is None:
+            done = world.check_track(np.ascontiguousarray(pts), start_time, speed, margin, None)
+            clearance = done[0] if done is not None else -math.inf
+        return pts.copy(), how, float(clearance)
+
+    polyline_clearance: float | None = control_clearance
     for attempt in range(rounds + 1):
         track = bspline_track(pts, spacing_km, multiplicity)
-        clear = _segment_clearances(world, track, start_time, speed)
-        if clear.min() >= margin:
-            return track, "bspline" if attempt == 0 else "bspline+repair", float(clear.min())
+        done = check(track)
+        if done is None:
+            return polygon("polyline (deadline)")
+        clearance, violating = done
+        if clearance >= margin:
+            return track, "bspline" if attempt == 0 else "bspline+repair", float(clearance)
         if polyline_clearance is None:
-            polyline_clearance = float(_segment_clearances(world, pts, start_time, speed).min())
-            if polyline_clearance < margin:
-                # The polygon itself is not clear (an infeasible plan): smoothing cannot be blamed.
-                return track, "bspline", float(clear.min())
+            polyline_clearance = polygon("polyline")[2]
+        if polyline_clearance < margin:
+            # The polygon itself is not clear (an infeasible plan): smoothing cannot be blamed.
+            return track, "bspline", float(clearance)
         # Map the violating samples back to the control points that shape them (by arc fraction).
         arc = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(pts, axis=0), axis=1))])
         track_arc = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(track, axis=0), axis=1))])
-        for i in np.flatnonzero(clear < margin):
+        for i in violating:
             fraction = track_arc[i] / max(track_arc[-1], 1e-12)
             j = int(np.argmin(np.abs(arc / max(arc[-1], 1e-12) - fraction)))
             for jj in (j - 1, j, j + 1):
                 if 0 < jj < len(pts) - 1:
                     multiplicity[jj] = min(multiplicity[jj] + 1, 3)
     return pts.copy(), "polyline", float(polyline_clearance)
-
-
-def _segment_clearances(world: _core.World, pts: FloatArray, start_time: float, speed: float) -> FloatArray:
-    """Exact clearance of each segment of the track flown from ``start_time`` (moving obstacles too)."""
-    pts = np.ascontiguousarray(pts)
-    static = world.segment_clearances(pts)
-    if not world.has_moving():
-        return static
-    times = (
-        start_time + np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(pts, axis=0), axis=1))]) / speed
-    )
-    moving = world.moving_segment_clearances(pts, np.ascontiguousarray(times))
-    return np.minimum(static, moving)

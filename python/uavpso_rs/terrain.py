@@ -160,7 +160,10 @@ def terrain_report(
 
 
 def _threats(elevation, cell_size_km, altitude, origin, clearance, max_overhead):  # noqa: ANN001
-    z = np.asarray(elevation, dtype=np.float64)
+    try:
+        z = np.asarray(elevation, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise InvalidScenarioError(f"elevation = {elevation!r}: must be a 2-D array of numbers") from None
     if z.ndim != 2 or z.size == 0:
         raise InvalidScenarioError(f"elevation: shape {z.shape}: must be a non-empty 2-D array")
     if not np.all(np.isfinite(z)):
