@@ -1,21 +1,28 @@
 # Two commands do everything on a fresh machine:
 #   make demo   plan the paper's scenario and simulate its case-4 encounter; summaries and figures in results/
-#   make test   lint, cargo tests, build the extension, pytest
+#   make test   lint, cargo tests, build the extension, pytest, and each fuzz target for FUZZ_SECONDS
 # Both create .venv and install what they need on first use.
 
 PYTHON ?= python3
+SHELL := /bin/bash
 VENV := .venv
 BIN := $(VENV)/bin
 TOOLS := $(VENV)/.tools-installed
 
-.PHONY: demo test lint test-rust test-python dev bench bench-python clean
+.PHONY: demo test lint test-rust test-python fuzz fuzz-rust fuzz-python dev bench bench-python clean
+
+# Seconds per fuzz target in `make test` (longer runs: `make fuzz FUZZ_SECONDS=600`).
+FUZZ_SECONDS ?= 60
+CARGO_FUZZ_VERSION := 0.13.2
+RUST_FUZZ_TARGETS := world cost plan
+PYTHON_FUZZ_TARGETS := scenario_file constructors
 
 $(TOOLS): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/pip install --quiet --upgrade pip
 	$(BIN)/pip install --quiet "maturin>=1.9.4,<2" "numpy>=1.24" "scipy>=1.10" "matplotlib>=3.7" \
 		"pytest>=8" "ruff>=0.6" "hypothesis>=6" "pymap3d>=3.0" "mypy>=1.10" \
-		"dask[distributed]>=2024.1"
+		"dask[distributed]>=2024.1" "atheris>=2.3"
 	touch $@
 
 # Builds the Rust extension (release) and installs the package in editable mode, with the test-only
@@ -43,7 +50,27 @@ test-python: dev
 	$(BIN)/python -m mypy.stubtest uavpso_rs._core --allowlist .stubtest-allowlist
 	$(BIN)/pytest
 
-test: lint test-rust test-python
+# Each target starts from its corpus in the repository; new inputs go to a scratch folder, so a run
+# never changes the checkout. A finding fails the run and leaves its input under fuzz/artifacts/.
+fuzz-rust:
+	command -v cargo-fuzz >/dev/null || cargo install --quiet --locked cargo-fuzz@$(CARGO_FUZZ_VERSION)
+	cd fuzz && cargo fuzz build --sanitizer none -O
+	cd fuzz && for t in $(RUST_FUZZ_TARGETS); do \
+		scratch=$$(mktemp -d) && \
+		cargo fuzz run --sanitizer none -O $$t $$scratch corpus/$$t -- \
+			-max_total_time=$(FUZZ_SECONDS) -max_len=512 -print_final_stats=1 2>&1 | grep -E "^(stat::|Done)|panicked|ERROR" ; \
+		test $${PIPESTATUS[0]} -eq 0 || exit 1; rm -rf $$scratch; done
+
+fuzz-python: dev
+	for t in $(PYTHON_FUZZ_TARGETS); do \
+		scratch=$$(mktemp -d) && \
+		$(BIN)/python fuzz/atheris/fuzz_$$t.py $$scratch fuzz/atheris/corpus/$$t -max_total_time=$(FUZZ_SECONDS) \
+			-artifact_prefix=fuzz/artifacts/ -print_final_stats=1 2>&1 | grep -E "^(stat::|Done)|Uncaught|ERROR" ; \
+		test $${PIPESTATUS[0]} -eq 0 || exit 1; rm -rf $$scratch; done
+
+fuzz: fuzz-rust fuzz-python
+
+test: lint test-rust test-python fuzz
 
 bench:
 	cargo bench --bench planner

@@ -8,7 +8,7 @@
 //! integral form of the literature's per-segment threat cost (anchors section 4): it does not depend
 //! on how finely the path is divided, and for circles it has a closed form, so it is exact.
 
-use crate::error::{MAX_COORDINATE, PlanError, Result, finite, positive};
+use crate::error::{MAX_COORDINATE, PlanError, Result, finite, speed as speed_in_range};
 use crate::geometry::{Point, point_segment_distance, turn_angle};
 use crate::world::{MovingObstacle, Threat, World};
 
@@ -101,7 +101,7 @@ impl Problem {
             return Err(PlanError::input("goal", format!("({}, {})", goal.x, goal.y), "must differ from start"));
         }
         finite("start_time", start_time)?;
-        positive("uav_speed", speed)?;
+        speed_in_range("uav_speed", speed)?;
         if !(safety_margin.is_finite() && (0.0..=MAX_COORDINATE).contains(&safety_margin)) {
             return Err(PlanError::config(
                 "safety_margin",

@@ -63,12 +63,29 @@ pub fn coordinate(field: &str, value: f64) -> Result<f64> {
     }
 }
 
-/// Rejects a size (radius, semi-axis) that is not finite and positive or exceeds `MAX_COORDINATE`.
+/// Smallest size, km, of a threat or obstacle (a millimetre): below it squared distances underflow
+/// long before any real threat is that small, and the geometry's bounds would disagree by rounding.
+pub const MIN_SIZE: f64 = 1e-6;
+
+/// Rejects a size (radius, semi-axis) outside [`MIN_SIZE`, `MAX_COORDINATE`] (or not finite).
 pub(crate) fn size(field: &str, value: f64) -> Result<f64> {
     positive(field, value)?;
-    if value <= MAX_COORDINATE {
+    if value < MIN_SIZE {
+        Err(PlanError::input(field, number(value), format!("must be at least {MIN_SIZE} km")))
+    } else if value <= MAX_COORDINATE {
         Ok(value)
     } else {
         Err(PlanError::input(field, number(value), format!("must not exceed {MAX_COORDINATE} km")))
+    }
+}
+
+/// Rejects a speed, km/s, outside [`MIN_SIZE`, `MAX_COORDINATE`] (a millimetre per second to far
+/// beyond orbital speed): slower, flight times over a map overflow to infinity.
+pub fn speed(field: &str, value: f64) -> Result<f64> {
+    positive(field, value)?;
+    if (MIN_SIZE..=MAX_COORDINATE).contains(&value) {
+        Ok(value)
+    } else {
+        Err(PlanError::input(field, number(value), format!("must be between {MIN_SIZE} and {MAX_COORDINATE} km/s")))
     }
 }

@@ -96,9 +96,9 @@ fn distance_point_ellipse_first_quadrant(e0: f64, e1: f64, y0: f64, y1: f64) -> 
                 return 0.0;
             }
             let r0 = (e0 / e1) * (e0 / e1);
-            let s = ellipse_root(r0, z0, z1, g);
-            let x0 = r0 * y0 / (s + r0);
-            let x1 = y1 / (s + 1.0);
+            let u = ellipse_root(r0, z0, z1, g);
+            let x0 = r0 * y0 / (u + (r0 - 1.0));
+            let x1 = y1 / u;
             ((x0 - y0).powi(2) + (x1 - y1).powi(2)).sqrt()
         } else {
             (y1 - e1).abs()
@@ -117,32 +117,36 @@ fn distance_point_ellipse_first_quadrant(e0: f64, e1: f64, y0: f64, y1: f64) -> 
     }
 }
 
+/// The root of Eberly's g, solved for u = s + 1 rather than s: near the centre the root s is close
+/// to -1 and the closest point divides by s + 1, so solving for s itself loses all relative
+/// precision there (centimetres of error at 30 km semi-axes); u keeps it.
 fn ellipse_root(r0: f64, z0: f64, z1: f64, g: f64) -> f64 {
     let n0 = r0 * z0;
-    let mut lo = z1 - 1.0;
-    let mut hi = if g < 0.0 { 0.0 } else { n0.hypot(z1) - 1.0 };
-    // g(s) is decreasing and convex on the bracket: Newton from the bracket's lower end never
+    let shift = r0 - 1.0; // s + r0 = u + shift
+    let mut lo = z1;
+    let mut hi = if g < 0.0 { 1.0 } else { n0.hypot(z1) };
+    // g(u) is decreasing and convex on the bracket: Newton from the bracket's lower end never
     // overshoots the root in exact arithmetic; the bracket catches rounding, bisection the rest.
-    let mut s = lo;
+    let mut u = lo;
     for _ in 0..200 {
-        let (a, b) = (n0 / (s + r0), z1 / (s + 1.0));
-        let gs = a * a + b * b - 1.0;
-        if gs > 0.0 {
-            lo = s;
-        } else if gs < 0.0 {
-            hi = s;
+        let (a, b) = (n0 / (u + shift), z1 / u);
+        let gu = a * a + b * b - 1.0;
+        if gu > 0.0 {
+            lo = u;
+        } else if gu < 0.0 {
+            hi = u;
         } else {
-            return s;
+            return u;
         }
-        let slope = -2.0 * (a * a / (s + r0) + b * b / (s + 1.0));
-        let newton = s - gs / slope;
+        let slope = -2.0 * (a * a / (u + shift) + b * b / u);
+        let newton = u - gu / slope;
         let next = if slope < 0.0 && newton > lo && newton < hi { newton } else { 0.5 * (lo + hi) };
-        if (next - s).abs() <= 4.0 * f64::EPSILON * s.abs().max(1.0) || hi - lo <= f64::EPSILON * hi.abs().max(1.0) {
+        if (next - u).abs() <= 4.0 * f64::EPSILON * u || hi - lo <= f64::EPSILON * hi {
             return next;
         }
-        s = next;
+        u = next;
     }
-    s
+    u
 }
 
 /// Does segment `a`-`b` meet the closed ellipse? Exact: in the frame scaled to a unit circle.
@@ -296,5 +300,20 @@ mod tests {
         assert!((turn_angle(&p(1.0, 0.0), &p(0.0, 1.0)) - std::f64::consts::FRAC_PI_2).abs() < 1e-15);
         assert!((turn_angle(&p(1.0, 0.0), &p(0.0, -1.0)) - std::f64::consts::FRAC_PI_2).abs() < 1e-15);
         assert!(turn_angle(&p(2.0, 2.0), &p(1.0, 1.0)).abs() < 1e-15);
+    }
+
+    #[test]
+    fn depth_near_the_centre_of_a_near_circle_is_exact() {
+        // Found by fuzzing: solving for s lost relative precision where s + 1 is tiny (4 cm at 30 km).
+        for (a, b) in [(29.999999999972715, 30.0), (30.0, 30.0), (30.0, 29.9), (50.0, 3.0)] {
+            let e = EllipseShape::new(Point::new(160.0, 160.0), a, b, 7.0);
+            for offset in [1e-12, 1e-9, 1e-6, 1e-3] {
+                let p = Point::new(160.0 + offset, 160.0 - 0.7 * offset);
+                let d = e.signed_distance(&p);
+                // The depth at the centre is the smaller semi-axis; within |offset| of it nearby.
+                let from_centre = (p - e.center).norm();
+                assert!((d + a.min(b)).abs() <= from_centre + 1e-9, "{a} {b} {offset}: {d}");
+            }
+        }
     }
 }

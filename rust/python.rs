@@ -74,9 +74,7 @@ fn check_flight(py: Python<'_>, start_time: f64, speed: f64) -> PyResult<()> {
     if !start_time.is_finite() {
         return Err(to_py(py, PlanError::input("start_time", number(start_time), "must be finite")));
     }
-    if !(speed.is_finite() && speed > 0.0) {
-        return Err(to_py(py, PlanError::input("speed", number(speed), "must be finite and > 0")));
-    }
+    crate::error::speed("speed", speed).map_err(|e| to_py(py, e))?;
     Ok(())
 }
 

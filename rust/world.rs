@@ -224,26 +224,26 @@ impl MovingObstacle {
             return (a - self.position_at(ta)).norm().min((b - self.position_at(ta)).norm()) - self.radius;
         }
         let at = |t: f64| a + (b - a) * ((t - ta) / (tb - ta));
-        let last_sample = self.t0 + (self.positions.len() - 1) as f64 * self.dt;
+        // Breakpoints: the sample times strictly inside (ta, tb), by integer sample index, so the
+        // loop is bounded by the number of samples whatever the magnitudes of t0 and dt (a float
+        // counter stops advancing past 2^53, and t0 + k dt stops changing when dt is below t0's ulp).
+        let first = ((ta - self.t0) / self.dt).floor() + 1.0;
+        let first = if first > 0.0 { first.min(self.positions.len() as f64) as usize } else { 0 };
         let mut best = f64::INFINITY;
         let mut t_prev = ta;
-        // Breakpoints: the sample times strictly inside (ta, tb), then tb.
-        let first_k = (((ta - self.t0) / self.dt).floor() + 1.0).max(0.0);
-        let mut k = first_k;
-        loop {
-            let t_break = self.t0 + k * self.dt;
-            let t_next = if t_break < tb && t_break <= last_sample { t_break } else { tb };
-            if t_next > t_prev {
-                let d =
-                    closest_approach(&at(t_prev), &at(t_next), &self.position_at(t_prev), &self.position_at(t_next));
-                best = best.min(d);
-            }
-            if t_next >= tb {
+        for i in first..self.positions.len() {
+            let t_break = self.t0 + i as f64 * self.dt;
+            if t_break >= tb {
                 break;
             }
-            t_prev = t_next;
-            k += 1.0;
+            if t_break > t_prev {
+                let d =
+                    closest_approach(&at(t_prev), &at(t_break), &self.position_at(t_prev), &self.position_at(t_break));
+                best = best.min(d);
+                t_prev = t_break;
+            }
         }
+        best = best.min(closest_approach(&at(t_prev), &at(tb), &self.position_at(t_prev), &self.position_at(tb)));
         best - self.radius
     }
 }
@@ -510,5 +510,14 @@ mod tests {
         assert_eq!(clearance, best);
         assert_eq!(violating, expected);
         assert!(w.check_track(&track, 0.0, 1.0, 1.0, Some(std::time::Instant::now())).is_none());
+    }
+
+    #[test]
+    fn moving_clearance_ends_whatever_the_time_magnitudes() {
+        // Found by fuzzing: with dt far below t0's ulp the float counter of sample times never
+        // advanced, and the loop never ended.
+        let m = MovingObstacle::new(0, vec![p(0.0, 0.0), p(1.0, 0.0), p(2.0, 0.0)], 1.0, 1e17, 1e-300).unwrap();
+        let c = m.segment_clearance(&p(0.0, 5.0), 1e17 - 10.0, &p(10.0, 5.0), 1e17 + 10.0);
+        assert!(c.is_finite() && c <= 4.0, "{c}");
     }
 }

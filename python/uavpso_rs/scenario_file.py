@@ -194,12 +194,21 @@ def load(path: str | Path) -> Scenario:
         raise InvalidScenarioError(f"file = {str(p)!r}: {exc.strerror or exc}") from None
     except UnicodeDecodeError as exc:
         raise InvalidScenarioError(f"file = {str(p)!r}: not UTF-8 text ({exc})") from None
+    return loads(text, name=p.stem, source=str(p))
+
+
+def loads(text: str, name: str = "file", source: str = "<text>") -> Scenario:
+    """A scenario from TOML text; ``name`` is its default name, ``source`` names it in errors."""
+    if not isinstance(text, str):
+        raise InvalidScenarioError(f"text = {type(text).__name__}: must be a str")
+    if len(text) > MAX_FILE_BYTES:
+        raise InvalidScenarioError(f"file = {source!r}: {len(text)} characters, more than {MAX_FILE_BYTES}")
     try:
         # Deeply nested arrays or tables exhaust tomllib's recursion: a malformed file, not a crash.
         data = tomllib.loads(text)
     except (tomllib.TOMLDecodeError, RecursionError) as exc:
-        raise InvalidScenarioError(f"file = {str(p)!r}: not valid TOML ({exc})") from None
-    return from_dict(data, default_name=p.stem)
+        raise InvalidScenarioError(f"file = {source!r}: not valid TOML ({exc})") from None
+    return from_dict(data, default_name=name)
 
 
 def _fmt(v: object) -> str:
