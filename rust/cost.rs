@@ -8,9 +8,12 @@
 //! integral form of the literature's per-segment threat cost (anchors section 4): it does not depend
 //! on how finely the path is divided, and for circles it has a closed form, so it is exact.
 
-use crate::error::{MAX_COORDINATE, PlanError, Result, finite, speed as speed_in_range};
+use crate::error::{MAX_COORDINATE, PlanError, Result, finite, number, speed as speed_in_range};
 use crate::geometry::{Point, point_segment_distance, turn_angle};
 use crate::world::{MovingObstacle, Threat, World};
+
+/// Narrowest danger band, km (a metre).
+pub const MIN_DANGER_BAND: f64 = 1e-3;
 
 /// Weights of the cost terms and the shape of the danger band.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -45,11 +48,12 @@ impl CostWeights {
                 return Err(PlanError::config(name, v, "must be finite and >= 0"));
             }
         }
-        if !(self.danger_band.is_finite() && self.danger_band > 0.0 && self.danger_band <= MAX_COORDINATE) {
+        // The closed-form exposure divides by the band squared: below a metre it cancels catastrophically.
+        if !(self.danger_band.is_finite() && (MIN_DANGER_BAND..=MAX_COORDINATE).contains(&self.danger_band)) {
             return Err(PlanError::config(
                 "weights.danger_band",
-                self.danger_band,
-                format!("must be > 0 and <= {MAX_COORDINATE} km"),
+                number(self.danger_band),
+                format!("must be between {MIN_DANGER_BAND} and {MAX_COORDINATE} km"),
             ));
         }
         Ok(())
@@ -200,7 +204,9 @@ pub fn circle_exposure(a: &Point, b: &Point, center: &Point, radius: f64, band: 
     };
     for (lo, hi) in [overlap(-band_outer, -band_inner), overlap(band_inner, band_outer)] {
         if hi > lo {
-            total += (antiderivative(hi) - antiderivative(lo)) / (band * band);
+            // The weight is in [0, 1], so each part lies in [0, its length]; the clamp removes the
+            // rounding of the antiderivative's difference (large terms that nearly cancel).
+            total += ((antiderivative(hi) - antiderivative(lo)) / (band * band)).clamp(0.0, hi - lo);
         }
     }
     total

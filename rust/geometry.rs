@@ -84,9 +84,17 @@ impl EllipseShape {
     }
 }
 
+/// Relative distance from an axis within which a point counts as on it (see below).
+const AXIS_SNAP: f64 = 1e-10;
+
 /// Distance from (y0, y1), y0, y1 >= 0, to the ellipse with semi-axes e0 >= e1 > 0 (D. Eberly,
 /// "Distance from a Point to an Ellipse, an Ellipsoid, or a Hyperellipsoid", robust bisection form).
 fn distance_point_ellipse_first_quadrant(e0: f64, e1: f64, y0: f64, y1: f64) -> f64 {
+    // A coordinate within 1e-10 of the semi-axis of an axis is taken as on that axis: the distance
+    // is 1-Lipschitz, so this moves it by less than that, and it keeps the root search away from
+    // roots hundreds of orders of magnitude below its bracket (found by fuzzing: 1e-300 off the axis).
+    let y0 = if y0 < AXIS_SNAP * e0 { 0.0 } else { y0 };
+    let y1 = if y1 < AXIS_SNAP * e1 { 0.0 } else { y1 };
     if y1 > 0.0 {
         if y0 > 0.0 {
             let z0 = y0 / e0;
@@ -123,12 +131,19 @@ fn distance_point_ellipse_first_quadrant(e0: f64, e1: f64, y0: f64, y1: f64) -> 
 fn ellipse_root(r0: f64, z0: f64, z1: f64, g: f64) -> f64 {
     let n0 = r0 * z0;
     let shift = r0 - 1.0; // s + r0 = u + shift
-    let mut lo = z1;
+    // Both terms of g are below 1 at the root, so it lies beyond z1 and beyond n0 - shift; starting
+    // at the larger bound matters when z1 is tiny (a point on the major axis, or a near-circle),
+    // where Newton from z1 creeps up by half a step per iteration.
+    let mut lo = z1.max(n0 - shift);
     let mut hi = if g < 0.0 { 1.0 } else { n0.hypot(z1) };
+    if lo > hi {
+        lo = z1;
+    }
     // g(u) is decreasing and convex on the bracket: Newton from the bracket's lower end never
-    // overshoots the root in exact arithmetic; the bracket catches rounding, bisection the rest.
+    // overshoots the root in exact arithmetic; the bracket catches rounding, and every fourth step
+    // bisects, so the bracket halves at least that often whatever Newton does.
     let mut u = lo;
-    for _ in 0..200 {
+    for step in 0..400 {
         let (a, b) = (n0 / (u + shift), z1 / u);
         let gu = a * a + b * b - 1.0;
         if gu > 0.0 {
@@ -140,7 +155,8 @@ fn ellipse_root(r0: f64, z0: f64, z1: f64, g: f64) -> f64 {
         }
         let slope = -2.0 * (a * a / (u + shift) + b * b / u);
         let newton = u - gu / slope;
-        let next = if slope < 0.0 && newton > lo && newton < hi { newton } else { 0.5 * (lo + hi) };
+        let newton_ok = slope < 0.0 && newton > lo && newton < hi && step % 4 != 3;
+        let next = if newton_ok { newton } else { 0.5 * (lo + hi) };
         if (next - u).abs() <= 4.0 * f64::EPSILON * u || hi - lo <= f64::EPSILON * hi {
             return next;
         }
@@ -314,6 +330,29 @@ mod tests {
                 let from_centre = (p - e.center).norm();
                 assert!((d + a.min(b)).abs() <= from_centre + 1e-9, "{a} {b} {offset}: {d}");
             }
+        }
+    }
+
+    #[test]
+    fn points_just_off_an_axis_of_a_circular_ellipse_get_the_circle_distance() {
+        // Found by fuzzing: with the local y a hair above 0 (1e-36) Newton crept from the bracket's
+        // lower end and stopped far from the root (-592 km for a 30 km circle).
+        let e = EllipseShape::new(Point::new(-10.0, -3e-36), 30.0, 30.0, 1.4e-309);
+        for p in [Point::new(0.0, 0.0), Point::new(23.216, 0.0), Point::new(-10.0, 1e-30), Point::new(5.0, -1e-20)] {
+            let circle = (p - e.center).norm() - 30.0;
+            assert!((e.signed_distance(&p) - circle).abs() < 1e-9, "{p:?}: {} vs {circle}", e.signed_distance(&p));
+        }
+        // And an elongated ellipse, against dense sampling of its boundary.
+        let e = EllipseShape::new(Point::new(0.0, 0.0), 40.0, 2.0, 0.0);
+        for p in [Point::new(10.0, 1e-40), Point::new(39.0, 1e-300), Point::new(3.0, 1e-12)] {
+            let sampled = (0..200_000)
+                .map(|k| {
+                    let t = k as f64 / 200_000.0 * std::f64::consts::TAU;
+                    (Point::new(40.0 * t.cos(), 2.0 * t.sin()) - p).norm()
+                })
+                .fold(f64::INFINITY, f64::min);
+            let d = e.signed_distance(&p);
+            assert!((d.abs() - sampled).abs() < 1e-6, "{p:?}: {d} vs {sampled}");
         }
     }
 }

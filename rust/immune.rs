@@ -103,7 +103,9 @@ impl ImmuneStep<'_> {
             if let Some(s) = self.budget.expired(*evaluations) {
                 return Some(s);
             }
-            let around = (k % 2 == 0).then(|| &memory.entries[rng.random_range(0..memory.entries.len())].0);
+            // Half the newcomers start near a remembered antibody (when there is one), half anywhere.
+            let around = (k % 2 == 0 && !memory.entries.is_empty())
+                .then(|| &memory.entries[rng.random_range(0..memory.entries.len())].0);
             for d in 0..dim {
                 let range = self.upper[d] - self.lower[d];
                 let x = match around {
@@ -214,5 +216,18 @@ mod tests {
             }
         }
         assert!(outlier > 1000, "{outlier}");
+    }
+
+    #[test]
+    fn an_empty_memory_never_panics_the_newcomers() {
+        // Found by fuzzing: with no memory, newcomers "near a remembered antibody" sampled an empty
+        // range. Memory 0 keeps it empty for the whole run.
+        let problem = crate::scenarios::paper_problem().unwrap();
+        let mut config = crate::PlannerConfig { algorithm: crate::Algorithm::Immune, ..Default::default() };
+        config.pso.immune.memory = 0;
+        config.pso.particles = 3;
+        config.termination.iterations = 3;
+        let out = crate::plan(&problem, &config, Some(1)).unwrap();
+        assert!(out.evaluations > 0);
     }
 }

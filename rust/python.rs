@@ -286,10 +286,8 @@ impl World {
 fn get<'py, T: for<'a> FromPyObject<'a, 'py>>(dict: &Bound<'py, PyDict>, key: &str) -> PyResult<Option<T>> {
     match dict.get_item(key)? {
         Some(v) if !v.is_none() => v.extract::<T>().map(Some).map_err(|_| {
-            PyValueError::new_err(format!(
-                "config.{key} = {}: has the wrong type",
-                v.repr().map_or_else(|_| "?".into(), |r| r.to_string())
-            ))
+            let shown = v.repr().map_or_else(|_| "?".into(), |r| r.to_string());
+            to_py(dict.py(), PlanError::config(key, shown, "has the wrong type or is out of range"))
         }),
         _ => Ok(None),
     }

@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 import pytest
-from numpy_reference import seg_point_distance, terms
+from independent_cost import seg_point_distance, terms
 
 import uavpso_rs as up
 

@@ -5,9 +5,10 @@ from __future__ import annotations
 import numpy as np
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
+from independent_cost import path_clearance
 
 import uavpso_rs as up
-from uavpso_rs import _core
+from uavpso_rs import _core, scenario_file
 
 
 def test_a_rust_panic_becomes_the_package_exception():
@@ -61,10 +62,12 @@ def test_plans_are_checked_and_reproducible(scenario, config):
     if scenario is None:
         return
     r = up.plan(scenario, config)
-    clearance = scenario.world.path_clearance(r.path, scenario.start_time, scenario.uav_speed)
-    inside = scenario.world.bounds_margin(r.path) >= 0.0
-    # Reported feasible only if an independent exact check agrees, and the other way round.
-    assert r.feasible == (clearance >= config.safety_margin and inside)
+    # Reported feasible only if an independent check (numpy distances, no call into the core) agrees,
+    # and the other way round (up to rounding at the margin itself).
+    clearance = path_clearance(scenario.threats, np.asarray(r.path))
+    inside = bool(np.all((r.path >= 0.0) & (r.path <= 100.0)))
+    if abs(clearance - config.safety_margin) > 1e-9:
+        assert r.feasible == (clearance >= config.safety_margin and inside), (clearance, r.summary())
     assert np.allclose(r.path[0], scenario.start) and np.allclose(r.path[-1], scenario.goal)
     assert np.array_equal(up.plan(scenario, config).path, r.path)
 
@@ -77,3 +80,48 @@ def test_only_documented_exceptions_escape_from_bad_threats(values):
         up.Scenario(start=(0.0, 0.0), goal=(100.0, 100.0), threats=[up.CircleThreat(x, y, r)])
     except up.InvalidScenarioError as exc:
         assert "threats[0]" in str(exc) or "start" in str(exc) or "goal" in str(exc)
+
+
+odd = st.one_of(
+    st.floats(allow_nan=True, allow_infinity=True),
+    st.integers(-(2**70), 2**70),
+    st.none(),
+    st.text(max_size=3),
+    st.booleans(),
+)
+
+
+@settings(max_examples=150, deadline=None)
+@given(st.dictionaries(st.sampled_from(sorted(up.PlannerConfig.__dataclass_fields__)), odd, max_size=4))
+def test_only_documented_exceptions_escape_from_odd_configs(changes):
+    # Any field set to any odd value: it builds and plans (tiny budget), or raises a documented error.
+    changes = {**changes, "max_evaluations": 200}
+    try:
+        up.plan(up.Scenario.paper(), up.PlannerConfig(**changes))
+    except up.UavPsoError as exc:
+        assert isinstance(exc, (ValueError, TypeError)) and not isinstance(exc, up.InternalError), exc
+
+
+@settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(scenarios())
+def test_scenario_files_round_trip(tmp_path_factory, scenario):
+    if scenario is None:
+        return
+    path = tmp_path_factory.mktemp("round") / "s.toml"
+    scenario_file.dump(scenario, path)
+    back = scenario_file.load(path)
+    assert (back.start, back.goal, back.threats, back.bounds) == (
+        scenario.start,
+        scenario.goal,
+        scenario.threats,
+        scenario.bounds,
+    )
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.text(max_size=200))
+def test_any_text_loads_or_raises_the_documented_error(text):
+    try:
+        scenario_file.loads(text)
+    except up.InvalidScenarioError:
+        pass

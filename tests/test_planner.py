@@ -63,6 +63,23 @@ def test_threads_give_the_same_results_as_sequential_runs(paper):
         assert np.array_equal(results[s], expected)
 
 
+def test_results_do_not_depend_on_the_number_of_worker_threads():
+    from concurrent.futures import ThreadPoolExecutor
+
+    from uavpso_rs.maps import random_map
+
+    jobs = [
+        (random_map(k, "dense"), up.PlannerConfig(seed=k, algorithm=a))
+        for k in range(6)
+        for a in ("improved", "immune")
+    ]
+    sequential = [up.plan(sc, cfg).path for sc, cfg in jobs]
+    for workers in (2, 4, 16):
+        with ThreadPoolExecutor(max_workers=workers) as pool:
+            paths = list(pool.map(lambda job: up.plan(*job).path, jobs))
+        assert all(np.array_equal(a, b) for a, b in zip(paths, sequential, strict=True)), workers
+
+
 def test_greedy_straight_line_cost_to_go_walks_into_the_cup_and_the_field_does_not():
     sc = cup_scenario()
     optimum, _ = up.reference.shortest_path(sc)

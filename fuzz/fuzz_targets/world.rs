@@ -39,7 +39,10 @@ fuzz_target!(|data: &[u8]| {
     if track.iter().all(in_range) {
         if let Some((clearance, _)) = world.check_track(&track, 0.0, 0.1, 0.5, None) {
             let direct = world.path_clearance(&track, 0.0, 0.1);
-            assert!(clearance == direct || (clearance - direct).abs() <= 1e-9 * direct.abs().max(1.0));
+            assert!(
+                clearance == direct || (clearance - direct).abs() <= 1e-9 * direct.abs().max(1.0),
+                "{clearance} {direct} {world:?} {track:?}"
+            );
         }
     }
 });

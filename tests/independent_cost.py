@@ -6,6 +6,8 @@ its own point-to-segment distance, so agreement checks the core's formulas, not 
 
 from __future__ import annotations
 
+import itertools
+
 import numpy as np
 
 
@@ -39,3 +41,13 @@ def terms(
             exposure += w.mean() * length
             violation += max(0.0, margin - (seg_point_distance(a, b, np.array([cx, cy])) - r))
     return {"length": float(lengths.sum()), "turn": float(turn), "exposure": exposure, "violation": violation}
+
+
+def path_clearance(threats: list, points: np.ndarray) -> float:
+    """Smallest signed clearance of a polyline from circular threats, by this module's own
+    point-to-segment distance (no call into the core)."""
+    best = np.inf
+    for a, b in itertools.pairwise(points):
+        for t in threats:
+            best = min(best, seg_point_distance(a, b, np.array([t.x, t.y])) - t.r)
+    return float(best)
