@@ -3,7 +3,7 @@
 
 use std::ops::ControlFlow;
 
-use crate::error::{PlanError, Result, coordinate, finite, positive, size};
+use crate::error::{PlanError, Result, coordinate, finite, number, positive, size};
 use crate::geometry::{
     EllipseShape, Point, closest_approach, point_segment_distance, segment_circle_clearance, segment_ellipse_clearance,
 };
@@ -166,6 +166,9 @@ impl Threat {
     }
 }
 
+/// Shortest time step, s, between a moving obstacle's samples (a microsecond).
+pub const MIN_TIME_STEP: f64 = 1e-6;
+
 /// An obstacle moving through known (or predicted) positions at `t0 + k * dt`.
 ///
 /// Between samples it moves in a straight line; after the last sample it keeps its last velocity;
@@ -190,6 +193,14 @@ impl MovingObstacle {
         size(&format!("moving[{index}].radius"), radius)?;
         finite(&format!("moving[{index}].t0"), t0)?;
         positive(&format!("moving[{index}].dt"), dt)?;
+        if dt < MIN_TIME_STEP {
+            // Times are divided by dt: a subnormal step overflows them to infinity.
+            return Err(PlanError::input(
+                format!("moving[{index}].dt"),
+                number(dt),
+                format!("must be at least {MIN_TIME_STEP} s"),
+            ));
+        }
         Ok(Self { positions, radius, t0, dt })
     }
 
@@ -409,6 +420,9 @@ mod tests {
         assert!(err.to_string().contains("bounds.xmax"), "{err}");
         let err = MovingObstacle::new(1, vec![], 1.0, 0.0, 1.0).unwrap_err();
         assert!(err.to_string().contains("moving[1].positions"), "{err}");
+        // Found by fuzzing: a subnormal step sent times to infinity and positions to NaN.
+        let err = MovingObstacle::new(0, vec![p(1.0, 1.0)], 1.0, 0.0, 1.186e-321).unwrap_err();
+        assert!(err.to_string().starts_with("moving[0].dt = 1.186e-321"), "{err}");
     }
 
     #[test]

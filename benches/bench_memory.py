@@ -1,0 +1,56 @@
+"""Memory over many re-plans: resident set size every 500 of 10,000 re-plans of the kind the
+real-time loop makes (a fresh local scenario with predicted obstacle tracks, a deadline, and an
+avoidance restriction on every other one).
+
+    .venv/bin/python benches/bench_memory.py [--replans 10000]
+
+Prints the RSS series and the growth between the first and the last thousand (after warm-up).
+"""
+
+from __future__ import annotations
+
+import argparse
+import resource
+
+import numpy as np
+
+import uavpso_rs as up
+
+
+def rss_mib() -> float:
+    """Current resident set size, MiB (Linux /proc)."""
+    with open("/proc/self/statm") as f:
+        pages = int(f.read().split()[1])
+    return pages * resource.getpagesize() / 2**20
+
+
+def main() -> None:
+    """Command-line entry point."""
+    parser = argparse.ArgumentParser(description=__doc__)
+    parser.add_argument("--replans", type=int, default=10_000)
+    args = parser.parse_args()
+    base = up.Scenario.named("paper-case1")
+    rng = np.random.default_rng(0)
+    series = []
+    for k in range(args.replans):
+        # As the loop does: the UAV somewhere on its way, the obstacle's predicted track from now.
+        x = float(rng.uniform(0, 40))
+        track = np.column_stack([np.linspace(60, 20, 61), np.full(61, 50.0) + rng.normal(0, 1)])
+        sc = base.replace(
+            start=(x, x), start_time=10.0 * k, moving=[up.MovingObstacle(track, 3.0, t0=10.0 * k, dt=1.0)]
+        )
+        restrictions = [(0, "left" if k % 4 else "right", 0.0)] if k % 2 else []
+        up.plan(sc, up.PlannerConfig(seed=k, deadline_ms=40.0), restrictions=restrictions)
+        if (k + 1) % 500 == 0:
+            series.append((k + 1, rss_mib()))
+            print(f"{k + 1:6d} re-plans: RSS {series[-1][1]:.1f} MiB", flush=True)
+    early = np.mean([m for n, m in series if n <= 1000])
+    late = np.mean([m for n, m in series if n > args.replans - 1000])
+    print(
+        f"RSS: {early:.1f} MiB over the first 1,000 re-plans, {late:.1f} MiB over the last 1,000 "
+        f"({late - early:+.1f} MiB)"
+    )
+
+
+if __name__ == "__main__":
+    main()
