@@ -12,6 +12,10 @@ use crate::error::{MAX_COORDINATE, PlanError, Result, finite, number, speed as s
 use crate::geometry::{Point, point_segment_distance, turn_angle};
 use crate::world::{MovingObstacle, Threat, World};
 
+/// Largest cost weight: with the map's size bounded, every cost stays finite (fuzzing found 1e300
+/// weights overflowing a path's cost to infinity).
+pub const MAX_WEIGHT: f64 = 1e6;
+
 /// Narrowest danger band, km (a metre).
 pub const MIN_DANGER_BAND: f64 = 1e-3;
 
@@ -44,8 +48,8 @@ impl CostWeights {
             ("weights.turn", self.turn),
             ("weights.penalty_slope", self.penalty_slope),
         ] {
-            if !(v.is_finite() && v >= 0.0) {
-                return Err(PlanError::config(name, v, "must be finite and >= 0"));
+            if !(v.is_finite() && (0.0..=MAX_WEIGHT).contains(&v)) {
+                return Err(PlanError::config(name, number(v), format!("must be >= 0 and <= {MAX_WEIGHT:e}")));
             }
         }
         // The closed-form exposure divides by the band squared: below a metre it cancels catastrophically.

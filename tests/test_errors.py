@@ -128,6 +128,7 @@ def test_bad_containers_and_magnitudes(build, field):
         ({"corridor": 1e300}, "corridor"),
         ({"safety_margin": 1e9}, "safety_margin"),
         ({"danger_band": 1e9}, "danger_band"),
+        ({"weight_length": 1e300}, "weights.length = 1e300"),
     ],
 )
 def test_absurd_sizes_are_refused_before_anything_is_allocated(paper, changes, field):
