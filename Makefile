@@ -62,6 +62,7 @@ fuzz-rust:
 		test $${PIPESTATUS[0]} -eq 0 || exit 1; rm -rf $$scratch; done
 
 fuzz-python: dev
+	mkdir -p fuzz/artifacts
 	for t in $(PYTHON_FUZZ_TARGETS); do \
 		scratch=$$(mktemp -d) && \
 		$(BIN)/python fuzz/atheris/fuzz_$$t.py $$scratch fuzz/atheris/corpus/$$t -max_total_time=$(FUZZ_SECONDS) \

@@ -530,7 +530,13 @@ mod tests {
     fn moving_clearance_ends_whatever_the_time_magnitudes() {
         // Found by fuzzing: with dt far below t0's ulp the float counter of sample times never
         // advanced, and the loop never ended.
-        let m = MovingObstacle::new(0, vec![p(0.0, 0.0), p(1.0, 0.0), p(2.0, 0.0)], 1.0, 1e17, 1e-300).unwrap();
+        // The constructor now refuses such a step; the fields are public, so the loop must still end.
+        let m = MovingObstacle {
+            positions: vec![p(0.0, 0.0), p(1.0, 0.0), p(2.0, 0.0)],
+            radius: 1.0,
+            t0: 1e17,
+            dt: 1e-300,
+        };
         let c = m.segment_clearance(&p(0.0, 5.0), 1e17 - 10.0, &p(10.0, 5.0), 1e17 + 10.0);
         assert!(c.is_finite() && c <= 4.0, "{c}");
     }
