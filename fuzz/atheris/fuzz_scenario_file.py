@@ -24,9 +24,10 @@ def one_input(data: bytes) -> None:
         sc = scenario_file.loads(text, source="fuzz")
     except InvalidScenarioError:
         return
-    # A loaded scenario is valid: its world builds and its start is clear of every threat.
+    # A loaded scenario is valid: its world builds and its start is clear of every static threat
+    # (a moving obstacle may cover it at the start time; the planner then reports no safe path).
     here = np.array([sc.start, sc.start])
-    assert sc.world.path_clearance(here, sc.start_time, sc.uav_speed) >= 0.0
+    assert sc.world.segment_clearances(here).min() >= 0.0
 
 
 if __name__ == "__main__":
