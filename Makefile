@@ -13,6 +13,8 @@ TOOLS := $(VENV)/.tools-installed
 
 # Seconds per fuzz target in `make test` (longer runs: `make fuzz FUZZ_SECONDS=600`).
 FUZZ_SECONDS ?= 60
+# A fixed mutation seed makes CI's short runs repeat the explored sequence (FUZZ_SEED=0: random).
+FUZZ_SEED ?= 1
 CARGO_FUZZ_VERSION := 0.13.2
 RUST_FUZZ_TARGETS := world cost plan
 PYTHON_FUZZ_TARGETS := scenario_file constructors
@@ -58,7 +60,7 @@ fuzz-rust:
 	cd fuzz && for t in $(RUST_FUZZ_TARGETS); do \
 		scratch=$$(mktemp -d) && \
 		cargo fuzz run --sanitizer none -O $$t $$scratch corpus/$$t -- \
-			-max_total_time=$(FUZZ_SECONDS) -max_len=512 -print_final_stats=1 2>&1 | grep -E "^(stat::|Done)|panicked|ERROR" ; \
+			-max_total_time=$(FUZZ_SECONDS) -seed=$(FUZZ_SEED) -max_len=512 -print_final_stats=1 2>&1 | grep -E "^(stat::|Done)|panicked|ERROR" ; \
 		test $${PIPESTATUS[0]} -eq 0 || exit 1; rm -rf $$scratch; done
 
 fuzz-python: dev
@@ -66,7 +68,7 @@ fuzz-python: dev
 	for t in $(PYTHON_FUZZ_TARGETS); do \
 		scratch=$$(mktemp -d) && \
 		$(BIN)/python fuzz/atheris/fuzz_$$t.py $$scratch fuzz/atheris/corpus/$$t -max_total_time=$(FUZZ_SECONDS) \
-			-artifact_prefix=fuzz/artifacts/ -print_final_stats=1 2>&1 | grep -E "^(stat::|Done)|Uncaught|ERROR" ; \
+			-seed=$(FUZZ_SEED) -artifact_prefix=fuzz/artifacts/ -print_final_stats=1 2>&1 | grep -E "^(stat::|Done)|Uncaught|ERROR" ; \
 		test $${PIPESTATUS[0]} -eq 0 || exit 1; rm -rf $$scratch; done
 
 fuzz: fuzz-rust fuzz-python
