@@ -31,13 +31,16 @@ def main() -> None:
     args = parser.parse_args()
     base = up.Scenario.named("paper-case1")
     rng = np.random.default_rng(0)
+    # The UAV somewhere on its first track (clear of the static threats), as in the loop.
+    first = up.plan(base.replace(moving=()), up.PlannerConfig(seed=0)).path
     series = []
     for k in range(args.replans):
-        # As the loop does: the UAV somewhere on its way, the obstacle's predicted track from now.
-        x = float(rng.uniform(0, 40))
+        here = first[int(rng.integers(0, len(first) // 3))]
         track = np.column_stack([np.linspace(60, 20, 61), np.full(61, 50.0) + rng.normal(0, 1)])
         sc = base.replace(
-            start=(x, x), start_time=10.0 * k, moving=[up.MovingObstacle(track, 3.0, t0=10.0 * k, dt=1.0)]
+            start=(float(here[0]), float(here[1])),
+            start_time=10.0 * k,
+            moving=[up.MovingObstacle(track, 3.0, t0=10.0 * k, dt=1.0)],
         )
         restrictions = [(0, "left" if k % 4 else "right", 0.0)] if k % 2 else []
         up.plan(sc, up.PlannerConfig(seed=k, deadline_ms=40.0), restrictions=restrictions)
