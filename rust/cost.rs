@@ -110,13 +110,7 @@ impl Problem {
         }
         finite("start_time", start_time)?;
         speed_in_range("uav_speed", speed)?;
-        if !(safety_margin.is_finite() && (0.0..=MAX_COORDINATE).contains(&safety_margin)) {
-            return Err(PlanError::config(
-                "safety_margin",
-                safety_margin,
-                format!("must be >= 0 and <= {MAX_COORDINATE} km"),
-            ));
-        }
+        crate::error::margin("safety_margin", safety_margin)?;
         weights.validate()?;
         Ok(Self { world, start, goal, start_time, speed, safety_margin, weights })
     }

@@ -89,3 +89,13 @@ pub fn speed(field: &str, value: f64) -> Result<f64> {
         Err(PlanError::input(field, number(value), format!("must be between {MIN_SIZE} and {MAX_COORDINATE} km/s")))
     }
 }
+
+/// Rejects a clearance margin (safety margin, inflation) that is not finite, negative or beyond
+/// `MAX_COORDINATE`.
+pub fn margin(field: &str, value: f64) -> Result<f64> {
+    if value.is_finite() && (0.0..=MAX_COORDINATE).contains(&value) {
+        Ok(value)
+    } else {
+        Err(PlanError::config(field, number(value), format!("must be >= 0 and <= {MAX_COORDINATE} km")))
+    }
+}

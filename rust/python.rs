@@ -10,7 +10,7 @@ use std::time::{Duration, Instant};
 
 use crate::chain::{CostToGo, Encoding, MAX_DEADLINE, PlannerConfig, Side, SideRestriction, Source};
 use crate::cost::{CostWeights, Evaluator, Problem};
-use crate::error::{MAX_COORDINATE, PlanError, coordinate, number};
+use crate::error::{PlanError, coordinate, number};
 use crate::field::DistanceField;
 use crate::geometry::Point;
 use crate::swarm::{Algorithm, BoundaryPolicy};
@@ -78,13 +78,9 @@ fn check_flight(py: Python<'_>, start_time: f64, speed: f64) -> PyResult<()> {
     Ok(())
 }
 
-/// A clearance margin: finite, >= 0 and within the coordinate range.
+/// A clearance margin (see `error::margin`).
 fn check_margin(py: Python<'_>, field: &str, value: f64) -> PyResult<()> {
-    if value.is_finite() && (0.0..=MAX_COORDINATE).contains(&value) {
-        Ok(())
-    } else {
-        Err(to_py(py, PlanError::config(field, value, format!("must be >= 0 and <= {MAX_COORDINATE} km"))))
-    }
+    crate::error::margin(field, value).map(|_| ()).map_err(|e| to_py(py, e))
 }
 
 /// Rows of a (K, 2) array as points, each coordinate finite and within range: a NaN would slip
@@ -219,15 +215,7 @@ impl World {
             return Err(to_py(py, PlanError::input(format!("times[{k}]"), number(t[k]), "must be finite")));
         }
         let out: Vec<f64> = guarded(py, || {
-            (1..pts.len())
-                .map(|k| {
-                    self.inner
-                        .moving
-                        .iter()
-                        .map(|m| m.segment_clearance(&pts[k - 1], t[k - 1], &pts[k], t[k]))
-                        .fold(f64::INFINITY, f64::min)
-                })
-                .collect()
+            (1..pts.len()).map(|k| self.inner.moving_clearance(&pts[k - 1], t[k - 1], &pts[k], t[k])).collect()
         })?;
         Ok(PyArray1::from_vec(py, out))
     }

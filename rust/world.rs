@@ -346,11 +346,16 @@ impl World {
         points.windows(2).map(|w| self.static_clearance(&w[0], &w[1])).fold(f64::INFINITY, f64::min)
     }
 
+    /// Smallest signed clearance of the segment flown from `a` at `ta` to `b` at `tb` from the moving
+    /// obstacles alone; `INFINITY` without any.
+    pub fn moving_clearance(&self, a: &Point, ta: f64, b: &Point, tb: f64) -> f64 {
+        self.moving.iter().map(|m| m.segment_clearance(a, ta, b, tb)).fold(f64::INFINITY, f64::min)
+    }
+
     /// Smallest signed clearance of the segment flown from `a` at `ta` to `b` at `tb` from anything
     /// (static threats and moving obstacles); `INFINITY` in an empty world.
     pub fn segment_clearance(&self, a: &Point, ta: f64, b: &Point, tb: f64) -> f64 {
-        let moving = self.moving.iter().map(|m| m.segment_clearance(a, ta, b, tb)).fold(f64::INFINITY, f64::min);
-        self.static_clearance(a, b).min(moving)
+        self.static_clearance(a, b).min(self.moving_clearance(a, ta, b, tb))
     }
 
     /// Smallest clearance along a polyline flown at `speed` from `start_time`.
@@ -385,7 +390,7 @@ impl World {
             }
             let (a, b) = (&w[0], &w[1]);
             let t1 = t + (b - a).norm() / speed;
-            let moving = self.moving.iter().map(|m| m.segment_clearance(a, t, b, t1)).fold(f64::INFINITY, f64::min);
+            let moving = self.moving_clearance(a, t, b, t1);
             if moving < margin || !self.static_segment_clear(a, b, margin) {
                 violating.push(k);
             }
