@@ -8,7 +8,7 @@
 //! integral form of the literature's per-segment threat cost (anchors section 4): it does not depend
 //! on how finely the path is divided, and for circles it has a closed form, so it is exact.
 
-use crate::error::{MAX_COORDINATE, PlanError, Result, finite, number, speed as speed_in_range};
+use crate::error::{MAX_COORDINATE, MIN_SIZE, PlanError, Result, finite, number, speed as speed_in_range};
 use crate::geometry::{Point, point_segment_distance, turn_angle};
 use crate::world::{MovingObstacle, Threat, World};
 
@@ -105,8 +105,14 @@ impl Problem {
                 }
             }
         }
-        if start == goal {
-            return Err(PlanError::input("goal", format!("({}, {})", goal.x, goal.y), "must differ from start"));
+        // Closer than a millimetre the axis's length underflows or rounds to nothing (hypothesis found
+        // a goal 1e-306 km from the start that passed here and failed in the frame).
+        if (goal - start).norm() < MIN_SIZE {
+            return Err(PlanError::input(
+                "goal",
+                format!("({}, {})", number(goal.x), number(goal.y)),
+                format!("must differ from start by at least {MIN_SIZE} km"),
+            ));
         }
         finite("start_time", start_time)?;
         speed_in_range("uav_speed", speed)?;

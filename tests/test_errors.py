@@ -30,6 +30,8 @@ import uavpso_rs as up
         (lambda: up.Scenario(start=(0, 0), goal=(math.inf, 1)), "goal[0] = inf"),
         (lambda: up.Scenario(start=(-5, 0), goal=(1, 1)), "start"),
         (lambda: up.Scenario(start=(0, 0), goal=(0, 0)), "goal"),
+        # Found by hypothesis: a goal 1e-306 km away passed construction and failed in planning.
+        (lambda: up.Scenario(start=(0, 0), goal=(0, 1e-306)), "goal = (0, 1e-306): must differ from start"),
         (
             lambda: up.Scenario(start=(50, 50), goal=(1, 1), threats=[up.CircleThreat(50, 50, 5)]),
             "inside threats[0]",
