@@ -26,6 +26,7 @@ use crate::geometry::Point;
 use crate::swarm::{Algorithm, BlockSearch, PsoParams};
 use crate::termination::{BlockBudget, Status, Termination};
 use crate::visibility::TangentGraph;
+use crate::world::CorridorThreats;
 
 /// The field and guide keep this fraction of the danger band clear on top of the safety margin: a
 /// taut guide touches the inflated threats, so chords between its station crossings would cut into
@@ -460,6 +461,15 @@ fn search(
             seeds: &seeds,
             budget,
         };
+        // Segment k of every candidate lies between the offset ranges of its two ends.
+        let range = |i: usize| [frame.point(i, frame.lower[i]), frame.point(i, frame.upper[i])];
+        let mut hulls = vec![vec![anchor, range(lo)[0], range(lo)[1]]];
+        hulls.extend((lo + 1..hi).map(|i| [range(i - 1), range(i)].concat()));
+        if is_last {
+            hulls.push(vec![range(hi - 1)[0], range(hi - 1)[1], problem.goal]);
+        }
+        let corridors =
+            CorridorThreats::new(&problem.world, &hulls, problem.safety_margin + problem.weights.danger_band);
         let mut objective = |x: &[f64]| {
             scratch.clear();
             scratch.push(anchor);
@@ -467,7 +477,7 @@ fn search(
             if is_last {
                 scratch.push(problem.goal);
             }
-            let mut terms = evaluator.terms(&scratch, anchor_time, heading);
+            let mut terms = evaluator.terms_among(&scratch, anchor_time, heading, &corridors);
             terms.add(&prefix);
             let end = scratch[scratch.len() - 1];
             let to_go = match field {

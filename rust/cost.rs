@@ -10,7 +10,7 @@
 
 use crate::error::{MAX_COORDINATE, MIN_SIZE, PlanError, Result, finite, number, speed as speed_in_range};
 use crate::geometry::{Point, point_segment_distance, turn_angle};
-use crate::world::{MovingObstacle, Threat, World};
+use crate::world::{MovingObstacle, SegmentThreats, Threat, World};
 
 /// Largest cost weight: with the map's size bounded, every cost stays finite (fuzzing found 1e300
 /// weights overflowing a path's cost to infinity).
@@ -174,46 +174,59 @@ pub fn turning(points: &[Point]) -> f64 {
 /// within `band` of the boundary, `e` the distance to the boundary.
 pub fn circle_exposure(a: &Point, b: &Point, center: &Point, radius: f64, band: f64) -> f64 {
     let ab = b - a;
-    let len = ab.norm();
-    if len == 0.0 {
-        return 0.0;
-    }
-    let dir = ab / len;
-    let rel = center - a;
-    let s0 = rel.dot(&dir); // foot of the perpendicular, as distance along the segment from a
-    let h = (rel - dir * s0).norm();
+    disc_terms(a, &ab, ab.norm(), center, radius, band).0
+}
+
+/// Exposure (as `circle_exposure`) and violation depth (how far the segment enters the disc) of the
+/// segment from `a` along `ab`, of length `len` (the caller has it), against a disc of radius `radius`.
+#[inline]
+fn disc_terms(a: &Point, ab: &Point, len: f64, center: &Point, radius: f64, band: f64) -> (f64, f64) {
     let outer = radius + band;
-    if h >= outer {
-        return 0.0;
+    let rel = center - a;
+    if len == 0.0 {
+        return (0.0, (radius - rel.norm()).max(0.0));
     }
-    // In u = s - s0, the segment spans [ua, ub]; the band is band_inner <= |u| <= band_outer.
+    // In u, the distance along the line from the foot of the perpendicular from the centre, the
+    // segment spans [ua, ub]; the centre lies h off the line.
+    let s0 = rel.dot(ab) / len;
+    let h = (ab.x * rel.y - ab.y * rel.x).abs() / len;
+    if h >= outer {
+        return (0.0, 0.0);
+    }
     let (ua, ub) = (-s0, len - s0);
+    let nearest = ua.max(0.0).min(ub);
+    let nearest_squared = h * h + nearest * nearest;
+    if nearest_squared >= outer * outer {
+        return (0.0, 0.0);
+    }
+    let violation = if nearest_squared < radius * radius { radius - nearest_squared.sqrt() } else { 0.0 };
+    // The band is band_inner <= |u| <= band_outer; rho = sqrt(h^2 + u^2) is known at both edges.
     let band_outer = (outer * outer - h * h).sqrt();
-    let band_inner = if h < radius { (radius * radius - h * h).sqrt() } else { 0.0 };
-    let overlap = |lo: f64, hi: f64| (lo.max(ua), hi.min(ub));
+    let (band_inner, rho_inner) = if h < radius { ((radius * radius - h * h).sqrt(), radius) } else { (0.0, h) };
     let mut total = 0.0;
     // Inside the inflated disc exposure is capped at 1 per km; the violation term handles the rest.
-    let (lo, hi) = overlap(-band_inner, band_inner);
+    let (lo, hi) = (ua.max(-band_inner), ub.min(band_inner));
     if hi > lo {
         total += hi - lo;
     }
-    // F(u) = integral of (outer - rho)^2 du with rho = sqrt(h^2 + u^2).
-    let antiderivative = |u: f64| {
-        let rho = (h * h + u * u).sqrt();
-        // asinh(u / h) = ln((|u| + rho) / h) with u's sign: one logarithm, where `f64::asinh` costs a
-        // hypot and a log1p (a quarter of the whole plan's time with many threats).
-        let asinh = || ((u.abs() + rho) / h).ln().copysign(u);
-        let sqrt_integral = 0.5 * (u * rho + if h > 0.0 { h * h * asinh() } else { 0.0 });
-        outer * outer * u - 2.0 * outer * sqrt_integral + h * h * u + u * u * u / 3.0
-    };
-    for (lo, hi) in [overlap(-band_outer, -band_inner), overlap(band_inner, band_outer)] {
+    // Either side of the foot, in |u|: the segment spans [from, to].
+    for (from, to) in [(ua.max(0.0), ub), ((-ub).max(0.0), -ua)] {
+        let (lo, hi) = (from.max(band_inner), to.min(band_outer));
         if hi > lo {
-            // The weight is in [0, 1], so each part lies in [0, its length]; the clamp removes the
-            // rounding of the antiderivative's difference (large terms that nearly cancel).
-            total += ((antiderivative(hi) - antiderivative(lo)) / (band * band)).clamp(0.0, hi - lo);
+            let rho = |u: f64, edge: f64, at_edge: f64| if u == edge { at_edge } else { (h * h + u * u).sqrt() };
+            let (rho_lo, rho_hi) = (rho(lo, band_inner, rho_inner), rho(hi, band_outer, outer));
+            // G(u) = integral of (outer - rho)^2 du = (outer^2 + h^2) u + u^3 / 3 - outer (u rho + h^2
+            // asinh(u / h)), and asinh(hi / h) - asinh(lo / h) = ln((hi + rho_hi) / (lo + rho_lo)):
+            // one logarithm per side, where libm's asinh costs a hypot and a log1p per end.
+            let log_term = if h > 0.0 { h * h * ((hi + rho_hi) / (lo + rho_lo)).ln() } else { 0.0 };
+            let integral = (outer * outer + h * h) * (hi - lo) + (hi * hi * hi - lo * lo * lo) / 3.0
+                - outer * (hi * rho_hi - lo * rho_lo + log_term);
+            // The weight is in [0, 1], so each side lies in [0, its length]; the clamp removes the
+            // rounding of the difference (large terms that nearly cancel).
+            total += (integral / (band * band)).clamp(0.0, hi - lo);
         }
     }
-    total
+    (total, violation)
 }
 
 /// Gauss-Legendre nodes and weights on [0, 1], 8 points.
@@ -247,21 +260,15 @@ fn quadrature_exposure(len: f64, band: f64, clearance: impl Fn(f64) -> f64) -> f
     len * GAUSS_8.iter().map(|&(s, w)| w * band_weight(clearance(s), band)).sum::<f64>()
 }
 
-/// Exposure and violation of one segment against one static threat.
-fn static_segment_terms(t: &Threat, a: &Point, b: &Point, margin: f64, band: f64) -> (f64, f64) {
-    // Cheap rejection: no part of the threat can be within margin + band of the segment.
-    let reach = t.bounding_radius() + margin + band;
-    let centre_distance = point_segment_distance(&t.center(), a, b);
-    if centre_distance >= reach {
-        return (0.0, 0.0);
-    }
+/// Exposure and violation of segment `a`-`b` (`ab` = b - a, of length `len`) against one static threat.
+fn static_segment_terms(t: &Threat, a: &Point, b: &Point, ab: &Point, len: f64, margin: f64, band: f64) -> (f64, f64) {
     match t {
-        Threat::Circle { center, r } => {
-            // For a disc the centre distance is the clearance plus the radius.
-            let violation = (margin + r - centre_distance).max(0.0);
-            (circle_exposure(a, b, center, r + margin, band), violation)
-        }
+        Threat::Circle { center, r } => disc_terms(a, ab, len, center, r + margin, band),
         Threat::Ellipse(e) => {
+            // Cheap rejection: no part of the threat can be within margin + band of the segment.
+            if point_segment_distance(&e.center, a, b) >= e.bounding_radius() + margin + band {
+                return (0.0, 0.0);
+            }
             // The exact distance is an iterative search: ask for it only where cheap bounds cannot
             // settle the question.
             let violation =
@@ -269,8 +276,7 @@ fn static_segment_terms(t: &Threat, a: &Point, b: &Point, margin: f64, band: f64
             if violation == 0.0 && t.segment_clear(a, b, margin + band) {
                 return (0.0, 0.0);
             }
-            let exposure =
-                quadrature_exposure((b - a).norm(), band, |s| e.signed_distance(&(a + (b - a) * s)) - margin);
+            let exposure = quadrature_exposure(len, band, |s| e.signed_distance(&(a + ab * s)) - margin);
             (exposure, violation)
         }
     }
@@ -325,6 +331,18 @@ impl<'a> Evaluator<'a> {
     /// Terms of the polyline `points` with the UAV at `points[0]` at time `t0`; `heading` is the
     /// direction it flew into `points[0]` (counts the first turn), if any.
     pub fn terms(&self, points: &[Point], t0: f64, heading: Option<Point>) -> CostTerms {
+        self.terms_among(points, t0, heading, &self.problem.world)
+    }
+
+    /// As `terms`, with the threats near each segment from `near` (a corridor's precomputed lists
+    /// give the same terms as the world's index, faster).
+    pub fn terms_among(
+        &self,
+        points: &[Point],
+        t0: f64,
+        heading: Option<Point>,
+        near: &impl SegmentThreats,
+    ) -> CostTerms {
         let pb = self.problem;
         let (margin, band) = (pb.safety_margin, pb.weights.danger_band);
         let mut out = CostTerms::default();
@@ -333,11 +351,12 @@ impl<'a> Evaluator<'a> {
         for p in points {
             out.violation += pb.world.bounds.outside_distance(p);
         }
-        for w in points.windows(2) {
+        for (k, w) in points.windows(2).enumerate() {
             let (a, b) = (&w[0], &w[1]);
             let d = b - a;
             let len = d.norm();
-            let t1 = t + len / pb.speed;
+            // Times matter only to moving obstacles (a division per segment otherwise wasted).
+            let t1 = if pb.world.moving.is_empty() { t } else { t + len / pb.speed };
             let mut seg = CostTerms { length: len, ..CostTerms::default() };
             if len > 0.0 {
                 if let Some(h) = prev_dir {
@@ -345,8 +364,8 @@ impl<'a> Evaluator<'a> {
                 }
                 prev_dir = Some(d);
             }
-            pb.world.threats_near_segment(a, b, margin + band, |_, threat| {
-                let (e, v) = static_segment_terms(threat, a, b, margin, band);
+            near.near_segment(k, a, b, margin + band, |_, threat| {
+                let (e, v) = static_segment_terms(threat, a, b, &d, len, margin, band);
                 seg.exposure += e;
                 seg.violation += v;
             });
@@ -378,14 +397,19 @@ impl<'a> Evaluator<'a> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::world::Bounds;
+    use crate::world::{Bounds, CorridorThreats};
 
     fn p(x: f64, y: f64) -> Point {
         Point::new(x, y)
     }
 
     fn numeric_circle_exposure(a: &Point, b: &Point, c: &Point, r: f64, band: f64) -> f64 {
-        let n = 400_000;
+        numeric_circle_exposure_with(a, b, c, r, band, 400_000)
+    }
+
+    /// Midpoint rule with `n` samples: the weight's derivative jumps only at the band's edges, so
+    /// the error is O((len / n)^2).
+    fn numeric_circle_exposure_with(a: &Point, b: &Point, c: &Point, r: f64, band: f64, n: usize) -> f64 {
         let len = (b - a).norm();
         (0..n)
             .map(|k| {
@@ -412,6 +436,67 @@ mod tests {
             assert!((exact - numeric).abs() < 1e-6, "{a:?}-{b:?}: {exact} vs {numeric}");
         }
         assert_eq!(circle_exposure(&p(-10.0, 5.0), &p(10.0, 5.0), &c, 3.0, 2.0), 0.0);
+    }
+
+    #[test]
+    fn disc_terms_match_numeric_integration_and_the_exact_distance_on_random_segments() {
+        let mut state = 0x9e37_79b9_7f4a_7c15u64;
+        let mut next = move || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            (state >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let c = p(0.0, 0.0);
+        for _ in 0..60 {
+            // Ends within 9 km of a 3 km disc with a 2 km band: every relative position occurs.
+            let mut end = || p(18.0 * next() - 9.0, 18.0 * next() - 9.0);
+            let (a, b) = (end(), end());
+            let ab = b - a;
+            let (exposure, violation) = disc_terms(&a, &ab, ab.norm(), &c, 3.0, 2.0);
+            let numeric = numeric_circle_exposure_with(&a, &b, &c, 3.0, 2.0, 100_000);
+            assert!((exposure - numeric).abs() < 1e-6, "{a:?}-{b:?}: {exposure} vs {numeric}");
+            let depth = (3.0 - point_segment_distance(&c, &a, &b)).max(0.0);
+            assert!((violation - depth).abs() < 1e-12, "{a:?}-{b:?}: {violation} vs {depth}");
+        }
+    }
+
+    #[test]
+    fn corridor_lists_give_the_same_terms_as_the_index_to_the_last_bit() {
+        let mut state = 0x2545_f491_4f6c_dd1du64;
+        let mut next = move || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            (state >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let threats: Vec<Threat> = (0..60)
+            .map(|i| {
+                let (x, y, size) = (100.0 * next(), 100.0 * next(), 1.0 + 6.0 * next());
+                if i % 3 == 0 {
+                    Threat::ellipse(i, x, y, size, 0.6 * size, 3.0 * next()).unwrap()
+                } else {
+                    Threat::circle(i, x, y, size).unwrap()
+                }
+            })
+            .collect();
+        let world = World::new(Bounds::new(0.0, 100.0, 0.0, 100.0).unwrap(), threats, vec![]);
+        let weights = CostWeights { danger_band: 2.0, ..CostWeights::default() };
+        let pb = Problem::new(world, p(0.0, 0.0), p(100.0, 100.0), 0.0, 0.1, 0.5, weights).unwrap();
+        let ev = Evaluator::new(&pb, 12, 0.0);
+        // Vertex k of every polyline lies on the segment ranges[k]; segment k between two of them.
+        let ranges: Vec<[Point; 2]> =
+            (0..8).map(|_| [p(100.0 * next(), 100.0 * next()), p(100.0 * next(), 100.0 * next())]).collect();
+        let hulls: Vec<Vec<Point>> = ranges.windows(2).map(|w| [w[0], w[1]].concat()).collect();
+        let corridors = CorridorThreats::new(&pb.world, &hulls, pb.safety_margin + weights.danger_band);
+        let mut seen_exposure = false;
+        for _ in 0..2000 {
+            let points: Vec<Point> = ranges.iter().map(|[lo, hi]| lo + (hi - lo) * next()).collect();
+            let by_index = ev.terms(&points, 0.0, None);
+            seen_exposure |= by_index.exposure > 0.0;
+            assert_eq!(ev.terms_among(&points, 0.0, None, &corridors), by_index);
+        }
+        assert!(seen_exposure);
     }
 
     #[test]

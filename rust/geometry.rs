@@ -26,6 +26,30 @@ pub fn point_segment_distance(p: &Point, a: &Point, b: &Point) -> f64 {
     (a + (b - a) * t - p).norm()
 }
 
+/// Euclidean distance from `p` to the convex hull of `vertices` (a handful of points, any order): 0
+/// inside. Outside, the nearest point of the hull lies on an edge, and every edge joins two vertices;
+/// inside, `p` lies in a triangle of three vertices (Caratheodory). Cubic in the count: for small hulls.
+pub fn hull_distance(p: &Point, vertices: &[Point]) -> f64 {
+    let orient = |a: &Point, b: &Point| (b.x - a.x) * (p.y - a.y) - (b.y - a.y) * (p.x - a.x);
+    for (i, a) in vertices.iter().enumerate() {
+        for (j, b) in vertices.iter().enumerate().skip(i + 1) {
+            for c in &vertices[j + 1..] {
+                let (s, t, u) = (orient(a, b), orient(b, c), orient(c, a));
+                if (s >= 0.0 && t >= 0.0 && u >= 0.0) || (s <= 0.0 && t <= 0.0 && u <= 0.0) {
+                    return 0.0;
+                }
+            }
+        }
+    }
+    let mut best = vertices.first().map_or(f64::INFINITY, |v| (p - v).norm());
+    for (i, a) in vertices.iter().enumerate() {
+        for b in &vertices[i + 1..] {
+            best = best.min(point_segment_distance(p, a, b));
+        }
+    }
+    best
+}
+
 /// Signed clearance of segment `a`-`b` from a disc: the smallest distance from the segment to the disc's
 /// boundary, negative when the segment enters the disc (then minus the deepest penetration).
 #[inline]
@@ -218,12 +242,63 @@ pub fn closest_approach(p0: &Point, p1: &Point, q0: &Point, q1: &Point) -> f64 {
     (r0 + dv * s).norm()
 }
 
-/// Unsigned turn angle in [0, pi] between direction `u` and direction `v`.
+/// Unsigned turn angle in [0, pi] between direction `u` and direction `v`: `atan2(|u x v|, u . v)`,
+/// within a few ulps of libm's (tested), at a fraction of its cost; it was a fifth of a plan's time.
+/// Written without data-dependent branches (selects only): turn angles are random in a search, so
+/// branches on them mispredict half the time.
 #[inline]
 pub fn turn_angle(u: &Point, v: &Point) -> f64 {
-    let cross = u.x * v.y - u.y * v.x;
-    let dot = u.dot(v);
-    if cross == 0.0 && dot == 0.0 { 0.0 } else { cross.atan2(dot).abs() }
+    use std::f64::consts::{FRAC_PI_2, FRAC_PI_4, PI};
+    let across = (u.x * v.y - u.y * v.x).abs();
+    let along = u.dot(v);
+    if across == 0.0 && along == 0.0 {
+        return 0.0;
+    }
+    // atan(small / large) in [0, pi / 4], reduced to |t| <= tan(pi / 8) with one division through
+    // atan(r) = pi / 4 + atan((r - 1) / (r + 1)) above tan(pi / 8).
+    let (small, large) = (across.min(along.abs()), across.max(along.abs()));
+    let above = small > TAN_PI_8 * large;
+    let t = if above { small - large } else { small } / if above { small + large } else { large };
+    let reduced = if above { FRAC_PI_4 } else { 0.0 } + atan_small(t);
+    // Undo the swap of the two legs (angles past pi / 4), then the sign of the dot product.
+    let acute = if across > along.abs() { FRAC_PI_2 - reduced } else { reduced };
+    if along < 0.0 { PI - acute } else { acute }
+}
+
+/// tan(pi / 8).
+const TAN_PI_8: f64 = 0.414_213_562_373_095_03;
+
+/// atan(t) = t + t^3 g(t^2) on |t| <= tan(pi / 8): g's interpolating polynomial at 11 Chebyshev nodes
+/// of [0, tan^2(pi / 8)], solved in 50-digit arithmetic (mpmath); relative error 1.1e-16 in f64.
+#[allow(clippy::excessive_precision)]
+const ATAN_G: [f64; 11] = [
+    -0.333_333_333_333_333_3,
+    0.199_999_999_999_955_2,
+    -0.142_857_142_846_665_42,
+    0.111_111_110_152_563_61,
+    -0.090_909_045_781_239_03,
+    0.076_921_831_908_260_87,
+    -0.066_645_114_473_819_48,
+    0.058_581_489_128_022_1,
+    -0.050_854_497_379_402_6,
+    0.039_231_658_295_587_19,
+    -0.019_176_887_119_062_26,
+];
+
+/// atan(t) for |t| <= tan(pi / 8).
+#[inline]
+fn atan_small(t: f64) -> f64 {
+    let z = t * t;
+    // Estrin's scheme: the pairs are independent, so the chain of dependent operations is a third as
+    // long as Horner's rule (which made this a quarter of a plan's cycles).
+    let c = &ATAN_G;
+    let (z2, pair) = (z * z, |k: usize| c[k] + c[k + 1] * z);
+    let z4 = z2 * z2;
+    let low = pair(0) + z2 * pair(2);
+    let mid = pair(4) + z2 * pair(6);
+    let high = pair(8) + z2 * c[10];
+    let g = low + z4 * (mid + z4 * high);
+    t + t * z * g
 }
 
 #[cfg(test)]
@@ -312,10 +387,58 @@ mod tests {
     }
 
     #[test]
+    fn hull_distances() {
+        let square = [p(0.0, 0.0), p(2.0, 2.0), p(2.0, 0.0), p(0.0, 2.0)]; // vertices out of order
+        assert_eq!(hull_distance(&p(1.0, 1.0), &square), 0.0);
+        assert_eq!(hull_distance(&p(1.9, 0.1), &square), 0.0);
+        assert!((hull_distance(&p(1.0, -3.0), &square) - 3.0).abs() < 1e-15);
+        assert!((hull_distance(&p(5.0, 6.0), &square) - 5.0).abs() < 1e-15); // from the corner (2, 2)
+        // A triangle with a vertex inside the others' hull, and a segment (collinear) hull.
+        let fan = [p(0.0, 0.0), p(4.0, 0.0), p(0.0, 4.0), p(1.0, 1.0)];
+        assert!((hull_distance(&p(3.0, 3.0), &fan) - 2f64.sqrt()).abs() < 1e-15);
+        let line = [p(0.0, 0.0), p(4.0, 0.0)];
+        assert!((hull_distance(&p(2.0, 1.5), &line) - 1.5).abs() < 1e-15);
+        assert!((hull_distance(&p(7.0, 4.0), &[p(3.0, 1.0)]) - 5.0).abs() < 1e-15);
+        assert_eq!(hull_distance(&p(0.0, 0.0), &[]), f64::INFINITY);
+    }
+
+    #[test]
+    fn turn_angle_agrees_with_libm_atan2() {
+        let mut state = 0x2545_f491_4f6c_dd1du64;
+        let mut next = move || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            (state >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+        };
+        let mut worst = 0.0f64;
+        for k in 0..200_000 {
+            // Magnitudes from 1e-9 to 1e5, and directions near the branch lines (tan(pi / 8), 1).
+            let scale = 10f64.powf(14.0 * next().abs() - 9.0);
+            let (u, v) = match k % 4 {
+                0 => (p(next(), next()), p(next(), next())),
+                1 => (p(1.0, 0.0), p(1.0, TAN_PI_8 * (1.0 + 1e-12 * next()))),
+                2 => (p(1.0, 0.0), p(next(), next().abs() + 1.0 + 1e-12 * next())),
+                _ => (p(next(), next()), p(next() * 1e-9, next())),
+            };
+            let (u, v) = (u * scale, v * scale);
+            let cross = u.x * v.y - u.y * v.x;
+            let exact = cross.atan2(u.dot(&v)).abs();
+            let ulps = (turn_angle(&u, &v) - exact).abs() / (exact.abs().max(f64::MIN_POSITIVE) * f64::EPSILON);
+            worst = worst.max(ulps);
+        }
+        assert!(worst <= 4.0, "{worst} ulps");
+    }
+
+    #[test]
     fn turn_angles() {
         assert!((turn_angle(&p(1.0, 0.0), &p(0.0, 1.0)) - std::f64::consts::FRAC_PI_2).abs() < 1e-15);
         assert!((turn_angle(&p(1.0, 0.0), &p(0.0, -1.0)) - std::f64::consts::FRAC_PI_2).abs() < 1e-15);
         assert!(turn_angle(&p(2.0, 2.0), &p(1.0, 1.0)).abs() < 1e-15);
+        assert_eq!(turn_angle(&p(1.0, 0.0), &p(-3.0, 0.0)), std::f64::consts::PI);
+        assert_eq!(turn_angle(&p(1.0, 0.0), &p(0.0, 0.0)), 0.0);
+        assert!((turn_angle(&p(1.0, 0.0), &p(1.0, 1.0)) - std::f64::consts::FRAC_PI_4).abs() < 1e-16);
+        assert!((turn_angle(&p(1.0, 0.0), &p(-1.0, -1.0)) - 0.75 * std::f64::consts::PI).abs() < 4e-16);
     }
 
     #[test]

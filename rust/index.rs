@@ -130,7 +130,21 @@ impl ThreatIndex {
     ) -> ControlFlow<B> {
         // Overlap of the segment's box grown by `reach` is a looser test than the exact distance,
         // but two comparisons per axis: cheaper overall, as the visitor rejects far threats anyway.
-        let span = Aabb { min: a.inf(b) - Point::repeat(reach), max: a.sup(b) + Point::repeat(reach) };
+        self.near_box(&a.inf(b), &a.sup(b), reach, visit)
+    }
+
+    /// As `near_segment`, for everything inside the box from `min` to `max`. Threats are visited in
+    /// the same relative order by every query (the tree's depth-first order), so a larger box's
+    /// visits, filtered, are a smaller one's.
+    #[inline]
+    pub fn near_box<B>(
+        &self,
+        min: &Point,
+        max: &Point,
+        reach: f64,
+        visit: impl FnMut(usize) -> ControlFlow<B>,
+    ) -> ControlFlow<B> {
+        let span = Aabb { min: min - Point::repeat(reach), max: max + Point::repeat(reach) };
         self.walk(|bounds| span.overlaps(bounds), visit)
     }
 

@@ -93,7 +93,11 @@ fn points_from(py: Python<'_>, array: &PyReadonlyArray2<'_, f64>, field: &str) -
     let mut out = Vec::with_capacity(view.nrows());
     for (k, r) in view.rows().into_iter().enumerate() {
         for (d, v) in [r[0], r[1]].into_iter().enumerate() {
-            coordinate(&format!("{field}[{k}][{d}]"), v).map_err(|e| to_py(py, e))?;
+            // The field name is built only for a bad value: formatting it for every coordinate was
+            // most of the cost of checking a smoothed track.
+            if !(v.is_finite() && v.abs() <= crate::error::MAX_COORDINATE) {
+                coordinate(&format!("{field}[{k}][{d}]"), v).map_err(|e| to_py(py, e))?;
+            }
         }
         out.push(Point::new(r[0], r[1]));
     }

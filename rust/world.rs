@@ -5,7 +5,8 @@ use std::ops::ControlFlow;
 
 use crate::error::{PlanError, Result, coordinate, finite, number, positive, size};
 use crate::geometry::{
-    EllipseShape, Point, closest_approach, point_segment_distance, segment_circle_clearance, segment_ellipse_clearance,
+    EllipseShape, Point, closest_approach, hull_distance, point_segment_distance, segment_circle_clearance,
+    segment_ellipse_clearance,
 };
 use crate::index::ThreatIndex;
 
@@ -407,6 +408,110 @@ impl World {
     }
 }
 
+/// A source of the static threats near the segments of a polyline, segment by segment.
+pub trait SegmentThreats {
+    /// Calls `visit` on every threat whose bounding disc may come within `reach` of segment `a`-`b`,
+    /// the polyline's segment number `segment`, in the index's depth-first order (so every source
+    /// sums a segment's terms in the same order, and gives the same result to the last bit).
+    fn near_segment(&self, segment: usize, a: &Point, b: &Point, reach: f64, visit: impl FnMut(usize, &Threat));
+}
+
+impl SegmentThreats for World {
+    #[inline]
+    fn near_segment(&self, _segment: usize, a: &Point, b: &Point, reach: f64, visit: impl FnMut(usize, &Threat)) {
+        self.threats_near_segment(a, b, reach, visit);
+    }
+}
+
+/// Most threats a corridor's list holds; beyond, its segments walk the index: a linear scan of a short
+/// list is cheaper than a walk, of a long one not.
+const CORRIDOR_LIST_LIMIT: usize = 32;
+
+/// Relative and absolute slack, km, on every reach here: rounding in the products below is many
+/// orders of magnitude smaller, so no threat within reach is ever dropped.
+const REACH_SLACK: f64 = 1e-9;
+
+/// The threats near polylines whose segment `k` is known in advance to lie in a convex region, the
+/// hull of `hulls[k]` (the k-th segment of every polyline a chain block scores lies between two
+/// stations' offset ranges). Found once per block, the lists spare each of its thousands of
+/// evaluations a walk of the index, and an exact test without a square root (the squared distance to
+/// the segment times its squared length) drops most entries before the threat's own test.
+#[derive(Clone, Debug)]
+pub struct CorridorThreats<'a> {
+    world: &'a World,
+    reach: f64,
+    /// Per corridor: its range in `entries`, or `None` where the list would be long.
+    spans: Vec<Option<(usize, usize)>>,
+    entries: Vec<CorridorEntry>,
+}
+
+#[derive(Clone, Copy, Debug)]
+struct CorridorEntry {
+    threat: usize,
+    center: Point,
+    /// (bounding radius + reach), with slack, squared.
+    reach_squared: f64,
+}
+
+impl<'a> CorridorThreats<'a> {
+    /// Lists, for each hull, the threats whose bounding discs may come within `reach` of it.
+    pub fn new<H: AsRef<[Point]>>(world: &'a World, hulls: impl IntoIterator<Item = H>, reach: f64) -> Self {
+        let slack = |r: f64| r * (1.0 + REACH_SLACK) + REACH_SLACK;
+        let mut spans = Vec::new();
+        let mut entries = Vec::new();
+        for hull in hulls {
+            let hull = hull.as_ref();
+            let Some(first) = hull.first() else {
+                spans.push(Some((entries.len(), entries.len())));
+                continue;
+            };
+            let (min, max) = hull.iter().fold((*first, *first), |(lo, hi), p| (lo.inf(p), hi.sup(p)));
+            let begin = entries.len();
+            let full = world.index.near_box(&min, &max, slack(reach), |i| {
+                let t = &world.threats[i];
+                let r = slack(t.bounding_radius() + reach);
+                // The box of a slanted corridor is much larger than the corridor.
+                if hull_distance(&t.center(), hull) > r {
+                    return ControlFlow::Continue(());
+                }
+                if entries.len() - begin == CORRIDOR_LIST_LIMIT {
+                    return ControlFlow::Break(());
+                }
+                entries.push(CorridorEntry { threat: i, center: t.center(), reach_squared: r * r });
+                ControlFlow::Continue(())
+            });
+            if full.is_break() {
+                entries.truncate(begin);
+                spans.push(None);
+            } else {
+                spans.push(Some((begin, entries.len())));
+            }
+        }
+        Self { world, reach, spans, entries }
+    }
+}
+
+impl SegmentThreats for CorridorThreats<'_> {
+    #[inline]
+    fn near_segment(&self, segment: usize, a: &Point, b: &Point, reach: f64, mut visit: impl FnMut(usize, &Threat)) {
+        let Some(&Some((begin, end))) = self.spans.get(segment).filter(|_| reach <= self.reach) else {
+            return self.world.threats_near_segment(a, b, reach, visit);
+        };
+        let d = b - a;
+        let length_squared = d.norm_squared();
+        for entry in &self.entries[begin..end] {
+            let rel = entry.center - a;
+            let along = rel.dot(&d);
+            let across = d.x * rel.y - d.y * rel.x;
+            // Beyond an end the nearest point is that end; between them, the foot on the line.
+            let beyond = if along < 0.0 { along } else { (along - length_squared).max(0.0) };
+            if across * across + beyond * beyond <= entry.reach_squared * length_squared {
+                visit(entry.threat, &self.world.threats[entry.threat]);
+            }
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -544,5 +649,55 @@ mod tests {
         };
         let c = m.segment_clearance(&p(0.0, 5.0), 1e17 - 10.0, &p(10.0, 5.0), 1e17 + 10.0);
         assert!(c.is_finite() && c <= 4.0, "{c}");
+    }
+
+    #[test]
+    fn corridor_lists_visit_what_the_index_visits_within_reach_in_its_order() {
+        // Dense enough that some corridors overflow their list and fall back to the index.
+        let mut next = coordinates(11u64);
+        let threats: Vec<Threat> = (0..400)
+            .map(|i| {
+                let (x, y, size) = (next(), next(), 0.2 + next() / 25.0);
+                if i % 4 == 0 {
+                    Threat::ellipse(i, x, y, size, 0.5 * size, next()).unwrap()
+                } else {
+                    Threat::circle(i, x, y, size).unwrap()
+                }
+            })
+            .collect();
+        let w = World::new(Bounds::new(0.0, 100.0, 0.0, 100.0).unwrap(), threats, vec![]);
+        let reach = 1.5;
+        let hulls: Vec<Vec<Point>> = (0..60)
+            .map(|k| {
+                let base = p(next(), next());
+                let spread = if k % 2 == 0 { 3.0 } else { 40.0 };
+                (0..4).map(|_| base + p(next(), next()) * (spread / 100.0)).collect()
+            })
+            .collect();
+        let corridors = CorridorThreats::new(&w, &hulls, reach);
+        assert!(corridors.spans.iter().any(Option::is_none) && corridors.spans.iter().any(Option::is_some));
+        for (k, hull) in hulls.iter().enumerate() {
+            for _ in 0..50 {
+                // Ends anywhere in the hull: convex combinations of its vertices.
+                let mut inside = || {
+                    let weights: Vec<f64> = (0..hull.len()).map(|_| next()).collect();
+                    let sum: f64 = weights.iter().sum();
+                    hull.iter().zip(&weights).fold(Point::zeros(), |acc, (v, w)| acc + v * (w / sum))
+                };
+                let (a, b) = (inside(), inside());
+                let mut from_corridor = Vec::new();
+                corridors.near_segment(k, &a, &b, reach, |i, _| from_corridor.push(i));
+                let mut from_index = Vec::new();
+                w.threats_near_segment(&a, &b, reach, |i, _| from_index.push(i));
+                // Every threat within reach is listed; the list is the index's, in its order.
+                for (i, t) in w.threats().iter().enumerate() {
+                    if point_segment_distance(&t.center(), &a, &b) <= t.bounding_radius() + reach {
+                        assert!(from_corridor.contains(&i), "corridor {k} misses threat {i}");
+                    }
+                }
+                let mut rest = from_index.iter();
+                assert!(from_corridor.iter().all(|i| rest.any(|j| j == i)), "corridor {k}: not the index's order");
+            }
+        }
     }
 }
