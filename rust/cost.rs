@@ -188,8 +188,9 @@ fn disc_terms(a: &Point, ab: &Point, len: f64, center: &Point, radius: f64, band
     }
     // In u, the distance along the line from the foot of the perpendicular from the centre, the
     // segment spans [ua, ub]; the centre lies h off the line.
-    let s0 = rel.dot(ab) / len;
-    let h = (ab.x * rel.y - ab.y * rel.x).abs() / len;
+    let inverse = 1.0 / len;
+    let s0 = rel.dot(ab) * inverse;
+    let h = (ab.x * rel.y - ab.y * rel.x).abs() * inverse;
     if h >= outer {
         return (0.0, 0.0);
     }

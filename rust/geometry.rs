@@ -248,56 +248,61 @@ pub fn closest_approach(p0: &Point, p1: &Point, q0: &Point, q1: &Point) -> f64 {
 /// branches on them mispredict half the time.
 #[inline]
 pub fn turn_angle(u: &Point, v: &Point) -> f64 {
-    use std::f64::consts::{FRAC_PI_2, FRAC_PI_4, PI};
+    use std::f64::consts::{FRAC_PI_2, PI};
     let across = (u.x * v.y - u.y * v.x).abs();
     let along = u.dot(v);
     if across == 0.0 && along == 0.0 {
         return 0.0;
     }
-    // atan(small / large) in [0, pi / 4], reduced to |t| <= tan(pi / 8) with one division through
-    // atan(r) = pi / 4 + atan((r - 1) / (r + 1)) above tan(pi / 8).
+    // atan(small / large) in [0, pi / 4]: the nearest of nine reference angles theta_k, found by
+    // comparisons, plus atan of the remainder (y - c x) / (x + c y), c = tan(theta_k), with one
+    // division: |remainder| <= tan(pi / 64), where six terms of the series are within 1.6e-17.
     let (small, large) = (across.min(along.abs()), across.max(along.abs()));
-    let above = small > TAN_PI_8 * large;
-    let t = if above { small - large } else { small } / if above { small + large } else { large };
-    let reduced = if above { FRAC_PI_4 } else { 0.0 } + atan_small(t);
+    let k = ATAN_EDGES.iter().map(|&e| usize::from(small > e * large)).sum::<usize>();
+    let (c, theta) = ATAN_REFERENCES[k];
+    let reduced = theta + atan_small((small - c * large) / (large + c * small));
     // Undo the swap of the two legs (angles past pi / 4), then the sign of the dot product.
     let acute = if across > along.abs() { FRAC_PI_2 - reduced } else { reduced };
     if along < 0.0 { PI - acute } else { acute }
 }
 
-/// tan(pi / 8).
-const TAN_PI_8: f64 = 0.414_213_562_373_095_03;
-
-/// atan(t) = t + t^3 g(t^2) on |t| <= tan(pi / 8): g's interpolating polynomial at 11 Chebyshev nodes
-/// of [0, tan^2(pi / 8)], solved in 50-digit arithmetic (mpmath); relative error 1.1e-16 in f64.
+/// tan((k + 1/2) pi / 32), k = 0..7: where the nearest reference angle changes.
 #[allow(clippy::excessive_precision)]
-const ATAN_G: [f64; 11] = [
-    -0.333_333_333_333_333_3,
-    0.199_999_999_999_955_2,
-    -0.142_857_142_846_665_42,
-    0.111_111_110_152_563_61,
-    -0.090_909_045_781_239_03,
-    0.076_921_831_908_260_87,
-    -0.066_645_114_473_819_48,
-    0.058_581_489_128_022_1,
-    -0.050_854_497_379_402_6,
-    0.039_231_658_295_587_19,
-    -0.019_176_887_119_062_26,
+const ATAN_EDGES: [f64; 8] = [
+    0.049_126_849_769_467_254,
+    0.148_335_987_538_347_42,
+    0.250_486_960_191_305_45,
+    0.357_805_721_314_524_1,
+    0.472_964_775_891_319_9,
+    0.599_376_933_681_923_8,
+    0.741_650_546_272_035_4,
+    0.906_347_169_019_147_1,
 ];
 
-/// atan(t) for |t| <= tan(pi / 8).
+/// (tan(theta_k), theta_k) for the reference angles theta_k = k pi / 32, k = 0..8 (the first is 0,
+/// so small angles keep their relative precision).
+#[allow(clippy::excessive_precision)]
+const ATAN_REFERENCES: [(f64, f64); 9] = [
+    (0.0, 0.0),
+    (0.098_491_403_357_164_25, 0.098_174_770_424_681_03),
+    (0.198_912_367_379_658, 0.196_349_540_849_362_07),
+    (0.303_346_683_607_342_4, 0.294_524_311_274_043_1),
+    (0.414_213_562_373_095_03, std::f64::consts::FRAC_PI_8),
+    (0.534_511_135_950_791_7, 0.490_873_852_123_405_2),
+    (0.668_178_637_919_298_9, 0.589_048_622_548_086_2),
+    (0.820_678_790_828_660_4, 0.687_223_392_972_767_2),
+    (1.0, std::f64::consts::FRAC_PI_4),
+];
+
+/// atan(t) for |t| <= tan(pi / 64) by its Taylor series to t^11: the first term left out,
+/// t^13 / 13, is below 1.6e-17 t.
 #[inline]
 fn atan_small(t: f64) -> f64 {
     let z = t * t;
-    // Estrin's scheme: the pairs are independent, so the chain of dependent operations is a third as
-    // long as Horner's rule (which made this a quarter of a plan's cycles).
-    let c = &ATAN_G;
-    let (z2, pair) = (z * z, |k: usize| c[k] + c[k + 1] * z);
-    let z4 = z2 * z2;
-    let low = pair(0) + z2 * pair(2);
-    let mid = pair(4) + z2 * pair(6);
-    let high = pair(8) + z2 * c[10];
-    let g = low + z4 * (mid + z4 * high);
+    let z2 = z * z;
+    // Estrin's scheme: independent pairs, a short chain of dependent operations.
+    let (c3, c5, c7, c9, c11) = (1.0 / 3.0, 1.0 / 5.0, 1.0 / 7.0, 1.0 / 9.0, 1.0 / 11.0);
+    let g = (c5 * z - c3) + z2 * ((c9 * z - c7) - c11 * z2);
     t + t * z * g
 }
 
@@ -413,11 +418,11 @@ mod tests {
         };
         let mut worst = 0.0f64;
         for k in 0..200_000 {
-            // Magnitudes from 1e-9 to 1e5, and directions near the branch lines (tan(pi / 8), 1).
+            // Magnitudes from 1e-9 to 1e5, and directions near where the reduction changes.
             let scale = 10f64.powf(14.0 * next().abs() - 9.0);
             let (u, v) = match k % 4 {
                 0 => (p(next(), next()), p(next(), next())),
-                1 => (p(1.0, 0.0), p(1.0, TAN_PI_8 * (1.0 + 1e-12 * next()))),
+                1 => (p(1.0, 0.0), p(1.0, ATAN_EDGES[k / 4 % 8] * (1.0 + 1e-12 * next()))),
                 2 => (p(1.0, 0.0), p(next(), next().abs() + 1.0 + 1e-12 * next())),
                 _ => (p(next(), next()), p(next() * 1e-9, next())),
             };

@@ -41,6 +41,9 @@ impl Bounds {
     /// Distance from `p` to the rectangle (0 inside).
     #[inline]
     pub fn outside_distance(&self, p: &Point) -> f64 {
+        if self.contains(p) {
+            return 0.0; // the usual case, without the square root
+        }
         let dx = (self.xmin - p.x).max(0.0).max(p.x - self.xmax);
         let dy = (self.ymin - p.y).max(0.0).max(p.y - self.ymax);
         // Coordinates are bounded (see `error::coordinate`): no overflow, and faster than `hypot`.
@@ -385,18 +388,46 @@ impl World {
         let mut best = f64::INFINITY;
         let mut violating = Vec::new();
         let mut t = start_time;
-        for (k, w) in points.windows(2).enumerate() {
-            if k % 64 == 63 && deadline.is_some_and(|d| std::time::Instant::now() >= d) {
+        let mut nearby: Vec<usize> = Vec::new();
+        let segments = points.len().saturating_sub(1);
+        for first in (0..segments).step_by(TRACK_STRETCH) {
+            if deadline.is_some_and(|d| std::time::Instant::now() >= d) {
                 return None;
             }
-            let (a, b) = (&w[0], &w[1]);
-            let t1 = t + (b - a).norm() / speed;
-            let moving = self.moving_clearance(a, t, b, t1);
-            if moving < margin || !self.static_segment_clear(a, b, margin) {
-                violating.push(k);
+            let stretch = &points[first..=(first + TRACK_STRETCH).min(segments)];
+            // Only threats within max(best, margin) of a segment can change either answer; the
+            // stretch's box holds every segment of it. Until some clearance is known, walk the index.
+            let listed = best.is_finite();
+            if listed {
+                let (min, max) = stretch.iter().fold((stretch[0], stretch[0]), |(lo, hi), p| (lo.inf(p), hi.sup(p)));
+                let reach = best.max(margin) * (1.0 + REACH_SLACK) + REACH_SLACK;
+                nearby.clear();
+                let _ = self.index.near_box::<()>(&min, &max, reach, |i| {
+                    nearby.push(i);
+                    ControlFlow::Continue(())
+                });
             }
-            best = self.static_clearance_below(a, b, best.min(moving));
-            t = t1;
+            for (k, w) in stretch.windows(2).enumerate() {
+                let (a, b) = (&w[0], &w[1]);
+                let t1 = t + (b - a).norm() / speed;
+                // Below max(best, margin) this is the segment's own clearance, which decides whether
+                // it violates the margin; above it nothing lowers the minimum.
+                let bound = best.max(margin);
+                let fixed = if listed {
+                    nearby.iter().fold(bound, |c, &i| {
+                        let threat = &self.threats[i];
+                        if threat.clearance_lower_bound(a, b) < c { c.min(threat.segment_clearance(a, b)) } else { c }
+                    })
+                } else {
+                    self.static_clearance_below(a, b, bound)
+                };
+                let clearance = fixed.min(self.moving_clearance(a, t, b, t1));
+                if clearance < margin {
+                    violating.push(first + k);
+                }
+                best = best.min(clearance);
+                t = t1;
+            }
         }
         Some((best, violating))
     }
@@ -426,6 +457,10 @@ impl SegmentThreats for World {
 /// Most threats a corridor's list holds; beyond, its segments walk the index: a linear scan of a short
 /// list is cheaper than a walk, of a long one not.
 const CORRIDOR_LIST_LIMIT: usize = 32;
+
+/// Segments of a track checked against one list of the threats near them: one walk of the index per
+/// stretch instead of one per segment (a smoothed track is hundreds of short segments).
+const TRACK_STRETCH: usize = 16;
 
 /// Relative and absolute slack, km, on every reach here: rounding in the products below is many
 /// orders of magnitude smaller, so no threat within reach is ever dropped.
@@ -698,6 +733,40 @@ mod tests {
                 let mut rest = from_index.iter();
                 assert!(from_corridor.iter().all(|i| rest.any(|j| j == i)), "corridor {k}: not the index's order");
             }
+        }
+    }
+
+    #[test]
+    fn check_track_of_a_long_dense_track_matches_each_segments_exact_clearance() {
+        // Hundreds of threats and a meandering track of short steps, as a smoothed track is: the
+        // stretch lists must find every threat that sets a segment's clearance.
+        let mut next = coordinates(21u64);
+        let threats: Vec<Threat> = (0..300)
+            .map(|i| {
+                let (x, y, size) = (next(), next(), 0.3 + next() / 30.0);
+                if i % 3 == 0 {
+                    Threat::ellipse(i, x, y, size, 0.4 * size, next()).unwrap()
+                } else {
+                    Threat::circle(i, x, y, size).unwrap()
+                }
+            })
+            .collect();
+        let w = World::new(Bounds::new(0.0, 100.0, 0.0, 100.0).unwrap(), threats, vec![]);
+        let mut heading = 0.0f64;
+        let mut track = vec![p(50.0, 50.0)];
+        for _ in 0..3000 {
+            heading += (next() - 50.0) / 200.0;
+            let last = track[track.len() - 1];
+            let step = p(heading.cos(), heading.sin()) * 0.2;
+            track.push(p((last.x + step.x).clamp(0.0, 100.0), (last.y + step.y).clamp(0.0, 100.0)));
+        }
+        for margin in [0.0, 0.5, 3.0] {
+            let (clearance, violating) = w.check_track(&track, 0.0, 1.0, margin, None).unwrap();
+            let exact: Vec<f64> = track.windows(2).map(|s| w.static_clearance(&s[0], &s[1])).collect();
+            assert_eq!(clearance, exact.iter().copied().fold(f64::INFINITY, f64::min));
+            let expected: Vec<usize> = (0..exact.len()).filter(|&k| exact[k] < margin).collect();
+            assert!(!expected.is_empty() && expected.len() < exact.len(), "margin {margin}: a weak case");
+            assert_eq!(violating, expected, "margin {margin}");
         }
     }
 }

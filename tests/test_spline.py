@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
 import uavpso_rs as up
 from uavpso_rs.spline import bspline_track, smooth_checked
@@ -35,7 +36,7 @@ def test_plan_result_path_is_the_checked_smooth_track(paper):
     assert r.smoothing.startswith("bspline")
     assert len(r.path) > 10 * len(r.control_points)
     assert r.feasible and paper.world.path_clearance(r.path, 0, paper.uav_speed) >= 0.5
-    assert r.length_km == np.sum(np.linalg.norm(np.diff(r.path, axis=0), axis=1))
+    assert r.length_km == pytest.approx(np.sum(np.linalg.norm(np.diff(r.path, axis=0), axis=1)), rel=1e-12)
 
 
 def test_track_along_a_map_edge_stays_in_the_map():

@@ -10,7 +10,7 @@ import numpy.typing as npt
 
 from . import _core
 from .config import PlannerConfig
-from .scenario import Scenario, points_array
+from .scenario import Scenario, points_array, polyline_length
 from .spline import smooth_checked
 
 #: The share of ``deadline_ms`` the core's search may use; the rest is for smoothing and its check.
@@ -141,7 +141,7 @@ def plan(
         control_points=points,
         path=path,
         smoothing=smoothing,
-        length_km=float(np.sum(np.linalg.norm(np.diff(path, axis=0), axis=1))),
+        length_km=polyline_length(path),
         min_clearance_km=clearance,
         bounds_margin_km=bounds_margin,
         feasible=clearance >= config.safety_margin and bounds_margin >= 0.0,

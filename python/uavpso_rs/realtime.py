@@ -21,7 +21,7 @@ from .avoidance import Encounter, closest_approach, detect
 from .config import PlannerConfig, check_seed
 from .kalman import KalmanPredictor
 from .planner import PlanResult, plan
-from .scenario import MovingObstacle, Scenario
+from .scenario import MovingObstacle, Scenario, arc_lengths, polyline_length
 
 FloatArray = npt.NDArray[np.float64]
 
@@ -82,7 +82,7 @@ class SimulationResult:
     @property
     def flown_length_km(self) -> float:
         """Length of the flown trajectory."""
-        return float(np.sum(np.linalg.norm(np.diff(self.uav_trajectory[:, 1:], axis=0), axis=1)))
+        return polyline_length(self.uav_trajectory[:, 1:])
 
     def latency_summary(self) -> dict[str, float]:
         """p50, p99 and max re-plan latency (ms), the budget, and how many re-plans overran it."""
@@ -117,7 +117,7 @@ class _Track:
 
     def __init__(self, path: FloatArray, t0: float, speed: float) -> None:
         self.path = np.asarray(path, dtype=np.float64)
-        self.arc = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(self.path, axis=0), axis=1))])
+        self.arc = arc_lengths(self.path)
         self.t0, self.speed = t0, speed
 
     @property

@@ -47,6 +47,18 @@ def points_array(field_name: str, value: object, allow_empty: bool = True, finit
     return pts
 
 
+def arc_lengths(points: npt.ArrayLike) -> FloatArray:
+    """Distance along the polyline ``points`` (K, 2) from its first vertex to each vertex, km."""
+    steps = np.diff(np.asarray(points, dtype=np.float64), axis=0)
+    return np.concatenate([[0.0], np.cumsum(np.hypot(steps[:, 0], steps[:, 1]))])
+
+
+def polyline_length(points: npt.ArrayLike) -> float:
+    """Length of the polyline ``points`` (K, 2), km."""
+    steps = np.diff(np.asarray(points, dtype=np.float64), axis=0)
+    return float(np.hypot(steps[:, 0], steps[:, 1]).sum())
+
+
 def _items(field_name: str, value: object) -> tuple[Any, ...]:
     """``value`` as a tuple of its items (a sequence is needed, not a single object or None)."""
     if isinstance(value, (str, bytes)):
@@ -331,7 +343,7 @@ def paper_case(case: int, obstacle_speed: float = 0.05, radius: float = 3.0) -> 
         raise InvalidScenarioError(f"case = {case!r}: must be 1, 2, 3 or 4")
     base = Scenario.paper()
     _, route = shortest_path(base)
-    arc = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(route, axis=0), axis=1))])
+    arc = arc_lengths(route)
     candidates = np.linspace(0.2, 0.8, 121) * arc[-1]
 
     def at(s: float) -> np.ndarray:

@@ -16,6 +16,7 @@ import numpy.typing as npt
 from scipy.interpolate import BSpline
 
 from . import _core
+from .scenario import arc_lengths, polyline_length
 
 FloatArray = npt.NDArray[np.float64]
 
@@ -35,14 +36,16 @@ def bspline_track(
     k = 3
     inner = np.arange(1, n - k) / (n - k)
     knots = np.concatenate([np.zeros(k + 1), inner, np.ones(k + 1)])
-    curve = BSpline(knots, pts, k)
-    length = float(np.sum(np.linalg.norm(np.diff(pts, axis=0), axis=1)))
-    count = max(int(np.ceil(length / spacing_km)) + 1, 2 * n)
+    # The knots are clamped and non-decreasing and there are n control points by construction, so
+    # BSpline's input checks (a tenth of a re-plan's smoothing time) are skipped.
+    curve = BSpline.construct_fast(knots, pts, k)
+    count = max(math.ceil(polyline_length(pts) / spacing_km) + 1, 2 * n)
     out = curve(np.linspace(0.0, 1.0, count))
     out[0], out[-1] = pts[0], pts[-1]
     # The curve lies in the control polygon's hull; clipping to its box only removes rounding that
     # would put a sample a hair outside a map edge the polygon touches.
-    return np.clip(out, pts.min(axis=0), pts.max(axis=0))
+    np.maximum(out, pts.min(axis=0), out=out)
+    return np.minimum(out, pts.max(axis=0), out=out)
 
 
 def smooth_checked(
@@ -94,8 +97,7 @@ def smooth_checked(
             # The polygon itself is not clear (an infeasible plan): smoothing cannot be blamed.
             return track, "bspline", float(clearance)
         # Map the violating samples back to the control points that shape them (by arc fraction).
-        arc = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(pts, axis=0), axis=1))])
-        track_arc = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(track, axis=0), axis=1))])
+        arc, track_arc = arc_lengths(pts), arc_lengths(track)
         for i in violating:
             fraction = track_arc[i] / max(track_arc[-1], 1e-12)
             j = int(np.argmin(np.abs(arc / max(arc[-1], 1e-12) - fraction)))
