@@ -4,10 +4,14 @@ vectorised numpy, at the evaluation count uavpso_rs used for the same seed; and 
 numpy reference of the same algorithm (``uavpso_rs.numpy_reference``: the paper's mode, chain blocks,
 eq. 1-5 and the core's exact cost), which shows what the Rust core itself buys.
 
-    .venv/bin/pip install pyswarms && .venv/bin/python benches/bench_peers.py [--seeds 10]
+    .venv/bin/pip install pyswarms && .venv/bin/python benches/bench_peers.py [--seeds 10] [--repeats 3]
 
-Both results are checked the same way: exact clearance of the returned polyline, and its length
-against the exact shortest path. PySwarms is not a dependency of the package.
+Every planner runs each seed ``repeats`` times in a row (warm, as in a re-planning loop) and the
+median of those is the seed's time; the table gives the median over seeds. uavpso_rs's rows are
+``plan()`` end to end from Python, smoothing and its exact check included, and, like PySwarms' result,
+the control polygon alone (``smooth=False``). All results are checked the same way: exact clearance of
+the returned polyline, and its length against the exact shortest path. PySwarms is not a dependency
+of the package.
 """
 
 from __future__ import annotations
@@ -53,6 +57,16 @@ def numpy_cost(scenario: up.Scenario, n: int, band: float = 1.0):  # noqa: ANN20
     return cost, stations, normal
 
 
+def timed(run, repeats: int):  # noqa: ANN001, ANN201 - any callable, its result
+    """The median wall time (ms) of ``repeats`` calls of ``run`` and the last call's result."""
+    times = []
+    for _ in range(repeats):
+        t = time.perf_counter()
+        out = run()
+        times.append((time.perf_counter() - t) * 1e3)
+    return float(np.median(times)), out
+
+
 def main() -> None:
     """Command-line entry point."""
     import pyswarms as ps
@@ -60,6 +74,7 @@ def main() -> None:
     logging.getLogger("pyswarms").setLevel(logging.ERROR)
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--seeds", type=int, default=10)
+    parser.add_argument("--repeats", type=int, default=3)
     args = parser.parse_args()
     sc = up.Scenario.paper()
     optimum, _ = up.reference.shortest_path(sc)
@@ -73,44 +88,52 @@ def main() -> None:
                 ts += sorted(((lo - s[k]) / normal[k], (hi - s[k]) / normal[k]))
         frame_bounds.append((max(ts[0], ts[2]), min(ts[1], ts[3])))
     lower, upper = np.array(frame_bounds).T
+
+    def checked(points: np.ndarray) -> tuple[float, bool]:
+        feasible = sc.world.path_clearance(points, 0.0, 1.0) >= 0 and sc.world.bounds_margin(points) >= 0
+        return up.scenario.polyline_length(points) / optimum - 1, bool(feasible)
+
     rows: dict[str, list[tuple[float, int, float, bool]]] = {
         "uavpso_rs default": [],
         "uavpso_rs paper mode": [],
+        "uavpso_rs paper mode, control polygon": [],
         "numpy reference (paper mode)": [],
         "PySwarms GlobalBestPSO": [],
     }
+    up.plan(sc, up.PlannerConfig.paper())  # warm-up: imports, first allocations
     for seed in range(args.seeds):
-        for name, cfg in (
-            ("uavpso_rs default", up.PlannerConfig(seed=seed)),
-            ("uavpso_rs paper mode", up.PlannerConfig.paper(seed=seed)),
+        for name, cfg, smooth in (
+            ("uavpso_rs default", up.PlannerConfig(seed=seed), True),
+            ("uavpso_rs paper mode", up.PlannerConfig.paper(seed=seed), True),
+            ("uavpso_rs paper mode, control polygon", up.PlannerConfig.paper(seed=seed), False),
         ):
-            t = time.perf_counter()
-            r = up.plan(sc, cfg)
-            rows[name].append(((time.perf_counter() - t) * 1e3, r.evaluations, r.gap(optimum), r.feasible))
-        t = time.perf_counter()
-        mine = numpy_reference.plan(sc, up.PlannerConfig.paper(), seed=seed)
-        ms = (time.perf_counter() - t) * 1e3
-        ok = sc.world.path_clearance(mine.points, 0.0, 1.0) >= 0 and sc.world.bounds_margin(mine.points) >= 0
-        length = float(np.sum(np.linalg.norm(np.diff(mine.points, axis=0), axis=1)))
-        rows["numpy reference (paper mode)"].append((ms, mine.evaluations, length / optimum - 1, ok))
-        evaluations = rows["uavpso_rs paper mode"][-1][1]
-        np.random.seed(seed)  # PySwarms draws from numpy's global generator
-        opt = ps.single.GlobalBestPSO(
-            n_particles=particles,
-            dimensions=n,
-            bounds=(lower, upper),
-            options={"c1": 2.0, "c2": 2.0, "w": 0.7},
+            ms, r = timed(lambda cfg=cfg, smooth=smooth: up.plan(sc, cfg, smooth=smooth), args.repeats)
+            rows[name].append((ms, r.evaluations, r.gap(optimum), r.feasible))
+        ms, mine = timed(
+            lambda seed=seed: numpy_reference.plan(sc, up.PlannerConfig.paper(), seed=seed), args.repeats
         )
-        t = time.perf_counter()
-        _, best = opt.optimize(cost, iters=max(1, evaluations // particles), verbose=False)
-        ms = (time.perf_counter() - t) * 1e3
+        rows["numpy reference (paper mode)"].append((ms, mine.evaluations, *checked(mine.points)))
+        evaluations = rows["uavpso_rs paper mode"][-1][1]
+
+        def pyswarms_run(seed: int = seed, evaluations: int = evaluations) -> np.ndarray:
+            np.random.seed(seed)  # PySwarms draws from numpy's global generator
+            opt = ps.single.GlobalBestPSO(
+                n_particles=particles,
+                dimensions=n,
+                bounds=(lower, upper),
+                options={"c1": 2.0, "c2": 2.0, "w": 0.7},
+            )
+            return opt.optimize(cost, iters=max(1, evaluations // particles), verbose=False)[1]
+
+        ms, best = timed(pyswarms_run, args.repeats)
         path = np.vstack([sc.start, stations + best[:, None] * normal, sc.goal])
-        length = float(np.sum(np.linalg.norm(np.diff(path, axis=0), axis=1)))
-        feasible = sc.world.path_clearance(path, 0.0, 1.0) >= 0 and sc.world.bounds_margin(path) >= 0
-        rows["PySwarms GlobalBestPSO"].append((ms, evaluations, length / optimum - 1, feasible))
+        rows["PySwarms GlobalBestPSO"].append((ms, evaluations, *checked(path)))
     base = np.median([r[0] for r in rows["PySwarms GlobalBestPSO"]])
     numpy_ms = np.median([r[0] for r in rows["numpy reference (paper mode)"]])
-    print(f"paper scenario, {args.seeds} seeds, PySwarms at the evaluations of uavpso_rs's paper mode")
+    print(
+        f"paper scenario, {args.seeds} seeds x {args.repeats} runs, PySwarms at the evaluations "
+        "of uavpso_rs's paper mode"
+    )
     print(
         "| planner | median ms | speed-up vs PySwarms | speed-up vs numpy reference "
         "| median evaluations | median gap | feasible |"

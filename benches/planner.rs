@@ -1,5 +1,5 @@
 //! criterion benchmarks of the hot path: one cost evaluation, the distance field, one block search
-//! and one full plan of the paper's scenario at the default configuration.
+//! and full plans of the paper's scenario at the default configuration and in the paper's mode.
 //! `cargo bench --bench planner`
 
 use std::hint::black_box;
@@ -10,7 +10,8 @@ use rand::rngs::Xoshiro256PlusPlus;
 use uavpso_rs::field::DistanceField;
 use uavpso_rs::swarm::BlockSearch;
 use uavpso_rs::termination::BlockBudget;
-use uavpso_rs::{Evaluator, Frame, PlannerConfig, Point, plan};
+use uavpso_rs::world::CorridorThreats;
+use uavpso_rs::{CostToGo, Encoding, Evaluator, Frame, PlannerConfig, Point, plan};
 
 fn benches(c: &mut Criterion) {
     let problem = uavpso_rs::scenarios::paper_problem().expect("the paper's scenario is valid");
@@ -25,6 +26,14 @@ fn benches(c: &mut Criterion) {
     let block = &path[..7];
     c.bench_function("cost/one block (6 segments, 8 threats)", |b| {
         b.iter(|| evaluator.terms(black_box(block), 0.0, None))
+    });
+    // As the chain search scores a block: each segment against its corridor's list.
+    let range = |i: usize| [frame.point(i, frame.lower[i]), frame.point(i, frame.upper[i])];
+    let mut hulls = vec![vec![problem.start, range(0)[0], range(0)[1]]];
+    hulls.extend((1..6).map(|i| [range(i - 1), range(i)].concat()));
+    let corridors = CorridorThreats::new(&problem.world, &hulls, problem.safety_margin + problem.weights.danger_band);
+    c.bench_function("cost/one block via its corridor lists (as the chain search scores it)", |b| {
+        b.iter(|| evaluator.terms_among(black_box(block), 0.0, None, &corridors))
     });
     c.bench_function("guide/tangent graph", |b| {
         b.iter(|| {
@@ -71,6 +80,16 @@ fn benches(c: &mut Criterion) {
         b.iter(|| {
             seed += 1;
             plan(black_box(&problem), &config, Some(seed)).expect("plans")
+        })
+    });
+    // The paper's algorithm as written (the configuration benches/bench_peers.py races PySwarms with).
+    let paper =
+        PlannerConfig { cost_to_go: CostToGo::StraightLine, encoding: Encoding::Straight, seed_guess: false, ..config };
+    c.bench_function("plan/paper scenario, paper mode", |b| {
+        let mut seed = 0;
+        b.iter(|| {
+            seed += 1;
+            plan(black_box(&problem), &paper, Some(seed)).expect("plans")
         })
     });
 }
