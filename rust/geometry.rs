@@ -244,7 +244,7 @@ pub fn closest_approach(p0: &Point, p1: &Point, q0: &Point, q1: &Point) -> f64 {
 
 /// Unsigned turn angle in [0, pi] between direction `u` and direction `v`: `atan2(|u x v|, u . v)`,
 /// within a few ulps of libm's (tested), at a fraction of its cost; it was a fifth of a plan's time.
-/// Written without data-dependent branches (selects only): turn angles are random in a search, so
+/// Written without branches on the angle (selects only): turn angles are random in a search, so
 /// branches on them mispredict half the time.
 #[inline]
 pub fn turn_angle(u: &Point, v: &Point) -> f64 {
@@ -254,48 +254,43 @@ pub fn turn_angle(u: &Point, v: &Point) -> f64 {
     if across == 0.0 && along == 0.0 {
         return 0.0;
     }
-    // atan(small / large) in [0, pi / 4]: the nearest of nine reference angles theta_k, found by
-    // comparisons, plus atan of the remainder (y - c x) / (x + c y), c = tan(theta_k), with one
-    // division: |remainder| <= tan(pi / 64), where six terms of the series are within 1.6e-17.
+    // atan(r) for r = small / large in [0, 1]: atan(k / 16) for the nearest k, plus atan of the
+    // remainder (r - k/16) / (1 + r k/16), at most 1/32, where six terms of the series suffice. Two
+    // divisions cost fewer instructions than finding k by comparisons (this is throughput-bound).
     let (small, large) = (across.min(along.abs()), across.max(along.abs()));
-    let k = ATAN_EDGES.iter().map(|&e| usize::from(small > e * large)).sum::<usize>();
-    let (c, theta) = ATAN_REFERENCES[k];
-    let reduced = theta + atan_small((small - c * large) / (large + c * small));
+    let r = small / large;
+    let k = ((r * 16.0 + 0.5) as usize).min(16);
+    let reference = k as f64 / 16.0;
+    let reduced = ATAN_SIXTEENTHS[k] + atan_small((r - reference) / (1.0 + r * reference));
     // Undo the swap of the two legs (angles past pi / 4), then the sign of the dot product.
     let acute = if across > along.abs() { FRAC_PI_2 - reduced } else { reduced };
     if along < 0.0 { PI - acute } else { acute }
 }
 
-/// tan((k + 1/2) pi / 32), k = 0..7: where the nearest reference angle changes.
+/// atan(k / 16), k = 0..16.
 #[allow(clippy::excessive_precision)]
-const ATAN_EDGES: [f64; 8] = [
-    0.049_126_849_769_467_254,
-    0.148_335_987_538_347_42,
-    0.250_486_960_191_305_45,
-    0.357_805_721_314_524_1,
-    0.472_964_775_891_319_9,
-    0.599_376_933_681_923_8,
-    0.741_650_546_272_035_4,
-    0.906_347_169_019_147_1,
+const ATAN_SIXTEENTHS: [f64; 17] = [
+    0.0,
+    0.062_418_809_995_957_35,
+    0.124_354_994_546_761_44,
+    0.185_347_949_995_694_76,
+    0.244_978_663_126_864_14,
+    0.302_884_868_374_971_4,
+    0.358_770_670_270_572_25,
+    0.412_410_441_597_387_3,
+    0.463_647_609_000_806_1,
+    0.512_389_460_310_737_7,
+    0.558_599_315_343_562_4,
+    0.602_287_346_134_964_2,
+    0.643_501_108_793_284_4,
+    0.682_316_554_874_748_1,
+    0.718_829_999_621_624_5,
+    0.753_151_280_962_194_4,
+    std::f64::consts::FRAC_PI_4,
 ];
 
-/// (tan(theta_k), theta_k) for the reference angles theta_k = k pi / 32, k = 0..8 (the first is 0,
-/// so small angles keep their relative precision).
-#[allow(clippy::excessive_precision)]
-const ATAN_REFERENCES: [(f64, f64); 9] = [
-    (0.0, 0.0),
-    (0.098_491_403_357_164_25, 0.098_174_770_424_681_03),
-    (0.198_912_367_379_658, 0.196_349_540_849_362_07),
-    (0.303_346_683_607_342_4, 0.294_524_311_274_043_1),
-    (0.414_213_562_373_095_03, std::f64::consts::FRAC_PI_8),
-    (0.534_511_135_950_791_7, 0.490_873_852_123_405_2),
-    (0.668_178_637_919_298_9, 0.589_048_622_548_086_2),
-    (0.820_678_790_828_660_4, 0.687_223_392_972_767_2),
-    (1.0, std::f64::consts::FRAC_PI_4),
-];
-
-/// atan(t) for |t| <= tan(pi / 64) by its Taylor series to t^11: the first term left out,
-/// t^13 / 13, is below 1.6e-17 t.
+/// atan(t) for |t| <= 1/32 by its Taylor series to t^11: the first term left out, t^13 / 13, is
+/// below 7e-20 t.
 #[inline]
 fn atan_small(t: f64) -> f64 {
     let z = t * t;
@@ -422,7 +417,7 @@ mod tests {
             let scale = 10f64.powf(14.0 * next().abs() - 9.0);
             let (u, v) = match k % 4 {
                 0 => (p(next(), next()), p(next(), next())),
-                1 => (p(1.0, 0.0), p(1.0, ATAN_EDGES[k / 4 % 8] * (1.0 + 1e-12 * next()))),
+                1 => (p(1.0, 0.0), p(1.0, ((k / 4 % 16) as f64 + 0.5) / 16.0 * (1.0 + 1e-12 * next()))),
                 2 => (p(1.0, 0.0), p(next(), next().abs() + 1.0 + 1e-12 * next())),
                 _ => (p(next(), next()), p(next() * 1e-9, next())),
             };
