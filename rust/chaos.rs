@@ -79,11 +79,7 @@ mod tests {
     #[test]
     fn logistic_sequence_is_ergodic_with_the_arcsine_density() {
         // The invariant density of the mu = 4 map is 1 / (pi sqrt(z (1 - z))); its CDF at 1/4 is 1/3.
-        let mut counter = 0u64;
-        let mut lcg = move || {
-            counter = counter.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-            (counter >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut lcg = crate::testing::uniform(0);
         let mut map = LogisticMap::new(1, 4.0, &mut lcg);
         let n = 200_000;
         let mut below = 0;

@@ -441,13 +441,7 @@ mod tests {
 
     #[test]
     fn disc_terms_match_numeric_integration_and_the_exact_distance_on_random_segments() {
-        let mut state = 0x9e37_79b9_7f4a_7c15u64;
-        let mut next = move || {
-            state ^= state << 13;
-            state ^= state >> 7;
-            state ^= state << 17;
-            (state >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut next = crate::testing::uniform(5);
         let c = p(0.0, 0.0);
         for _ in 0..60 {
             // Ends within 9 km of a 3 km disc with a 2 km band: every relative position occurs.
@@ -464,23 +458,8 @@ mod tests {
 
     #[test]
     fn corridor_lists_give_the_same_terms_as_the_index_to_the_last_bit() {
-        let mut state = 0x2545_f491_4f6c_dd1du64;
-        let mut next = move || {
-            state ^= state << 13;
-            state ^= state >> 7;
-            state ^= state << 17;
-            (state >> 11) as f64 / (1u64 << 53) as f64
-        };
-        let threats: Vec<Threat> = (0..60)
-            .map(|i| {
-                let (x, y, size) = (100.0 * next(), 100.0 * next(), 1.0 + 6.0 * next());
-                if i % 3 == 0 {
-                    Threat::ellipse(i, x, y, size, 0.6 * size, 3.0 * next()).unwrap()
-                } else {
-                    Threat::circle(i, x, y, size).unwrap()
-                }
-            })
-            .collect();
+        let mut next = crate::testing::uniform(6);
+        let threats = crate::testing::mixed_threats(60, 6, 1.0, 7.0);
         let world = World::new(Bounds::new(0.0, 100.0, 0.0, 100.0).unwrap(), threats, vec![]);
         let weights = CostWeights { danger_band: 2.0, ..CostWeights::default() };
         let pb = Problem::new(world, p(0.0, 0.0), p(100.0, 100.0), 0.0, 0.1, 0.5, weights).unwrap();

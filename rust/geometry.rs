@@ -404,13 +404,8 @@ mod tests {
 
     #[test]
     fn turn_angle_agrees_with_libm_atan2() {
-        let mut state = 0x2545_f491_4f6c_dd1du64;
-        let mut next = move || {
-            state ^= state << 13;
-            state ^= state >> 7;
-            state ^= state << 17;
-            (state >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
-        };
+        let mut u = crate::testing::uniform(4);
+        let mut next = move || 2.0 * u() - 1.0;
         let mut worst = 0.0f64;
         for k in 0..200_000 {
             // Magnitudes from 1e-9 to 1e5, and directions near where the reduction changes.

@@ -257,28 +257,10 @@ fn split(boxes: &[Aabb], order: &mut [u32], offset: usize, nodes: &mut Vec<Node>
 mod tests {
     use super::*;
 
-    /// A deterministic stream in [0, 1) (a 64-bit LCG).
-    fn uniform(mut state: u64) -> impl FnMut() -> f64 {
-        move || {
-            state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-            (state >> 11) as f64 / (1u64 << 53) as f64
-        }
-    }
+    use crate::testing::{mixed_threats, uniform};
 
-    /// Circles and ellipses of very different sizes, so boxes overlap and nest.
     fn threats(count: usize, seed: u64) -> Vec<Threat> {
-        let mut u = uniform(seed);
-        (0..count)
-            .map(|i| {
-                let (x, y) = (100.0 * u(), 100.0 * u());
-                let size = 0.2 + 8.0 * u().powi(3);
-                if i % 3 == 0 {
-                    Threat::ellipse(i, x, y, size, size * (0.2 + 0.8 * u()), 6.0 * u()).unwrap()
-                } else {
-                    Threat::circle(i, x, y, size).unwrap()
-                }
-            })
-            .collect()
+        mixed_threats(count, seed, 0.2, 8.2)
     }
 
     #[test]

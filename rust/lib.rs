@@ -17,6 +17,8 @@ pub mod index;
 pub mod scenarios;
 pub mod swarm;
 pub mod termination;
+#[cfg(test)]
+mod testing;
 pub mod visibility;
 pub mod world;
 

@@ -608,11 +608,10 @@ mod tests {
     }
 
     /// A deterministic stream of coordinates in [0, 100) (a 64-bit LCG), for sweeps over segments.
-    fn coordinates(mut state: u64) -> impl FnMut() -> f64 {
-        move || {
-            state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-            (state >> 11) as f64 / (1u64 << 53) as f64 * 100.0
-        }
+    /// Coordinates in [0, 100) km.
+    fn coordinates(seed: u64) -> impl FnMut() -> f64 {
+        let mut u = crate::testing::uniform(seed);
+        move || 100.0 * u()
     }
 
     #[test]
@@ -690,16 +689,7 @@ mod tests {
     fn corridor_lists_visit_what_the_index_visits_within_reach_in_its_order() {
         // Dense enough that some corridors overflow their list and fall back to the index.
         let mut next = coordinates(11u64);
-        let threats: Vec<Threat> = (0..400)
-            .map(|i| {
-                let (x, y, size) = (next(), next(), 0.2 + next() / 25.0);
-                if i % 4 == 0 {
-                    Threat::ellipse(i, x, y, size, 0.5 * size, next()).unwrap()
-                } else {
-                    Threat::circle(i, x, y, size).unwrap()
-                }
-            })
-            .collect();
+        let threats = crate::testing::mixed_threats(400, 11, 0.2, 6.0);
         let w = World::new(Bounds::new(0.0, 100.0, 0.0, 100.0).unwrap(), threats, vec![]);
         let reach = 1.5;
         let hulls: Vec<Vec<Point>> = (0..60)
@@ -741,16 +731,7 @@ mod tests {
         // Hundreds of threats and a meandering track of short steps, as a smoothed track is: the
         // stretch lists must find every threat that sets a segment's clearance.
         let mut next = coordinates(21u64);
-        let threats: Vec<Threat> = (0..300)
-            .map(|i| {
-                let (x, y, size) = (next(), next(), 0.3 + next() / 30.0);
-                if i % 3 == 0 {
-                    Threat::ellipse(i, x, y, size, 0.4 * size, next()).unwrap()
-                } else {
-                    Threat::circle(i, x, y, size).unwrap()
-                }
-            })
-            .collect();
+        let threats = crate::testing::mixed_threats(300, 21, 0.3, 5.0);
         let w = World::new(Bounds::new(0.0, 100.0, 0.0, 100.0).unwrap(), threats, vec![]);
         let mut heading = 0.0f64;
         let mut track = vec![p(50.0, 50.0)];
