@@ -26,6 +26,12 @@ pub fn point_segment_distance(p: &Point, a: &Point, b: &Point) -> f64 {
     (a + (b - a) * t - p).norm()
 }
 
+/// Corners (min, max) of the axis-aligned box of `points`; `None` when there are none.
+pub fn bounding_box(points: &[Point]) -> Option<(Point, Point)> {
+    let first = *points.first()?;
+    Some(points.iter().fold((first, first), |(lo, hi), p| (lo.inf(p), hi.sup(p))))
+}
+
 /// Euclidean distance from `p` to the convex hull of `vertices` (a handful of points, any order): 0
 /// inside. Outside, the nearest point of the hull lies on an edge, and every edge joins two vertices;
 /// inside, `p` lies in a triangle of three vertices (Caratheodory). Cubic in the count: for small hulls.
@@ -400,6 +406,8 @@ mod tests {
         assert!((hull_distance(&p(2.0, 1.5), &line) - 1.5).abs() < 1e-15);
         assert!((hull_distance(&p(7.0, 4.0), &[p(3.0, 1.0)]) - 5.0).abs() < 1e-15);
         assert_eq!(hull_distance(&p(0.0, 0.0), &[]), f64::INFINITY);
+        assert_eq!(bounding_box(&fan), Some((p(0.0, 0.0), p(4.0, 4.0))));
+        assert_eq!(bounding_box(&[]), None);
     }
 
     #[test]

@@ -5,8 +5,8 @@ use std::ops::ControlFlow;
 
 use crate::error::{PlanError, Result, coordinate, finite, number, positive, size};
 use crate::geometry::{
-    EllipseShape, Point, closest_approach, hull_distance, point_segment_distance, segment_circle_clearance,
-    segment_ellipse_clearance,
+    EllipseShape, Point, bounding_box, closest_approach, hull_distance, point_segment_distance,
+    segment_circle_clearance, segment_ellipse_clearance,
 };
 use crate::index::ThreatIndex;
 
@@ -398,11 +398,9 @@ impl World {
             // Only threats within max(best, margin) of a segment can change either answer; the
             // stretch's box holds every segment of it. Until some clearance is known, walk the index.
             let listed = best.is_finite();
-            if listed {
-                let (min, max) = stretch.iter().fold((stretch[0], stretch[0]), |(lo, hi), p| (lo.inf(p), hi.sup(p)));
-                let reach = best.max(margin) * (1.0 + REACH_SLACK) + REACH_SLACK;
+            if listed && let Some((min, max)) = bounding_box(stretch) {
                 nearby.clear();
-                let _ = self.index.near_box::<()>(&min, &max, reach, |i| {
+                let _ = self.index.near_box::<()>(&min, &max, with_slack(best.max(margin)), |i| {
                     nearby.push(i);
                     ControlFlow::Continue(())
                 });
@@ -462,9 +460,12 @@ const CORRIDOR_LIST_LIMIT: usize = 32;
 /// stretch instead of one per segment (a smoothed track is hundreds of short segments).
 const TRACK_STRETCH: usize = 16;
 
-/// Relative and absolute slack, km, on every reach here: rounding in the products below is many
-/// orders of magnitude smaller, so no threat within reach is ever dropped.
-const REACH_SLACK: f64 = 1e-9;
+/// `reach` grown by a relative and an absolute slack of 1e-9 (km): rounding in the products that test
+/// it is many orders of magnitude smaller, so no threat within reach is ever dropped.
+fn with_slack(reach: f64) -> f64 {
+    const SLACK: f64 = 1e-9;
+    reach * (1.0 + SLACK) + SLACK
+}
 
 /// The threats near polylines whose segment `k` is known in advance to lie in a convex region, the
 /// hull of `hulls[k]` (the k-th segment of every polyline a chain block scores lies between two
@@ -491,20 +492,18 @@ struct CorridorEntry {
 impl<'a> CorridorThreats<'a> {
     /// Lists, for each hull, the threats whose bounding discs may come within `reach` of it.
     pub fn new<H: AsRef<[Point]>>(world: &'a World, hulls: impl IntoIterator<Item = H>, reach: f64) -> Self {
-        let slack = |r: f64| r * (1.0 + REACH_SLACK) + REACH_SLACK;
         let mut spans = Vec::new();
         let mut entries = Vec::new();
         for hull in hulls {
             let hull = hull.as_ref();
-            let Some(first) = hull.first() else {
+            let Some((min, max)) = bounding_box(hull) else {
                 spans.push(Some((entries.len(), entries.len())));
                 continue;
             };
-            let (min, max) = hull.iter().fold((*first, *first), |(lo, hi), p| (lo.inf(p), hi.sup(p)));
             let begin = entries.len();
-            let full = world.index.near_box(&min, &max, slack(reach), |i| {
+            let full = world.index.near_box(&min, &max, with_slack(reach), |i| {
                 let t = &world.threats[i];
-                let r = slack(t.bounding_radius() + reach);
+                let r = with_slack(t.bounding_radius() + reach);
                 // The box of a slanted corridor is much larger than the corridor.
                 if hull_distance(&t.center(), hull) > r {
                     return ControlFlow::Continue(());

@@ -55,8 +55,7 @@ def arc_lengths(points: npt.ArrayLike) -> FloatArray:
 
 def polyline_length(points: npt.ArrayLike) -> float:
     """Length of the polyline ``points`` (K, 2), km."""
-    steps = np.diff(np.asarray(points, dtype=np.float64), axis=0)
-    return float(np.hypot(steps[:, 0], steps[:, 1]).sum())
+    return float(arc_lengths(points)[-1])
 
 
 def _items(field_name: str, value: object) -> tuple[Any, ...]:
