@@ -109,6 +109,18 @@ fn points_to<'py>(py: Python<'py>, points: &[Point]) -> PyResult<Bound<'py, PyAr
     PyArray1::from_vec(py, flat).reshape([points.len(), 2])
 }
 
+/// A moving obstacle as it crosses the boundary: positions (K, 2), radius, t0, dt.
+type MovingRow<'py> = (PyReadonlyArray2<'py, f64>, f64, f64, f64);
+
+fn moving_from(py: Python<'_>, moving: &[MovingRow<'_>]) -> PyResult<Vec<MovingObstacle>> {
+    let mut tracks = Vec::with_capacity(moving.len());
+    for (i, (positions, radius, t0, dt)) in moving.iter().enumerate() {
+        let pts = points_from(py, positions, &format!("moving[{i}].positions"))?;
+        tracks.push(MovingObstacle::new(i, pts, *radius, *t0, *dt).map_err(|e| to_py(py, e))?);
+    }
+    Ok(tracks)
+}
+
 /// A validated world: bounds, static threats (rows `[kind, x, y, p1, p2, p3]`, kind 0 a circle with
 /// radius p1, kind 1 an ellipse with semi-axes p1, p2 and angle p3) and moving obstacles.
 #[pyclass(frozen, module = "uavpso_rs._core")]
@@ -123,7 +135,7 @@ impl World {
         py: Python<'_>,
         bounds: (f64, f64, f64, f64),
         threats: PyReadonlyArray2<'_, f64>,
-        moving: Vec<(PyReadonlyArray2<'_, f64>, f64, f64, f64)>,
+        moving: Vec<MovingRow<'_>>,
     ) -> PyResult<Self> {
         let bounds = Bounds::new(bounds.0, bounds.1, bounds.2, bounds.3).map_err(|e| to_py(py, e))?;
         let rows = threats.as_array();
@@ -139,12 +151,15 @@ impl World {
             };
             list.push(threat.map_err(|e| to_py(py, e))?);
         }
-        let mut tracks = Vec::with_capacity(moving.len());
-        for (i, (positions, radius, t0, dt)) in moving.iter().enumerate() {
-            let pts = points_from(py, positions, &format!("moving[{i}].positions"))?;
-            tracks.push(MovingObstacle::new(i, pts, *radius, *t0, *dt).map_err(|e| to_py(py, e))?);
-        }
+        let tracks = moving_from(py, &moving)?;
         Ok(Self { inner: crate::world::World::new(bounds, list, tracks) })
+    }
+
+    /// This world's bounds and static threats (shared, not validated or indexed again) with the
+    /// moving obstacles `moving` instead of its own: what a re-plan adds to the static world.
+    fn with_moving(&self, py: Python<'_>, moving: Vec<MovingRow<'_>>) -> PyResult<Self> {
+        let tracks = moving_from(py, &moving)?;
+        Ok(Self { inner: self.inner.with_moving(tracks) })
     }
 
     /// Smallest exact clearance of the polyline flown at `speed` from `start_time` (km, negative

@@ -2,6 +2,7 @@
 //! queries for straight segments flown at constant speed.
 
 use std::ops::ControlFlow;
+use std::sync::Arc;
 
 use crate::error::{PlanError, Result, coordinate, finite, number, positive, size};
 use crate::geometry::{
@@ -264,19 +265,26 @@ impl MovingObstacle {
 }
 
 /// Map bounds, static threats and moving obstacles. The threats are fixed at construction, with a
-/// spatial index over them, so queries cost in proportion to the threats near them.
+/// spatial index over them, so queries cost in proportion to the threats near them. The threats and
+/// their index are shared between clones: a re-plan adds its moving obstacles to the static world
+/// (`with_moving`) without copying or re-indexing the threats.
 #[derive(Clone, Debug, PartialEq)]
 pub struct World {
     pub bounds: Bounds,
-    threats: Vec<Threat>,
-    index: ThreatIndex,
+    threats: Arc<[Threat]>,
+    index: Arc<ThreatIndex>,
     pub moving: Vec<MovingObstacle>,
 }
 
 impl World {
     pub fn new(bounds: Bounds, threats: Vec<Threat>, moving: Vec<MovingObstacle>) -> Self {
-        let index = ThreatIndex::build(&threats);
-        Self { bounds, threats, index, moving }
+        let index = Arc::new(ThreatIndex::build(&threats));
+        Self { bounds, threats: threats.into(), index, moving }
+    }
+
+    /// The same bounds and static threats (shared, not rebuilt) with other moving obstacles.
+    pub fn with_moving(&self, moving: Vec<MovingObstacle>) -> Self {
+        Self { bounds: self.bounds, threats: Arc::clone(&self.threats), index: Arc::clone(&self.index), moving }
     }
 
     pub fn threats(&self) -> &[Threat] {

@@ -53,7 +53,8 @@ def test_constructed_encounters_are_classified_and_passed_behind(heading_deg, al
     assert relative_angle(heading, velocity) == pytest.approx(alpha)
     [e] = detect(times, uav, [(0, obstacle, 3.0)], margin=0.5)
     assert e.case == case and e.side == side and e.behind
-    assert e.time_s == pytest.approx(300.0, abs=1e-6) and e.distance_km == pytest.approx(0.0, abs=1e-9)
+    # Centres meet: the separation from the 3 km disc is -3 km.
+    assert e.time_s == pytest.approx(300.0, abs=1e-6) and e.distance_km == pytest.approx(-3.0, abs=1e-9)
     # Passing behind means crossing the obstacle's track after it: the side it came from.
     came_from = -velocity  # relative to the UAV's heading, left is a positive cross product
     cross = heading[0] * came_from[1] - heading[1] * came_from[0]

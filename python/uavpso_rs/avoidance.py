@@ -24,22 +24,47 @@ import numpy.typing as npt
 FloatArray = npt.NDArray[np.float64]
 
 
-def closest_approach(times: npt.ArrayLike, a: npt.ArrayLike, b: npt.ArrayLike) -> tuple[float, float]:
-    """Smallest distance between two points moving linearly between common sample ``times`` (K,),
-    positions ``a`` and ``b`` (K, 2); returns ``(time, distance)``, continuous in time."""
+def segment_approaches(
+    times: npt.ArrayLike, a: npt.ArrayLike, b: npt.ArrayLike
+) -> tuple[FloatArray, FloatArray]:
+    """For two points moving linearly between common sample ``times`` (K,), positions ``a`` and ``b``
+    (K, 2): the time and distance of their closest approach within each of the K - 1 intervals
+    (exact, continuous in time); for K = 1 the one sample."""
     t = np.asarray(times, dtype=np.float64)
     pa, pb = np.asarray(a, dtype=np.float64), np.asarray(b, dtype=np.float64)
     rel = pa - pb
     if len(t) == 1:
-        return float(t[0]), float(np.linalg.norm(rel[0]))
+        return t.copy(), np.linalg.norm(rel, axis=1)
     r0, dv = rel[:-1], rel[1:] - rel[:-1]
     den = np.einsum("ij,ij->i", dv, dv)
     s = np.where(
         den > 0, np.clip(-np.einsum("ij,ij->i", r0, dv) / np.where(den > 0, den, 1.0), 0.0, 1.0), 0.0
     )
     d = np.linalg.norm(r0 + dv * s[:, None], axis=1)
+    return t[:-1] + s * np.diff(t), d
+
+
+def closest_approach(times: npt.ArrayLike, a: npt.ArrayLike, b: npt.ArrayLike) -> tuple[float, float]:
+    """Smallest distance between two points moving linearly between common sample ``times`` (K,),
+    positions ``a`` and ``b`` (K, 2); returns ``(time, distance)``, continuous in time."""
+    t_seg, d = segment_approaches(times, a, b)
     k = int(np.argmin(d))
-    return float(t[k] + s[k] * (t[k + 1] - t[k])), float(d[k])
+    return float(t_seg[k]), float(d[k])
+
+
+def separation_profile(
+    times: npt.ArrayLike, a: npt.ArrayLike, b: npt.ArrayLike, radius: float | npt.ArrayLike
+) -> tuple[float, float]:
+    """``(time, separation)`` of the smallest separation between a point ``a`` and a disc centred on
+    ``b``, both moving linearly between ``times``; ``radius`` a number or one per sample (then each
+    interval counts the larger of its two ends' radii: never an overstatement)."""
+    t_seg, d = segment_approaches(times, a, b)
+    r = np.asarray(radius, dtype=np.float64)
+    if r.ndim:
+        r = np.maximum(r[:-1], r[1:]) if len(r) > 1 else r
+    sep = d - r
+    k = int(np.argmin(sep))
+    return float(t_seg[k]), float(sep[k])
 
 
 def relative_angle(heading: npt.ArrayLike, velocity: npt.ArrayLike) -> float:
@@ -67,7 +92,7 @@ class Encounter:
 
     obstacle: int
     time_s: float
-    distance_km: float
+    distance_km: float  # predicted separation from the (inflated) obstacle's boundary
     alpha_deg: float
     case: int
     side: str  # "left" or "right": where the UAV passes the obstacle
@@ -113,17 +138,17 @@ def manoeuvre(
 def detect(
     times: FloatArray,
     uav_positions: FloatArray,
-    predictions: list[tuple[int, FloatArray, float]],
+    predictions: list[tuple[int, FloatArray, float | FloatArray]],
     margin: float,
     ahead_lead_s: float = 60.0,
 ) -> list[Encounter]:
     """Encounters within the horizon: for each ``(index, predicted positions (K, 2), radius)`` sampled at
-    ``times`` like ``uav_positions``, a conflict when the predicted separation falls below the radius
-    plus ``margin``."""
+    ``times`` like ``uav_positions`` (the radius a number or one per sample), a conflict when the
+    predicted separation from the disc falls below ``margin``; ``distance_km`` is that separation."""
     out = []
     for index, predicted, radius in predictions:
-        t_cpa, d_cpa = closest_approach(times, uav_positions, predicted)
-        if d_cpa >= radius + margin:
+        t_cpa, sep = separation_profile(times, uav_positions, predicted, radius)
+        if sep >= margin:
             continue
         k = min(int(np.searchsorted(times, t_cpa)), len(times) - 1)
         k0 = max(k - 1, 0)
@@ -135,5 +160,5 @@ def detect(
         alpha = relative_angle(heading, velocity)
         case = classify(alpha)
         side, behind = manoeuvre(case, uav_positions[0], heading, predicted[0], velocity, ahead_lead_s)
-        out.append(Encounter(index, t_cpa, d_cpa, alpha, case, side, behind))
+        out.append(Encounter(index, t_cpa, sep, alpha, case, side, behind))
     return out

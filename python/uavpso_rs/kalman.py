@@ -11,6 +11,7 @@ import numpy as np
 import numpy.typing as npt
 
 from .errors import InvalidConfigError
+from .tracking import ForecastPowers, as_measurement, as_steps
 
 FloatArray = npt.NDArray[np.float64]
 
@@ -43,6 +44,7 @@ class KalmanPredictor:
         self.P0 = _positive("p0", p0) * np.eye(4)
         self._x: FloatArray | None = None
         self._p: FloatArray | None = None
+        self._powers = ForecastPowers(self.A[None], self.Q[None])
 
     @property
     def initialised(self) -> bool:
@@ -66,21 +68,49 @@ class KalmanPredictor:
     def update(self, z: npt.ArrayLike, u: npt.ArrayLike | None = None) -> FloatArray:
         """One filter cycle with measurement ``z = (x, y)``: predict with the input ``u`` over T (eq.
         6-8), then correct (eq. 10-12). Returns the new state estimate."""
-        zv = np.asarray(z, dtype=np.float64).reshape(-1)
-        if zv.shape != (2,) or not np.all(np.isfinite(zv)):
-            raise InvalidConfigError(f"z = {z!r}: must be two finite numbers")
+        zv = as_measurement(z)
         if self._x is None:
             self._x = np.array([zv[0], 0.0, zv[1], 0.0])
             self._p = self.P0.copy()
             return self._x.copy()
+        self.advance(u)
+        return self.correct(zv)
+
+    def advance(self, u: npt.ArrayLike | None = None) -> None:
+        """One period without a measurement (eq. 6-8): the prior, its covariance grown by Q."""
+        if self._x is None or self._p is None:
+            raise InvalidConfigError("advance: the predictor has no measurement yet")
         uv = np.zeros(2) if u is None else np.asarray(u, dtype=np.float64).reshape(2)
-        x_pred = self.A @ self._x + self.B @ uv  # eq. 6-7
-        p_pred = self.A @ self._p @ self.A.T + self.Q  # eq. 8
+        self._x = self.A @ self._x + self.B @ uv  # eq. 6-7
+        self._p = self.A @ self._p @ self.A.T + self.Q  # eq. 8
+
+    def correct(self, z: npt.ArrayLike) -> FloatArray:
+        """The measurement update of the current prior with ``z`` (eq. 10-12)."""
+        zv = as_measurement(z)
+        if self._x is None or self._p is None:
+            raise InvalidConfigError("correct: the predictor has no measurement yet")
+        x_pred, p_pred = self._x, self._p
         s = self.H @ p_pred @ self.H.T + self.R
         gain = np.linalg.solve(s.T, (p_pred @ self.H.T).T).T  # eq. 11
         self._x = x_pred + gain @ (zv - self.H @ x_pred)  # eq. 10
         self._p = (np.eye(4) - gain @ self.H) @ p_pred  # eq. 12
         return self._x.copy()
+
+    def predicted_measurement(self) -> tuple[FloatArray, FloatArray]:
+        """The current prior's position and innovation covariance ``H P H' + R``."""
+        if self._x is None or self._p is None:
+            raise InvalidConfigError("predicted_measurement: the predictor has no measurement yet")
+        return self.H @ self._x, self.H @ self._p @ self.H.T + self.R
+
+    def forecast(self, steps: int) -> tuple[FloatArray, FloatArray]:
+        """Positions and their covariances at the next ``steps`` periods, (steps, 2) and (steps, 2, 2):
+        eq. 6-8 iterated without measurements."""
+        if self._x is None or self._p is None:
+            raise InvalidConfigError("forecast: the predictor has no measurement yet")
+        powers, noise = self._powers.upto(as_steps(steps))
+        means = np.einsum("kij,j->ki", powers[0], self._x)
+        covs = np.einsum("kij,jl,knl->kin", powers[0], self._p, powers[0]) + noise[0]
+        return means, covs
 
     def predict(self, steps: int) -> FloatArray:
         """Predicted positions at the next ``steps`` sampling times, shape (steps, 2)."""

@@ -111,6 +111,31 @@ def plan(
     the track. The GIL is released while the Rust core searches. The same ``config.seed`` gives the
     same path.
     """
+    return plan_in_world(
+        scenario.world,
+        scenario.start,
+        scenario.goal,
+        scenario.start_time,
+        scenario.uav_speed,
+        config,
+        restrictions,
+        smooth,
+    )
+
+
+def plan_in_world(
+    world: _core.World,
+    start: tuple[float, float],
+    goal: tuple[float, float],
+    start_time: float,
+    speed: float,
+    config: PlannerConfig | None = None,
+    restrictions: list[tuple[int, str, float]] | None = None,
+    smooth: bool = True,
+) -> PlanResult:
+    """:func:`plan` in a core world that is already built and validated: the real-time loop adds
+    its predicted obstacles to the static world (``World.with_moving``) instead of building a new
+    scenario per re-plan."""
     config = config or PlannerConfig()
     began = time.perf_counter()
     deadline = None if config.deadline_ms is None else began + config.deadline_ms / 1e3
@@ -119,15 +144,15 @@ def plan(
         # The deadline covers the whole call: the core gets most of it, smoothing and its exact check
         # the rest (and they give up for the checked control polygon when it runs out).
         core["deadline_ms"] = SEARCH_SHARE * config.deadline_ms
-    out = _core.plan(*_problem(scenario, config), core, config.seed, list(restrictions or []))
+    problem = (world, start, goal, start_time, speed, config.safety_margin, config.weights())
+    out = _core.plan(*problem, core, config.seed, list(restrictions or []))
     points = out["control_points"]
     points.setflags(write=False)
-    world, t0, speed = scenario.world, scenario.start_time, scenario.uav_speed
     if smooth:
         path, smoothing, clearance = smooth_checked(
             world,
             points,
-            t0,
+            start_time,
             speed,
             config.safety_margin,
             deadline=deadline,

@@ -1,11 +1,19 @@
 """The real-time re-planning loop: the UAV flies its reference track in steps of T, a range-limited
-noisy sensor measures the moving obstacles, one Kalman predictor per obstacle tracks it, a predicted
-conflict within the horizon triggers a re-plan from the current position to the goal with a deadline
-(the real-time budget, a fraction of T), and the UAV flies the new track.
+noisy sensor returns unlabelled measurements of the moving obstacles, a tracker propagates every
+track every period and predicts each confirmed one (an interacting multiple model by default, the
+paper's Kalman filter as an option), a predicted conflict within the horizon triggers a re-plan from
+the current position, and an adoption policy flies the safest of the current track, the new plans
+and a set of emergency escapes.
 
 Obstacles are unknown until sensed: the initial track is planned against the static threats only
-(the paper's off-line static plan). Re-plans see the obstacles as their predicted tracks, inflated by
-two standard deviations of the position estimate.
+(the paper's off-line static plan). Re-plans see each confirmed track as a time-indexed obstacle,
+its radius inflated by the confidence circle of the predicted position at the time of closest
+approach. The static world is built once; a re-plan only adds its predicted obstacles to it.
+
+Clocks: ``simulate`` (``clock="simulated"``) bounds each re-plan by an evaluation budget derived
+from its time budget (:data:`EVALUATIONS_PER_MS`), so the same seed gives the same flight bit for bit
+whatever the machine's load; the wall-clock latency is still measured and reported. A live
+``RealtimePlanner(..., clock="wall")`` bounds re-plans by real deadlines. See docs/avoidance.md.
 """
 
 from __future__ import annotations
@@ -13,26 +21,94 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass, field
+from typing import Literal
 
 import numpy as np
 import numpy.typing as npt
 
-from .avoidance import Encounter, closest_approach, detect
+from .avoidance import Encounter, detect, segment_approaches, separation_profile
 from .config import PlannerConfig, check_seed
+from .errors import InvalidConfigError, InvalidScenarioError
 from .kalman import KalmanPredictor
-from .planner import PlanResult, plan
-from .scenario import MovingObstacle, Scenario, arc_lengths, polyline_length
+from .planner import PlanResult, plan_in_world
+from .scenario import Scenario, SimulationSettings, arc_lengths, polyline_length
+from .tracking import ImmPredictor, Measurement, Predictor, Tracker, confidence_scale, largest_sigma
 
 FloatArray = npt.NDArray[np.float64]
+Clock = Literal["simulated", "wall"]
 
-MIN_UPDATES = 10
-MAX_VELOCITY_SIGMA = 0.01  # km/s
+#: The simulated clock's exchange rate: evaluations one millisecond of re-plan budget buys. Measured
+#: on the reference 2-core machine: a paper-case re-plan spends 3,100-3,600 evaluations in 40 ms.
+EVALUATIONS_PER_MS = 80.0
+
+#: A re-plan stops trying once less than this share of its budget is left.
+MIN_BUDGET_SHARE = 0.1
+
+#: The inflation grows with the predicted covariance up to this look-ahead and is held beyond it:
+#: conflicts further ahead are refreshed by later re-plans, with fresher predictions.
+INFLATION_HORIZON_S = 60.0
+
+#: Emergency escapes: heading changes (deg, left positive) and how long the new heading is held.
+ESCAPE_TURNS_DEG = (0.0, 30.0, -30.0, 60.0, -60.0, 90.0, -90.0, 120.0, -120.0, 150.0, -150.0, 180.0)
+ESCAPE_HOLD_S = 120.0
+
+#: Tracks measured for fewer periods than this are not trusted for prediction.
+MIN_TRACK_UPDATES = 3
+#: Nor are tracks whose velocity's standard deviation is above this, km/s.
+MAX_VELOCITY_SIGMA = 0.02
+
+
+def make_predictor(settings: SimulationSettings) -> Predictor:
+    """A fresh predictor as the loop configures it from ``settings``."""
+    noise = max(settings.sensor_noise_km, 1e-6) ** 2
+    if settings.predictor == "kalman":
+        return KalmanPredictor(dt=settings.period_s, r=noise, q=settings.kalman_q, p0=settings.kalman_p0)
+    return ImmPredictor(
+        dt=settings.period_s, r=noise, q=settings.imm_q, turn_rates_deg_s=settings.imm_turn_rates_deg_s
+    )
+
+
+def inflation_scale(settings: SimulationSettings) -> float:
+    """Standard deviations of predicted position error the inflation adds (the confidence circle)."""
+    return confidence_scale(settings.confidence)
+
+
+def forecast_region(
+    predictor: Predictor, steps: int, settings: SimulationSettings
+) -> tuple[FloatArray, FloatArray]:
+    """Centres (steps + 1, 2), now first, and the radius of the confidence circle around each (the
+    obstacle's own size not included). The circle is of the forecast covariance plus the sensor's
+    noise: the position the obstacle will be *measured* at, which also covers the unmodelled jitter
+    of real tracks (without it 1 s ahead held 88-90% of real positions at 95% confidence)."""
+    means, covs = predictor.forecast(steps)
+    state, cov = predictor.state, predictor.covariance
+    now = np.array([state[0], state[2]])
+    covs = np.concatenate([cov[np.ix_([0, 2], [0, 2])][None], covs])
+    noise = max(settings.sensor_noise_km, 1e-6) ** 2 * np.eye(2)
+    return np.vstack([now[None], means]), inflation_scale(settings) * largest_sigma(covs + noise)
+
+
+@dataclass(frozen=True)
+class Prediction:
+    """A confirmed track's predicted motion: centres at ``times`` (now first) and the radius of the
+    region that holds the obstacle with the loop's confidence at each time."""
+
+    track: int
+    times: FloatArray
+    centres: FloatArray
+    radii: FloatArray
 
 
 @dataclass(frozen=True)
 class Replan:
     """One re-plan: when, how long it took against its budget, why the planner stopped, the encounters
-    that triggered it, and whether its track was adopted (only a feasible track is)."""
+    that triggered it, and what was flown afterwards.
+
+    ``flown``: ``"plan"`` (a new plan), ``"current"`` (the track already flown was kept) or
+    ``"escape"`` (an emergency escape manoeuvre); ``reason`` says why; ``predicted_separation_km``
+    is the flown choice's smallest predicted separation from the inflated obstacles. ``path`` is the
+    best new plan's track, ``flown_path`` the track flown from here.
+    """
 
     time_s: float
     position: tuple[float, float]
@@ -45,6 +121,10 @@ class Replan:
     path: FloatArray
     encounters: tuple[Encounter, ...]
     strategy: str = "unrestricted"  # "restricted": the avoidance manoeuvre's search restriction held
+    flown: str = "plan"
+    reason: str = ""
+    predicted_separation_km: float = math.inf
+    flown_path: FloatArray | None = None
 
     @property
     def overrun_ms(self) -> float:
@@ -56,11 +136,14 @@ class Replan:
 class SimulationResult:
     """A simulated flight, with everything needed to check separation independently.
 
-    ``uav_trajectory`` (K, 3) rows ``(t, x, y)``; ``obstacle_trajectories`` one (K, 3) array per
-    obstacle of its true ``(t, x, y)`` at the same times; ``min_separation_km``: the smallest true
-    distance from the UAV to any obstacle's boundary, continuous in time (both move linearly between
-    samples); ``tracking``: per obstacle, rows ``(t, true x, true y, measured x, measured y, predicted
-    x, predicted y)`` where the prediction is the one-step-ahead estimate made a period earlier.
+    ``uav_trajectory`` (K, 3) rows ``(t, x, y)``: the flown track exactly, every period and every
+    vertex of the flown tracks (and every obstacle sample time), so that linear interpolation between
+    rows is the true motion; ``obstacle_trajectories`` one (K, 3) array per obstacle of its true
+    ``(t, x, y)`` at the same times; ``min_separation_km``: the smallest true distance from the UAV to
+    any obstacle's boundary, exact (both move linearly between rows); ``min_static_clearance_km``: the
+    exact clearance of the flown polyline from the static threats; ``tracking``: per obstacle, rows
+    ``(t, true x, true y, measured x, measured y, predicted x, predicted y)`` where the prediction is
+    the one-step-ahead estimate of the track that took the measurement, made a period earlier.
     """
 
     scenario: Scenario
@@ -73,6 +156,7 @@ class SimulationResult:
     tracking: list[FloatArray]
     min_static_clearance_km: float
     separation_per_obstacle_km: list[float] = field(default_factory=list)
+    clock: str = "simulated"
 
     @property
     def min_separation_km(self) -> float:
@@ -108,7 +192,9 @@ class SimulationResult:
             "min_static_clearance_km": self.min_static_clearance_km,
             **self.latency_summary(),
             "adopted_replans": sum(r.adopted for r in self.replans),
+            "escapes": sum(r.flown == "escape" for r in self.replans),
             "cases": sorted({e.case for r in self.replans for e in r.encounters}),
+            "clock": self.clock,
         }
 
 
@@ -130,41 +216,156 @@ class _Track:
         y = np.interp(s, self.arc, self.path[:, 1])
         return np.stack([x, y], axis=-1)
 
+    def vertices_between(self, t_from: float, t_to: float) -> FloatArray:
+        """Rows ``(t, x, y)`` of the vertices reached strictly between the two times."""
+        times = self.t0 + self.arc / self.speed
+        inside = (times > t_from) & (times < t_to)
+        return np.column_stack([times[inside], self.path[inside]])
+
+    def remainder(self, t: float) -> FloatArray:
+        """The polyline still to fly from time ``t``."""
+        s = (t - self.t0) * self.speed
+        ahead = self.arc > s
+        return np.vstack([self.at(t)[None], self.path[ahead]]) if ahead.any() else self.at(t)[None]
+
+    def heading(self, t: float) -> FloatArray:
+        """Unit direction of flight at ``t`` (the last leg's direction once the track is flown)."""
+        s = min(max((t - self.t0) * self.speed, 0.0), self.arc[-1])
+        k = int(np.clip(np.searchsorted(self.arc, s, side="right") - 1, 0, len(self.path) - 2))
+        if len(self.path) < 2:
+            return np.array([1.0, 0.0])
+        d = self.path[k + 1] - self.path[k]
+        n = float(np.hypot(*d))
+        return d / n if n > 0 else np.array([1.0, 0.0])
+
 
 def separation(uav: FloatArray, obstacle: FloatArray, radius: float) -> float:
     """Smallest distance between the UAV and an obstacle's boundary, both ``(t, x, y)`` rows at common
     times, moving linearly between them."""
-    _, d = closest_approach(uav[:, 0], uav[:, 1:], obstacle[:, 1:])
-    return d - radius
+    _, d = segment_approaches(uav[:, 0], uav[:, 1:], obstacle[:, 1:])
+    return float(d.min()) - radius
+
+
+def escape_path(
+    position: FloatArray,
+    heading: FloatArray,
+    turn_deg: float,
+    turn_radius: float,
+    hold_km: float,
+    goal: tuple[float, float],
+) -> FloatArray:
+    """An escape: a turn of ``turn_deg`` (left positive) on a circle of ``turn_radius`` from
+    ``position`` tangent to ``heading``, the new heading held for ``hold_km``, then straight to the
+    goal. Arc vertices every 5 degrees at most."""
+    h0 = math.atan2(heading[1], heading[0])
+    sweep = math.radians(turn_deg)
+    steps = max(1, math.ceil(abs(turn_deg) / 5.0))
+    points = [np.asarray(position, dtype=np.float64)]
+    if turn_deg != 0.0:
+        sign = 1.0 if turn_deg > 0 else -1.0
+        centre = position + sign * turn_radius * np.array([-math.sin(h0), math.cos(h0)])
+        start_angle = h0 - sign * math.pi / 2.0
+        for k in range(1, steps + 1):
+            a = start_angle + sweep * k / steps
+            points.append(centre + turn_radius * np.array([math.cos(a), math.sin(a)]))
+    h1 = h0 + sweep
+    end = points[-1] + hold_km * np.array([math.cos(h1), math.sin(h1)])
+    points += [end, np.asarray(goal, dtype=np.float64)]
+    return np.array(points)
+
+
+class _Budget:
+    """One re-plan's budget, the one place the loop's budget rule lives: ``budget_ms`` of wall time
+    (``clock="wall"``) or the evaluations it buys (``clock="simulated"``), spent over attempts until
+    less than :data:`MIN_BUDGET_SHARE` is left. ``max_evaluations`` (the settings') caps either."""
+
+    def __init__(self, clock: Clock, budget_ms: float, max_evaluations: int | None) -> None:
+        self.clock, self.budget_ms = clock, budget_ms
+        self.began = time.perf_counter()
+        derived = max(1, int(budget_ms * EVALUATIONS_PER_MS))
+        self.total = max_evaluations if clock == "wall" else min(derived, max_evaluations or derived)
+        self.left = self.total
+
+    def limits(self) -> dict[str, float | int | None]:
+        """The deadline and evaluation budget for the next attempt."""
+        if self.clock == "wall":
+            left_ms = self.budget_ms - (time.perf_counter() - self.began) * 1e3
+            return {"deadline_ms": max(0.0, left_ms), "max_evaluations": self.left}
+        return {"deadline_ms": None, "max_evaluations": self.left}
+
+    def spend(self, evaluations: int) -> None:
+        if self.left is not None:
+            self.left = max(0, self.left - evaluations)
+
+    def exhausted(self) -> bool:
+        if self.clock == "wall":
+            spent_ms = (time.perf_counter() - self.began) * 1e3
+            if spent_ms > (1.0 - MIN_BUDGET_SHARE) * self.budget_ms:
+                return True
+        return self.left is not None and self.total is not None and self.left < MIN_BUDGET_SHARE * self.total
+
+
+@dataclass(frozen=True)
+class _Candidate:
+    kind: str  # "current", "plan" or "escape"
+    path: FloatArray
+    predicted_separation: float
+    static_clearance: float
+    length: float
+
+    def safety(self, margin: float) -> float:
+        """Predicted separation, counted up to the margin (more is no safer); a track that enters a
+        static threat or leaves the map counts by how deep it goes."""
+        static = self.static_clearance if self.static_clearance < 0.0 else math.inf
+        return min(self.predicted_separation, margin, static)
 
 
 class RealtimePlanner:
-    """The loop, one period at a time: ``step()`` until ``done``; ``result()`` at the end."""
+    """The loop, one period at a time: ``step()`` until ``done``; ``result()`` at the end.
+
+    ``clock``: ``"simulated"`` (re-plans bounded by the evaluations their budget buys: reproducible)
+    or ``"wall"`` (real deadlines, for a live loop).
+    """
 
     def __init__(
-        self, scenario: Scenario, config: PlannerConfig | None = None, seed: int | None = None
+        self,
+        scenario: Scenario,
+        config: PlannerConfig | None = None,
+        seed: int | None = None,
+        clock: Clock = "simulated",
     ) -> None:
         check_seed("seed", seed)
+        if clock not in ("simulated", "wall"):
+            raise InvalidConfigError(f"clock = {clock!r}: must be 'simulated' or 'wall'")
+        if config is not None and not isinstance(config, PlannerConfig):
+            raise TypeError(f"config: expected PlannerConfig or None, got {type(config).__name__}")
         self.scenario = scenario
+        self.clock: Clock = clock
         self.settings = scenario.simulation
         self.rng = np.random.default_rng(seed)
         self.config = (config or PlannerConfig()).replace(safety_margin=self.settings.safety_margin_km)
-        static = scenario.replace(moving=())
-        self.initial = plan(static, self.config.replace(seed=self._plan_seed()))
+        # The static world, built once: every re-plan adds its predicted obstacles to it.
+        self.static_world = scenario.world.with_moving([])
+        self.initial = plan_in_world(
+            self.static_world,
+            scenario.start,
+            scenario.goal,
+            scenario.start_time,
+            scenario.uav_speed,
+            self.config.replace(seed=self._plan_seed()),
+        )
         self.track = _Track(self.initial.path, scenario.start_time, scenario.uav_speed)
         self.t = scenario.start_time
         self.position = np.array(scenario.start, dtype=np.float64)
         straight = math.dist(scenario.start, scenario.goal) / scenario.uav_speed
         self.t_end = scenario.start_time + (self.settings.max_time_s or 3.0 * straight)
-        period = self.settings.period_s
-        noise = max(self.settings.sensor_noise_km, 1e-6) ** 2
-        self.filters = [
-            KalmanPredictor(dt=period, r=noise, q=self.settings.kalman_q, p0=self.settings.kalman_p0)
-            for _ in scenario.moving
-        ]
-        self.updates = [0] * len(scenario.moving)
-        self.one_step = [None] * len(scenario.moving)  # last one-step-ahead prediction per obstacle
-        self.uav_rows: list[tuple[float, float, float]] = [(self.t, *self.position)]
+        self.tracker = Tracker(
+            lambda: make_predictor(self.settings),
+            timeout_s=self.settings.track_timeout_s,
+            min_updates=MIN_TRACK_UPDATES,
+            max_velocity_sigma=MAX_VELOCITY_SIGMA,
+        )
+        self.flown: list[FloatArray] = [np.array([[self.t, *self.position]])]
         self.tracking: list[list[tuple[float, ...]]] = [[] for _ in scenario.moving]
         self.replans: list[Replan] = []
         self.last_replan = -math.inf
@@ -180,11 +381,12 @@ class RealtimePlanner:
         return int(self.rng.integers(0, 2**63))
 
     def step(self) -> None:
-        """Fly one period, sense, predict, re-plan if a conflict is predicted."""
+        """Fly one period, sense, track, predict, re-plan if a conflict is predicted."""
         period = self.settings.period_s
-        self.t += period
+        t_from, self.t = self.t, self.t + period
         self.position = self.track.at(self.t)
-        self.uav_rows.append((self.t, *self.position))
+        self.flown.append(self.track.vertices_between(t_from, self.t))
+        self.flown.append(np.array([[self.t, *self.position]]))
         if self.t >= self.track.end_time and np.allclose(self.position, self.scenario.goal, atol=1e-9):
             self.reached = True
             return
@@ -193,48 +395,53 @@ class RealtimePlanner:
 
     def _sense(self) -> None:
         s = self.settings
+        returns = []
         for i, obstacle in enumerate(self.scenario.moving):
+            if obstacle.detectable_from_s is not None and self.t < obstacle.detectable_from_s:
+                continue
             true = obstacle.position_at(self.t)
             if np.linalg.norm(true - self.position) > s.sensor_range_km:
                 continue
             z = true + self.rng.normal(0.0, s.sensor_noise_km, size=2)
-            predicted = self.one_step[i]
-            self.filters[i].update(z)
-            self.updates[i] += 1
-            if predicted is not None:
-                self.tracking[i].append((self.t, *true, *z, *predicted))
-            self.one_step[i] = self.filters[i].predict(1)[0]
+            returns.append(Measurement((float(z[0]), float(z[1])), obstacle.radius, i))
+        # The sensor reports in no particular order: the tracker must associate, not read labels.
+        order = self.rng.permutation(len(returns))
+        for m, track, prior in self.tracker.step(self.t, [returns[k] for k in order]):
+            if track.updates > 1:
+                true = self.scenario.moving[m.source].position_at(self.t)
+                self.tracking[m.source].append((self.t, *true, *m.position, *prior))
 
-    def _predictions(self) -> tuple[FloatArray, list[tuple[int, FloatArray, float]]]:
+    def predictions(self) -> list[Prediction]:
+        """The confirmed tracks' predictions over the horizon, at every period from now."""
         period = self.settings.period_s
         steps = max(1, round(self.settings.horizon_s / period))
         times = self.t + period * np.arange(0, steps + 1)
+        hold = max(1, min(steps, round(INFLATION_HORIZON_S / period)))
         out = []
-        for i, kf in enumerate(self.filters):
-            # A direction needs a settled velocity estimate: early on it is mostly noise.
-            if self.updates[i] < MIN_UPDATES or kf.velocity_sigma() > MAX_VELOCITY_SIGMA:
+        for track in self.tracker.tracks:
+            if track.updates < MIN_TRACK_UPDATES or track.predictor.velocity_sigma() > MAX_VELOCITY_SIGMA:
                 continue
-            state = kf.state
-            future = np.vstack([[state[0], state[2]], kf.predict(steps)])
-            out.append((i, future, self._inflated_radius(i, 0.0)))
-        return times, out
-
-    def _inflated_radius(self, i: int, ahead_s: float) -> float:
-        """The obstacle's radius plus two standard deviations of its predicted position ``ahead_s``
-        seconds ahead (position and velocity errors combined)."""
-        kf = self.filters[i]
-        sigma = math.hypot(kf.position_sigma(), kf.velocity_sigma() * ahead_s)
-        return self.scenario.moving[i].radius + 2.0 * sigma
+            centres, reach = forecast_region(track.predictor, steps, self.settings)
+            reach[hold + 1 :] = reach[hold]
+            out.append(Prediction(track.id, times, centres, track.radius + reach))
+        return out
 
     def _check_and_replan(self) -> None:
-        times, predictions = self._predictions()
+        predictions = self.predictions()
         if not predictions:
             return
+        times = predictions[0].times
         # Hysteresis: re-plans keep the full margin, a conflict needs less than half of it, so a fresh
         # track that just meets the margin does not trigger the next re-plan.
-        encounters = detect(times, self.track.at(times), predictions, 0.5 * self.settings.safety_margin_km)
-        for obstacle in set(self.sides) - {e.obstacle for e in encounters}:
-            del self.sides[obstacle]  # that encounter is over
+        encounters = detect(
+            times,
+            self.track.at(times),
+            [(k, p.centres, p.radii) for k, p in enumerate(predictions)],
+            0.5 * self.settings.safety_margin_km,
+        )
+        ids = {predictions[e.obstacle].track for e in encounters}
+        for track_id in set(self.sides) - ids:
+            del self.sides[track_id]  # that encounter is over
         if not encounters or self.t - self.last_replan < self.settings.replan_interval_s:
             return
         if (
@@ -242,81 +449,133 @@ class RealtimePlanner:
             < 2.0 * self.scenario.uav_speed * self.settings.period_s
         ):
             return
-        self._replan(times, predictions, encounters)
+        self._replan(predictions, encounters)
 
-    def _replan(self, times: FloatArray, predictions: list, encounters: list[Encounter]) -> None:
+    def _assess(self, kind: str, path: FloatArray, predictions: list[Prediction]) -> _Candidate:
+        track = _Track(path, self.t, self.scenario.uav_speed)
+        sep = math.inf
+        for p in predictions:
+            sep = min(sep, separation_profile(p.times, track.at(p.times), p.centres, p.radii)[1])
+        pts = np.ascontiguousarray(path)
+        static = float(self.static_world.path_clearance(pts, self.t, self.scenario.uav_speed))
+        if float(self.static_world.bounds_margin(pts)) < 0.0:
+            static = min(static, -1.0)  # leaving the map is as bad as entering a threat
+        return _Candidate(kind, path, sep, static, polyline_length(path))
+
+    def _escapes(self, predictions: list[Prediction]) -> list[_Candidate]:
+        heading = self.track.heading(self.t)
+        hold = self.scenario.uav_speed * ESCAPE_HOLD_S
+        return [
+            self._assess(
+                "escape",
+                escape_path(
+                    self.position,
+                    heading,
+                    turn,
+                    self.settings.escape_turn_radius_km,
+                    hold,
+                    self.scenario.goal,
+                ),
+                predictions,
+            )
+            for turn in ESCAPE_TURNS_DEG
+        ]
+
+    def _replan(self, predictions: list[Prediction], encounters: list[Encounter]) -> None:
         s = self.settings
         budget_ms = s.budget_fraction * s.period_s * 1e3
-        began = time.perf_counter()
-        moving = [
-            MovingObstacle(future, radius, t0=float(times[0]), dt=s.period_s)
-            for _, future, radius in predictions
-        ]
-        index = {obstacle: k for k, (obstacle, _, _) in enumerate(predictions)}
-        local = self.scenario.replace(
-            start=(float(self.position[0]), float(self.position[1])), start_time=self.t, moving=moving
-        )
+        budget = _Budget(self.clock, budget_ms, s.max_evaluations)
+        began = budget.began
+        # The planner sees each track as a disc inflated by its confidence circle at the time of its
+        # closest approach to the current track (the region grows along the prediction).
+        cpa = {
+            k: separation_profile(p.times, self.track.at(p.times), p.centres, p.radii)[0]
+            for k, p in enumerate(predictions)
+        }
+        moving = []
+        for k, p in enumerate(predictions):
+            j = min(int(np.searchsorted(p.times, cpa[k])), len(p.times) - 1)
+            moving.append((np.ascontiguousarray(p.centres), float(p.radii[j]), float(p.times[0]), s.period_s))
+        world = self.static_world.with_moving(moving)
         # The side chosen for an obstacle sticks until that encounter is over, so successive re-plans
         # do not swing the UAV from one side to the other.
         for e in encounters:
-            self.sides.setdefault(e.obstacle, e.side)
-        restricted = [
-            (index[e.obstacle], self.sides[e.obstacle], 0.0) for e in encounters if e.obstacle in index
-        ]
-        attempts = (
-            [("restricted", restricted), ("unrestricted", [])]
-            if s.avoidance and restricted
-            else [("unrestricted", [])]
-        )
-        result, strategy = None, "unrestricted"
-        for strategy, restrictions in attempts:
-            left_ms = budget_ms - (time.perf_counter() - began) * 1e3
-            if result is not None and left_ms < 0.5 * budget_ms:
-                break
-            # The core gets most of what is left; the rest covers building the world and smoothing.
-            config = self.config.replace(
-                seed=self._plan_seed(), deadline_ms=max(0.0, 0.8 * left_ms), max_evaluations=s.max_evaluations
-            )
-            result = plan(local, config, restrictions=restrictions)
+            self.sides.setdefault(predictions[e.obstacle].track, e.side)
+        restricted = [(e.obstacle, self.sides[predictions[e.obstacle].track], 0.0) for e in encounters]
+        start = (float(self.position[0]), float(self.position[1]))
+        results: list[tuple[str, PlanResult]] = []
+        strategies = ["restricted"] if s.avoidance and restricted else []
+        while not budget.exhausted():
+            strategy = strategies.pop(0) if strategies else "unrestricted"
+            config = self.config.replace(seed=self._plan_seed(), **budget.limits())
+            try:
+                result = plan_in_world(
+                    world,
+                    start,
+                    self.scenario.goal,
+                    self.t,
+                    self.scenario.uav_speed,
+                    config,
+                    restricted if strategy == "restricted" else [],
+                )
+            except (InvalidScenarioError, InvalidConfigError):
+                break  # no plan from here (the UAV is inside a margin): the escapes remain
+            budget.spend(result.evaluations)
+            results.append((strategy, result))
             if result.feasible:
                 break
             if strategy == "restricted":
                 # The manoeuvre's side is blocked (by a static threat, say): free it for next time.
                 for e in encounters:
-                    self.sides.pop(e.obstacle, None)
-        assert result is not None
-        latency_ms = (time.perf_counter() - began) * 1e3
-        adopted = result.feasible
-        if adopted:
-            self.track = _Track(result.path, self.t, self.scenario.uav_speed)
+                    self.sides.pop(predictions[e.obstacle].track, None)
+        candidates = [self._assess("current", self.track.remainder(self.t), predictions)]
+        candidates += [self._assess("plan", r.path, predictions) for _, r in results]
+        margin = s.safety_margin_km
+        best_plan = max(
+            range(len(results)),
+            key=lambda k: (candidates[1 + k].safety(margin), -candidates[1 + k].length),
+            default=None,
+        )
+        chosen = _choose(candidates, margin)
+        if chosen.safety(margin) < margin:
+            # Neither the current track nor a plan keeps the margin: consider escaping.
+            escape = _choose(self._escapes(predictions), margin)
+            if escape.safety(margin) > chosen.safety(margin) + 1e-3:
+                chosen = escape
+        reason = _reason(chosen, candidates, margin)
+        self.track = _Track(chosen.path, self.t, self.scenario.uav_speed)
         self.last_replan = self.t
+        strategy, result = results[best_plan] if best_plan is not None else ("unrestricted", None)
         self.replans.append(
             Replan(
                 self.t,
-                (float(self.position[0]), float(self.position[1])),
-                latency_ms,
+                start,
+                (time.perf_counter() - began) * 1e3,
                 budget_ms,
-                result.status,
-                result.feasible,
-                adopted,
-                result.evaluations,
-                result.path,
+                result.status if result else "no_plan",
+                bool(result and result.feasible),
+                chosen.kind == "plan",
+                sum(r.evaluations for _, r in results),
+                result.path if result else chosen.path,
                 tuple(encounters),
                 strategy,
+                chosen.kind,
+                reason,
+                chosen.predicted_separation,
+                chosen.path,
             )
         )
 
     def result(self) -> SimulationResult:
         """The flight so far."""
-        uav = np.array(self.uav_rows)
+        uav = _union_rows(np.vstack(self.flown), self.scenario)
         obstacles = [
-            np.column_stack([uav[:, 0], np.array([o.position_at(t) for t in uav[:, 0]])])
+            np.column_stack([uav[:, 0], np.array([o.position_at(t) for t in uav[:, 0]]).reshape(-1, 2)])
             for o in self.scenario.moving
         ]
         radii = [o.radius for o in self.scenario.moving]
-        world = self.scenario.replace(moving=()).world
         static = (
-            float(world.path_clearance(np.ascontiguousarray(uav[:, 1:]), 0.0, 1.0))
+            float(self.static_world.path_clearance(np.ascontiguousarray(uav[:, 1:]), 0.0, 1.0))
             if len(uav) > 1
             else math.inf
         )
@@ -331,14 +590,54 @@ class RealtimePlanner:
             tracking=[np.array(rows).reshape(-1, 7) for rows in self.tracking],
             min_static_clearance_km=static,
             separation_per_obstacle_km=[separation(uav, o, r) for o, r in zip(obstacles, radii, strict=True)],
+            clock=self.clock,
         )
 
 
+def _choose(candidates: list[_Candidate], margin: float) -> _Candidate:
+    """The safest candidate (predicted separation up to the margin), the shortest among equals."""
+    return max(candidates, key=lambda c: (round(c.safety(margin), 6), -c.length))
+
+
+def _reason(chosen: _Candidate, candidates: list[_Candidate], margin: float) -> str:
+    plan_safe = any(c.kind == "plan" and c.safety(margin) >= margin for c in candidates)
+    if chosen.kind == "plan":
+        return "the new plan keeps the margin" if plan_safe else "the new plan is the safest choice"
+    if chosen.kind == "current":
+        if chosen.safety(margin) >= margin:
+            return "the current track keeps the margin and is shorter"
+        return "no plan is safer than the current track"
+    return "no plan keeps the margin: escaping maximises the predicted separation"
+
+
+def _union_rows(rows: FloatArray, scenario: Scenario) -> FloatArray:
+    """The flown rows with the obstacles' sample times inserted (positions interpolated on the
+    flown polyline), so that both motions are linear between consecutive rows."""
+    t = rows[:, 0]
+    extra = [t]
+    for o in scenario.moving:
+        k = np.arange(len(o.positions))
+        ts = o.t0 + k * o.dt
+        extra.append(ts[(ts > t[0]) & (ts < t[-1])])
+    times = np.unique(np.concatenate(extra))
+    # np.interp on repeated times (a vertex at a sample time) keeps the rows' order: fine.
+    keep = np.concatenate([[True], np.diff(t) > 0])
+    x = np.interp(times, t[keep], rows[keep, 1])
+    y = np.interp(times, t[keep], rows[keep, 2])
+    return np.column_stack([times, x, y])
+
+
 def simulate(
-    scenario: Scenario, config: PlannerConfig | None = None, seed: int | None = None
+    scenario: Scenario,
+    config: PlannerConfig | None = None,
+    seed: int | None = None,
+    clock: Clock = "simulated",
 ) -> SimulationResult:
-    """Flies ``scenario`` with the real-time loop (settings in ``scenario.simulation``)."""
-    loop = RealtimePlanner(scenario, config, seed)
+    """Flies ``scenario`` with the real-time loop (settings in ``scenario.simulation``). With the
+    default simulated clock the same seed gives the same flight, whatever the machine's load."""
+    if not isinstance(scenario, Scenario):
+        raise TypeError(f"scenario: expected Scenario, got {type(scenario).__name__}")
+    loop = RealtimePlanner(scenario, config, seed, clock)
     while not loop.done:
         loop.step()
     return loop.result()

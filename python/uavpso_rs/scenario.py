@@ -120,13 +120,15 @@ class MovingObstacle:
     """An obstacle at ``positions[k]`` at time ``t0 + k * dt`` (s), with a threat ``radius`` (km).
 
     Between samples it moves in a straight line; after the last one it keeps its last velocity; before
-    the first it waits at the first position.
+    the first it waits at the first position. ``detectable_from_s``: a pop-up, which the real-time
+    loop's sensor cannot see before that time (None: always visible in range).
     """
 
     positions: FloatArray
     radius: float
     t0: float = 0.0
     dt: float = 1.0
+    detectable_from_s: float | None = None
 
     def __post_init__(self) -> None:
         pos = points_array("moving.positions", self.positions, allow_empty=False, finite=False)
@@ -134,6 +136,11 @@ class MovingObstacle:
         object.__setattr__(self, "positions", pos)
         for name in ("radius", "t0", "dt"):
             object.__setattr__(self, name, _number(f"moving.{name}", getattr(self, name)))
+        if self.detectable_from_s is not None:
+            v = _number("moving.detectable_from_s", self.detectable_from_s)
+            if not math.isfinite(v):
+                raise InvalidScenarioError(f"moving.detectable_from_s = {v!r}: must be finite or None")
+            object.__setattr__(self, "detectable_from_s", v)
 
     def position_at(self, t: float) -> FloatArray:
         """Centre at time ``t`` (the same motion model as the core)."""
@@ -149,6 +156,10 @@ class MovingObstacle:
         return self.positions[i] * (1 - f) + self.positions[i + 1] * f
 
 
+#: The real-time loop's predictors: the interacting multiple model and the paper's Kalman filter.
+PREDICTORS = ("imm", "kalman")
+
+
 @dataclass(frozen=True)
 class SimulationSettings:
     """How the real-time loop runs a scenario.
@@ -161,8 +172,16 @@ class SimulationSettings:
     strategy to restrict the search; ``max_time_s``: give up after this long (default: three times the
     straight flight time); ``max_evaluations``: an evaluation budget for each re-plan (None: deadline
     only); ``kalman_q`` and ``kalman_p0``: the predictor's process-noise and initial covariance
-    scales (the paper's Q = 0.01 I is in its own, unstated units: in km and s it would mean a random
-    acceleration of some 0.1 km/s^2, so the loop defaults to 1e-6, about 1 m/s^2).
+    scales of the paper's filter (its Q = 0.01 I is in its own, unstated units: in km and s it would
+    mean a random acceleration of some 0.1 km/s^2, so the loop defaults to 1e-6, about 1 m/s^2).
+
+    Tracking and prediction (docs/avoidance.md): ``predictor`` is ``"imm"`` (the default: an
+    interacting multiple model of constant velocity and coordinated turns at ``imm_turn_rates_deg_s``,
+    white acceleration density ``imm_q`` km^2/s^3) or ``"kalman"`` (the paper's filter, eq. 6-13);
+    ``confidence`` is the probability that the inflated region (radius plus the predicted position's
+    confidence circle at the time of closest approach) holds the obstacle; ``track_timeout_s`` drops a
+    track not measured for that long; ``escape_turn_radius_km`` is the turn radius of the emergency
+    escape manoeuvres (100 m/s at 30 degrees of bank turns on 1.77 km).
     """
 
     period_s: float = 1.0
@@ -177,11 +196,36 @@ class SimulationSettings:
     max_evaluations: int | None = None
     kalman_q: float = 1e-6
     kalman_p0: float = 0.1
+    predictor: str = "imm"
+    imm_q: float = 1e-5
+    imm_turn_rates_deg_s: tuple[float, ...] = (1.5, 3.0, 6.0)
+    confidence: float = 0.95
+    track_timeout_s: float = 10.0
+    escape_turn_radius_km: float = 1.8
 
     def __post_init__(self) -> None:
+        if self.predictor not in PREDICTORS:
+            raise InvalidScenarioError(
+                f"simulation.predictor = {self.predictor!r}: must be one of {', '.join(PREDICTORS)}"
+            )
+        rates = _items("simulation.imm_turn_rates_deg_s", self.imm_turn_rates_deg_s)
+        checked = tuple(_number(f"simulation.imm_turn_rates_deg_s[{i}]", w) for i, w in enumerate(rates))
+        for i, w in enumerate(checked):
+            if not (math.isfinite(w) and 0 < w <= 90):
+                raise InvalidScenarioError(
+                    f"simulation.imm_turn_rates_deg_s[{i}] = {w!r}: must be in (0, 90]"
+                )
+        object.__setattr__(self, "imm_turn_rates_deg_s", checked)
+        v = _number("simulation.confidence", self.confidence)
+        if not 0.5 <= v < 1:
+            raise InvalidScenarioError(f"simulation.confidence = {v!r}: must be in [0.5, 1)")
+        object.__setattr__(self, "confidence", v)
         for name in (
             "kalman_q",
             "kalman_p0",
+            "imm_q",
+            "track_timeout_s",
+            "escape_turn_radius_km",
             "period_s",
             "budget_fraction",
             "sensor_range_km",
@@ -373,7 +417,9 @@ def paper_case(case: int, obstacle_speed: float = 0.05, radius: float = 3.0) -> 
     t_meet = s_meet / base.uav_speed
     first = meet - velocity * t_meet
     obstacle = MovingObstacle([first, first + velocity * 10.0], radius=radius, t0=0.0, dt=10.0)
-    return base.replace(name=f"paper-case{case}", moving=[obstacle])
+    # The paper's cases keep the paper's predictor (eq. 6-13); the default is the IMM.
+    settings = SimulationSettings(predictor="kalman")
+    return base.replace(name=f"paper-case{case}", moving=[obstacle], simulation=settings)
 
 
 def _jacksboro() -> Scenario:

@@ -34,6 +34,7 @@ start = [80.0, 20.0]
 velocity = [-0.05, 0.02]      # km/s
 turn_rate = 0.0               # rad/s, counter-clockwise
 duration = 3000.0             # s (then it keeps its last velocity)
+detectable_from_s = 600.0     # optional: a pop-up, invisible to the sensor before this time
 
 [simulation]                  # any SimulationSettings field
 period_s = 1.0
@@ -105,8 +106,10 @@ def _threat(i: int, t: object) -> CircleThreat | EllipseThreat:
 
 def _moving(i: int, m: object) -> MovingObstacle:
     where = f"moving[{i}]"
-    sampled = {"radius", "positions", "t0", "dt"}
-    kinematic = {"radius", "start", "velocity", "turn_rate", "duration", "t0"}
+    detectable = m.get("detectable_from_s") if isinstance(m, dict) else None
+    detectable = None if detectable is None else _num(f"{where}.detectable_from_s", detectable)
+    sampled = {"radius", "positions", "t0", "dt", "detectable_from_s"}
+    kinematic = {"radius", "start", "velocity", "turn_rate", "duration", "t0", "detectable_from_s"}
     if isinstance(m, dict) and "positions" in m:
         m = _check_keys(where, m, sampled, {"radius", "positions"})
         pos = m["positions"]
@@ -118,6 +121,7 @@ def _moving(i: int, m: object) -> MovingObstacle:
             _num(f"{where}.radius", m["radius"]),
             _num(f"{where}.t0", m.get("t0", 0.0)),
             _num(f"{where}.dt", m.get("dt", 1.0)),
+            detectable,
         )
     m = _check_keys(where, m, kinematic, {"radius", "start", "velocity"})
     start = np.array(_pair(f"{where}.start", m["start"]))
@@ -144,7 +148,7 @@ def _moving(i: int, m: object) -> MovingObstacle:
         )
         dt = 1.0
     return MovingObstacle(
-        rows, _num(f"{where}.radius", m["radius"]), _num(f"{where}.t0", m.get("t0", 0.0)), dt
+        rows, _num(f"{where}.radius", m["radius"]), _num(f"{where}.t0", m.get("t0", 0.0)), dt, detectable
     )
 
 
@@ -252,6 +256,8 @@ def dump(scenario: Scenario, path: str | Path) -> Path:
             f"dt = {m.dt!r}",
             f"positions = {_fmt([list(map(float, p)) for p in m.positions])}",
         ]
+        if m.detectable_from_s is not None:
+            lines.append(f"detectable_from_s = {m.detectable_from_s!r}")
     lines.append("\n[simulation]")
     for f in dataclasses.fields(SimulationSettings):
         value = getattr(scenario.simulation, f.name)
