@@ -46,7 +46,7 @@ def replan_overruns(flights: int) -> tuple[np.ndarray, np.ndarray]:
     for case in (1, 2, 3, 4):
         sc = up.Scenario.named(f"paper-case{case}")
         for seed in range(flights):
-            for r in up.simulate(sc, seed=seed).replans:
+            for r in up.simulate(sc, seed=seed, clock="wall").replans:
                 lat.append(r.latency_ms)
                 over.append(r.overrun_ms)
     return np.array(lat), np.array(over)

@@ -1,9 +1,11 @@
 """Re-plan latency inside the real-time loop, and what the avoidance strategy saves.
 
-    .venv/bin/python benches/bench_realtime.py [--seeds 10]
+    .venv/bin/python benches/bench_realtime.py [--seeds 10] [--clock simulated|wall]
 
 1. Latency: ``simulate`` on paper-case1..4 over seeds; p50, p99 and max re-plan latency (Python end to
-   end: building the world, planning, smoothing and checking) against the budget (5% of T = 1 s).
+   end: the predicted obstacles added to the static world, planning, smoothing, checking and the
+   adoption policy) against the budget (5% of T = 1 s); then the median re-plan against the median
+   plan of the same static map (the paper's, at the loop's safety margin).
 2. Saving: at the loop's first re-plan of each case, the smallest evaluation budget (doubling from 50)
    at which the planner returns a safe track, with and without the case's search restriction, and the
    length of that track (equal quality: both are checked safe; the lengths are compared).
@@ -17,49 +19,58 @@ import time
 import numpy as np
 
 import uavpso_rs as up
+from uavpso_rs.planner import plan_in_world
 from uavpso_rs.realtime import RealtimePlanner
 
 
-def latency(seeds: int) -> None:
-    """Prints the latency table."""
+def latency(seeds: int, clock: str) -> None:
+    """Prints the latency table, and the median re-plan against a plan of the same static map."""
     print(
         "| case | flights | re-plans | p50 ms | p99 ms | max ms | budget ms | overruns | min separation km |"
     )
     print("|---|---|---|---|---|---|---|---|---|")
+    every = []
     for case in (1, 2, 3, 4):
         sc = up.Scenario.named(f"paper-case{case}")
         lat, seps, budget, overruns = [], [], 0.0, 0
         for seed in range(seeds):
-            r = up.simulate(sc, seed=seed)
+            r = up.simulate(sc, seed=seed, clock=clock)
             lat += [p.latency_ms for p in r.replans]
             overruns += sum(p.latency_ms > p.budget_ms for p in r.replans)
             budget = r.replans[0].budget_ms if r.replans else budget
             seps.append(r.min_separation_km)
+        every += lat
         print(
             f"| {case} | {seeds} | {len(lat)} | {np.percentile(lat, 50):.1f} | {np.percentile(lat, 99):.1f} "
             f"| {max(lat):.1f} | {budget:.0f} | {overruns} | {min(seps):.2f} |"
         )
+    static = up.Scenario.paper()
+    config = up.PlannerConfig(safety_margin=static.simulation.safety_margin_km)
+    plans = []
+    for seed in range(max(seeds, 10)):
+        t = time.perf_counter()
+        up.plan(static, config.replace(seed=seed))
+        plans.append((time.perf_counter() - t) * 1e3)
+    ratio = np.median(every) / np.median(plans)
+    print(
+        f"\nmedian re-plan {np.median(every):.2f} ms; median plan of the static paper map (same margin) "
+        f"{np.median(plans):.2f} ms: ratio {ratio:.1f}"
+    )
 
 
-def first_replan_problem(case: int, seed: int) -> tuple[up.Scenario, list, up.PlannerConfig]:
-    """The scenario, restriction and config of the loop's first re-plan."""
+def first_replan_problem(case: int, seed: int) -> tuple[RealtimePlanner, object, list, up.PlannerConfig]:
+    """The loop (stopped at its first re-plan), that re-plan's world, restriction and config."""
     loop = RealtimePlanner(up.Scenario.named(f"paper-case{case}"), None, seed)
     captured = []
 
-    def capture(times: np.ndarray, predictions: list, encounters: list) -> None:
-        captured.append((times, predictions, encounters))
+    def capture(predictions: list, encounters: list) -> None:
+        captured.append(loop.replan_problem(predictions, encounters))
 
     loop._replan = capture  # stop at the first re-plan instead of running it
     while not loop.done and not captured:
         loop.step()
-    times, predictions, encounters = captured[0]
-    ahead = {e.obstacle: e.time_s - loop.t for e in encounters}
-    moving = [
-        up.MovingObstacle(f, loop._inflated_radius(i, ahead.get(i, 0.0)), t0=float(times[0]), dt=1.0)
-        for i, f, _ in predictions
-    ]
-    local = loop.scenario.replace(start=tuple(map(float, loop.position)), start_time=loop.t, moving=moving)
-    return local, [(0, encounters[0].side, 0.0)], loop.config
+    world, restrictions = captured[0]
+    return loop, world, restrictions[:1], loop.config
 
 
 def saving(seeds: int) -> None:
@@ -67,15 +78,20 @@ def saving(seeds: int) -> None:
     print("| case | strategy | median evaluations to a safe track | median ms | median length km | safe |")
     print("|---|---|---|---|---|---|")
     for case in (1, 2, 3, 4):
-        local, restriction, config = first_replan_problem(case, 0)
+        loop, world, restriction, config = first_replan_problem(case, 0)
+        start = (float(loop.position[0]), float(loop.position[1]))
         for name, restr in (("with avoidance", restriction), ("without", [])):
             needed, ms, lengths, safe = [], [], [], 0
             for seed in range(seeds):
                 budget = 50
                 while budget <= 6400:
                     t = time.perf_counter()
-                    r = up.plan(
-                        local,
+                    r = plan_in_world(
+                        world,
+                        start,
+                        loop.scenario.goal,
+                        loop.t,
+                        loop.scenario.uav_speed,
                         config.replace(
                             seed=seed,
                             max_evaluations=budget,
@@ -106,8 +122,9 @@ def main() -> None:
     """Command-line entry point."""
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--seeds", type=int, default=10)
+    parser.add_argument("--clock", default="simulated", choices=("simulated", "wall"))
     args = parser.parse_args()
-    latency(args.seeds)
+    latency(args.seeds, args.clock)
     print()
     saving(args.seeds)
 

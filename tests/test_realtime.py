@@ -3,11 +3,15 @@
 from __future__ import annotations
 
 import dataclasses
+import math
+import multiprocessing
+import time
 
 import numpy as np
 import pytest
 
 import uavpso_rs as up
+from uavpso_rs.realtime import EVALUATIONS_PER_MS
 
 
 def dense_separation(result):
@@ -49,7 +53,7 @@ def test_deadline_handling_with_an_evaluation_budget():
     r = up.simulate(tight, seed=0)
     assert r.replans
     for p in r.replans:
-        assert p.evaluations <= 60 * 2  # a restricted attempt and an unrestricted one at most
+        assert p.evaluations <= 60  # the budget covers every attempt of a re-plan
     assert {p.status for p in r.replans} <= {"evaluation_budget", "guide_fallback"}
     assert r.min_separation_km > 0 and r.reached_goal
 
@@ -67,3 +71,108 @@ def test_tracking_records_predictions_near_the_truth():
     assert rows.shape[1] == 7 and len(rows) > 50
     err = np.hypot(rows[:, 5] - rows[:, 1], rows[:, 6] - rows[:, 2])
     assert np.median(err[10:]) < 0.1
+
+
+def _busy(seconds):
+    end = time.perf_counter() + seconds
+    x = 0
+    while time.perf_counter() < end:
+        x += 1
+
+
+def test_same_seed_same_flight_on_a_loaded_machine():
+    # Re-plans are bounded by evaluations, not the clock: two cores kept busy change nothing.
+    sc = up.Scenario.named("paper-case2")
+    quiet = up.simulate(sc, seed=7)
+    ctx = multiprocessing.get_context("spawn")
+    load = [ctx.Process(target=_busy, args=(30.0,)) for _ in range(2)]
+    for p in load:
+        p.start()
+    try:
+        loaded = up.simulate(sc, seed=7)
+    finally:
+        for p in load:
+            p.terminate()
+            p.join()
+    assert np.array_equal(quiet.uav_trajectory, loaded.uav_trajectory)
+    assert [r.evaluations for r in quiet.replans] == [r.evaluations for r in loaded.replans]
+    assert quiet.separation_per_obstacle_km == loaded.separation_per_obstacle_km
+    assert quiet.clock == "simulated"
+
+
+def crossing_scenario(count=3, seed=0, popup_km=None):
+    """``count`` straight crossings of the route (0, 50) -> (100, 50), timed onto the UAV."""
+    rng = np.random.default_rng(seed)
+    moving = []
+    for k in range(count):
+        xc = 30.0 + 40.0 * k / max(count - 1, 1)
+        angle = math.radians(rng.uniform(40.0, 140.0)) * (1 if k % 2 else -1)
+        v = rng.uniform(0.05, 0.15) * np.array([math.cos(angle), math.sin(angle)])
+        t = xc / 0.1
+        moving.append(
+            up.MovingObstacle(
+                [np.array([xc, 50.0]) - v * t, np.array([xc, 50.0]) + v * 3000], 2.0, 0.0, t + 3000
+            )
+        )
+    return up.Scenario((0.0, 50.0), (100.0, 50.0), (), (-50.0, 150.0, -50.0, 150.0), 0.1, moving)
+
+
+def test_several_crossing_obstacles_keep_separation_and_the_exact_check_agrees():
+    for seed in range(2):
+        r = up.simulate(crossing_scenario(3, seed), seed=seed)
+        assert r.reached_goal and r.min_separation_km > 0.0, (seed, r.separation_per_obstacle_km)
+        # The rows are the true motion: a dense independent check never finds less than reported,
+        # and finds no more than the travel between its own samples.
+        assert dense_separation(r) >= r.min_separation_km - 1e-9
+        assert dense_separation(r) <= r.min_separation_km + 0.02
+        # Every obstacle that came in range was tracked (the tracker never reads the labels).
+        seen = {
+            i
+            for i, o in enumerate(r.obstacle_trajectories)
+            if np.min(np.hypot(*(r.uav_trajectory[:, 1:] - o[:, 1:]).T))
+            < r.scenario.simulation.sensor_range_km
+        }
+        assert seen and set(r.track_sources.values()) == seen
+
+
+def test_flown_trajectory_holds_every_vertex_of_the_tracks_flown():
+    r = up.simulate(up.Scenario.named("paper-case3"), seed=0)
+    first = r.replans[0].time_s
+    path, t0 = r.initial_plan.path, r.scenario.start_time
+    times = t0 + np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(path, axis=0).T))]) / r.scenario.uav_speed
+    flown = r.uav_trajectory
+    for t, p in zip(times, path, strict=True):
+        if t < first:
+            k = np.searchsorted(flown[:, 0], t)
+            assert flown[k, 0] == pytest.approx(t, abs=1e-9) and np.allclose(flown[k, 1:], p, atol=1e-9)
+
+
+def test_a_pop_up_head_on_is_escaped_even_when_no_plan_can_be_made():
+    # Visible at 10 km, closing at 0.2 km/s; one evaluation per re-plan: no plan clears it, so the
+    # loop must fly an escape rather than keep the colliding track.
+    obstacle = up.MovingObstacle([[100.0, 50.2], [-300.0, 50.2]], 2.0, 0.0, 4000.0, detectable_from_s=450.0)
+    sc = up.Scenario((0.0, 50.0), (100.0, 50.0), (), (-50.0, 150.0, -50.0, 150.0), 0.1, [obstacle])
+    starved = sc.replace(simulation=dataclasses.replace(sc.simulation, max_evaluations=1))
+    r = up.simulate(starved, seed=0)
+    assert r.min_separation_km > 0.0
+    assert any(p.flown == "escape" for p in r.replans)
+    assert all(p.time_s >= 450.0 for p in r.replans)  # nothing seen before it pops up
+    blind = sc.replace(simulation=dataclasses.replace(sc.simulation, sensor_range_km=1e-3))
+    assert up.simulate(blind, seed=0).min_separation_km < 0.0  # the encounter is real
+
+
+def test_an_infeasible_replan_spends_its_whole_budget():
+    sc = up.Scenario.named("paper-case1")
+    r = up.simulate(sc, seed=1)
+    budget = int(sc.simulation.budget_fraction * sc.simulation.period_s * 1e3 * EVALUATIONS_PER_MS)
+    for p in r.replans:
+        assert p.evaluations <= budget
+        if not p.feasible:
+            assert p.evaluations >= 0.9 * budget
+
+
+def test_wall_clock_mode_keeps_deadlines():
+    r = up.simulate(up.Scenario.named("paper-case4"), seed=0, clock="wall")
+    assert r.clock == "wall" and r.reached_goal and r.min_separation_km > 0.0
+    with pytest.raises(up.InvalidConfigError, match="clock"):
+        up.simulate(up.Scenario.named("paper-case4"), seed=0, clock="sundial")

@@ -28,19 +28,17 @@ def segment_approaches(
     times: npt.ArrayLike, a: npt.ArrayLike, b: npt.ArrayLike
 ) -> tuple[FloatArray, FloatArray]:
     """For two points moving linearly between common sample ``times`` (K,), positions ``a`` and ``b``
-    (K, 2): the time and distance of their closest approach within each of the K - 1 intervals
-    (exact, continuous in time); for K = 1 the one sample."""
+    (K, 2) (either may have leading axes, which broadcast): the time and distance of their closest
+    approach within each of the K - 1 intervals (exact, continuous in time); for K = 1 the sample."""
     t = np.asarray(times, dtype=np.float64)
-    pa, pb = np.asarray(a, dtype=np.float64), np.asarray(b, dtype=np.float64)
-    rel = pa - pb
+    rel = np.asarray(a, dtype=np.float64) - np.asarray(b, dtype=np.float64)
     if len(t) == 1:
-        return t.copy(), np.linalg.norm(rel, axis=1)
-    r0, dv = rel[:-1], rel[1:] - rel[:-1]
-    den = np.einsum("ij,ij->i", dv, dv)
-    s = np.where(
-        den > 0, np.clip(-np.einsum("ij,ij->i", r0, dv) / np.where(den > 0, den, 1.0), 0.0, 1.0), 0.0
-    )
-    d = np.linalg.norm(r0 + dv * s[:, None], axis=1)
+        return np.broadcast_to(t, rel.shape[:-1]).copy(), np.linalg.norm(rel, axis=-1)
+    r0, dv = rel[..., :-1, :], np.diff(rel, axis=-2)
+    den = np.einsum("...i,...i->...", dv, dv)
+    dot = np.einsum("...i,...i->...", r0, dv)
+    s = np.where(den > 0, np.clip(-dot / np.where(den > 0, den, 1.0), 0.0, 1.0), 0.0)
+    d = np.linalg.norm(r0 + dv * s[..., None], axis=-1)
     return t[:-1] + s * np.diff(t), d
 
 

@@ -26,6 +26,7 @@ from typing import Literal
 import numpy as np
 import numpy.typing as npt
 
+from . import _core
 from .avoidance import Encounter, detect, segment_approaches, separation_profile
 from .config import PlannerConfig, check_seed
 from .errors import InvalidConfigError, InvalidScenarioError
@@ -48,9 +49,12 @@ MIN_BUDGET_SHARE = 0.1
 #: conflicts further ahead are refreshed by later re-plans, with fresher predictions.
 INFLATION_HORIZON_S = 60.0
 
-#: Emergency escapes: heading changes (deg, left positive) and how long the new heading is held.
-ESCAPE_TURNS_DEG = (0.0, 30.0, -30.0, 60.0, -60.0, 90.0, -90.0, 120.0, -120.0, 150.0, -150.0, 180.0)
-ESCAPE_HOLD_S = 120.0
+#: Emergency escapes: heading changes (deg, left positive), each held over the whole horizon.
+ESCAPE_TURNS_DEG = tuple(float(d) for d in range(-165, 181, 15))
+
+#: A track already flown below the margin is given up only for one safer by this much (km), so
+#: successive re-plans do not swing between escapes of nearly equal merit.
+SWITCH_GAIN_KM = 0.1
 
 #: Tracks measured for fewer periods than this are not trusted for prediction.
 MIN_TRACK_UPDATES = 3
@@ -125,6 +129,7 @@ class Replan:
     reason: str = ""
     predicted_separation_km: float = math.inf
     flown_path: FloatArray | None = None
+    tracks: tuple[int, ...] = ()  # the ids of the tracks in conflict (``SimulationResult.track_sources``)
 
     @property
     def overrun_ms(self) -> float:
@@ -143,7 +148,9 @@ class SimulationResult:
     any obstacle's boundary, exact (both move linearly between rows); ``min_static_clearance_km``: the
     exact clearance of the flown polyline from the static threats; ``tracking``: per obstacle, rows
     ``(t, true x, true y, measured x, measured y, predicted x, predicted y)`` where the prediction is
-    the one-step-ahead estimate of the track that took the measurement, made a period earlier.
+    the one-step-ahead estimate of the track that took the measurement, made a period earlier;
+    ``track_sources``: for each track id, the obstacle most of its measurements came from (ground
+    truth the loop never reads, for evaluating it).
     """
 
     scenario: Scenario
@@ -157,6 +164,7 @@ class SimulationResult:
     min_static_clearance_km: float
     separation_per_obstacle_km: list[float] = field(default_factory=list)
     clock: str = "simulated"
+    track_sources: dict[int, int] = field(default_factory=dict)
 
     @property
     def min_separation_km(self) -> float:
@@ -309,15 +317,23 @@ class _Budget:
 class _Candidate:
     kind: str  # "current", "plan" or "escape"
     path: FloatArray
-    predicted_separation: float
+    near_separation: float  # smallest predicted separation within INFLATION_HORIZON_S
+    predicted_separation: float  # ... within the whole horizon
     static_clearance: float
     length: float
 
-    def safety(self, margin: float) -> float:
-        """Predicted separation, counted up to the margin (more is no safer); a track that enters a
-        static threat or leaves the map counts by how deep it goes."""
+    def safety(self, margin: float) -> tuple[float, float]:
+        """Predicted separation soon, then over the horizon, each counted up to the margin (more is
+        no safer); a track that enters a static threat or leaves the map counts by how deep it goes."""
         static = self.static_clearance if self.static_clearance < 0.0 else math.inf
-        return min(self.predicted_separation, margin, static)
+        return (
+            min(self.near_separation, margin, static),
+            min(self.predicted_separation, margin, static),
+        )
+
+    def keeps(self, margin: float) -> bool:
+        """Whether it keeps the margin from every predicted obstacle and clear of the static threats."""
+        return min(self.safety(margin)) >= margin
 
 
 class RealtimePlanner:
@@ -451,20 +467,26 @@ class RealtimePlanner:
             return
         self._replan(predictions, encounters)
 
-    def _assess(self, kind: str, path: FloatArray, predictions: list[Prediction]) -> _Candidate:
-        track = _Track(path, self.t, self.scenario.uav_speed)
-        sep = math.inf
-        for p in predictions:
-            sep = min(sep, separation_profile(p.times, track.at(p.times), p.centres, p.radii)[1])
+    def _assess(
+        self, kind: str, path: FloatArray, stacked: tuple[FloatArray, FloatArray, FloatArray]
+    ) -> _Candidate:
+        """A candidate track against every prediction at once (``stacked``: times (K,), centres
+        (P, K, 2), radii (P, K)) and the static threats, exactly."""
+        times, centres, radii = stacked
+        at = _Track(path, self.t, self.scenario.uav_speed).at(times)
+        _, d = segment_approaches(times, at, centres)
+        sep = d - np.maximum(radii[:, :-1], radii[:, 1:])  # each interval at its larger radius
+        soon = times[1:] <= self.t + INFLATION_HORIZON_S
+        near, full = float(sep[:, soon].min(initial=math.inf)), float(sep.min(initial=math.inf))
         pts = np.ascontiguousarray(path)
         static = float(self.static_world.path_clearance(pts, self.t, self.scenario.uav_speed))
         if float(self.static_world.bounds_margin(pts)) < 0.0:
             static = min(static, -1.0)  # leaving the map is as bad as entering a threat
-        return _Candidate(kind, path, sep, static, polyline_length(path))
+        return _Candidate(kind, path, near, full, static, polyline_length(path))
 
-    def _escapes(self, predictions: list[Prediction]) -> list[_Candidate]:
+    def _escapes(self, stacked: tuple[FloatArray, FloatArray, FloatArray]) -> list[_Candidate]:
         heading = self.track.heading(self.t)
-        hold = self.scenario.uav_speed * ESCAPE_HOLD_S
+        hold = self.scenario.uav_speed * self.settings.horizon_s
         return [
             self._assess(
                 "escape",
@@ -476,32 +498,43 @@ class RealtimePlanner:
                     hold,
                     self.scenario.goal,
                 ),
-                predictions,
+                stacked,
             )
             for turn in ESCAPE_TURNS_DEG
         ]
+
+    def replan_problem(
+        self, predictions: list[Prediction], encounters: list[Encounter]
+    ) -> tuple[_core.World, list[tuple[int, str, float]]]:
+        """The world a re-plan searches (the static world plus each confirmed track as a moving
+        obstacle) and its avoidance restrictions ``(obstacle index, side, extra km)``.
+
+        The planner sees each track as a disc inflated by its confidence circle at the time of its
+        closest approach to the current track (the region grows along the prediction), sampled as
+        coarsely as the prediction allows (:func:`_decimation`). The side chosen for an obstacle
+        sticks until that encounter is over, so successive re-plans do not swing the UAV from one
+        side to the other."""
+        period = self.settings.period_s
+        moving = []
+        for p in predictions:
+            t_cpa = separation_profile(p.times, self.track.at(p.times), p.centres, p.radii)[0]
+            j = min(int(np.searchsorted(p.times, t_cpa)), len(p.times) - 1)
+            every, deviation = _decimation(p.centres)
+            radius = float(p.radii[j]) + deviation
+            moving.append(
+                (np.ascontiguousarray(p.centres[::every]), radius, float(p.times[0]), every * period)
+            )
+        for e in encounters:
+            self.sides.setdefault(predictions[e.obstacle].track, e.side)
+        restricted = [(e.obstacle, self.sides[predictions[e.obstacle].track], 0.0) for e in encounters]
+        return self.static_world.with_moving(moving), restricted
 
     def _replan(self, predictions: list[Prediction], encounters: list[Encounter]) -> None:
         s = self.settings
         budget_ms = s.budget_fraction * s.period_s * 1e3
         budget = _Budget(self.clock, budget_ms, s.max_evaluations)
         began = budget.began
-        # The planner sees each track as a disc inflated by its confidence circle at the time of its
-        # closest approach to the current track (the region grows along the prediction).
-        cpa = {
-            k: separation_profile(p.times, self.track.at(p.times), p.centres, p.radii)[0]
-            for k, p in enumerate(predictions)
-        }
-        moving = []
-        for k, p in enumerate(predictions):
-            j = min(int(np.searchsorted(p.times, cpa[k])), len(p.times) - 1)
-            moving.append((np.ascontiguousarray(p.centres), float(p.radii[j]), float(p.times[0]), s.period_s))
-        world = self.static_world.with_moving(moving)
-        # The side chosen for an obstacle sticks until that encounter is over, so successive re-plans
-        # do not swing the UAV from one side to the other.
-        for e in encounters:
-            self.sides.setdefault(predictions[e.obstacle].track, e.side)
-        restricted = [(e.obstacle, self.sides[predictions[e.obstacle].track], 0.0) for e in encounters]
+        world, restricted = self.replan_problem(predictions, encounters)
         start = (float(self.position[0]), float(self.position[1]))
         results: list[tuple[str, PlanResult]] = []
         strategies = ["restricted"] if s.avoidance and restricted else []
@@ -528,21 +561,25 @@ class RealtimePlanner:
                 # The manoeuvre's side is blocked (by a static threat, say): free it for next time.
                 for e in encounters:
                     self.sides.pop(predictions[e.obstacle].track, None)
-        candidates = [self._assess("current", self.track.remainder(self.t), predictions)]
-        candidates += [self._assess("plan", r.path, predictions) for _, r in results]
-        margin = s.safety_margin_km
-        best_plan = max(
-            range(len(results)),
-            key=lambda k: (candidates[1 + k].safety(margin), -candidates[1 + k].length),
-            default=None,
+        stacked = (
+            predictions[0].times,
+            np.stack([p.centres for p in predictions]),
+            np.stack([p.radii for p in predictions]),
         )
-        chosen = _choose(candidates, margin)
-        if chosen.safety(margin) < margin:
+        current = self._assess("current", self.track.remainder(self.t), stacked)
+        plans = [self._assess("plan", r.path, stacked) for _, r in results]
+        margin = s.safety_margin_km
+        best_plan = max(range(len(results)), key=lambda k: _rank(plans[k], margin), default=None)
+        candidates = [current, *plans]
+        if not any(c.keeps(margin) for c in candidates):
             # Neither the current track nor a plan keeps the margin: consider escaping.
-            escape = _choose(self._escapes(predictions), margin)
-            if escape.safety(margin) > chosen.safety(margin) + 1e-3:
-                chosen = escape
-        reason = _reason(chosen, candidates, margin)
+            candidates += self._escapes(stacked)
+        chosen = max(candidates, key=lambda c: _rank(c, margin))
+        if not current.keeps(margin) and chosen is not current:
+            gain = np.subtract(chosen.safety(margin), current.safety(margin))
+            if np.all(gain < SWITCH_GAIN_KM):
+                chosen = current
+        reason = _reason(chosen, [current, *plans], margin)
         self.track = _Track(chosen.path, self.t, self.scenario.uav_speed)
         self.last_replan = self.t
         strategy, result = results[best_plan] if best_plan is not None else ("unrestricted", None)
@@ -563,6 +600,7 @@ class RealtimePlanner:
                 reason,
                 chosen.predicted_separation,
                 chosen.path,
+                tuple(sorted({predictions[e.obstacle].track for e in encounters})),
             )
         )
 
@@ -591,22 +629,55 @@ class RealtimePlanner:
             min_static_clearance_km=static,
             separation_per_obstacle_km=[separation(uav, o, r) for o, r in zip(obstacles, radii, strict=True)],
             clock=self.clock,
+            track_sources={tr.id: max(set(tr.sources), key=tr.sources.count) for tr in self.tracker.history},
         )
 
 
-def _choose(candidates: list[_Candidate], margin: float) -> _Candidate:
-    """The safest candidate (predicted separation up to the margin), the shortest among equals."""
-    return max(candidates, key=lambda c: (round(c.safety(margin), 6), -c.length))
+#: The planner's copy of a prediction may depart from it by this much (km), added to its radius.
+DECIMATION_TOLERANCE_KM = 0.02
+
+
+def _decimation(centres: FloatArray) -> tuple[int, float]:
+    """The longest sampling interval (in periods) at which the prediction ``centres``, read as the
+    core reads a moving obstacle (linear between samples, the last velocity after them), departs from
+    every predicted centre by at most :data:`DECIMATION_TOLERANCE_KM`, and that departure. Each
+    sample inside a segment costs the planner an exact sub-interval per evaluated segment: a
+    straight prediction needs two."""
+    n = len(centres)
+    index = np.arange(n, dtype=np.float64)
+    for every in (300, 150, 100, 60, 30, 20, 10, 5, 2):
+        kept = np.arange(0, n, every)
+        if len(kept) < 2:
+            continue
+        coarse = centres[kept]
+        # The core's motion model over the kept samples: interpolation, then the last velocity.
+        x = np.interp(index, kept, coarse[:, 0])
+        y = np.interp(index, kept, coarse[:, 1])
+        tail = index > kept[-1]
+        velocity = (coarse[-1] - coarse[-2]) / every
+        x[tail] = coarse[-1, 0] + velocity[0] * (index[tail] - kept[-1])
+        y[tail] = coarse[-1, 1] + velocity[1] * (index[tail] - kept[-1])
+        deviation = float(np.max(np.hypot(x - centres[:, 0], y - centres[:, 1])))
+        if deviation <= DECIMATION_TOLERANCE_KM:
+            return every, deviation
+    return 1, 0.0
+
+
+def _rank(candidate: _Candidate, margin: float) -> tuple[float, float, float]:
+    """Safest first (predicted separation soon, then over the horizon, up to the margin), then
+    shortest."""
+    near, full = candidate.safety(margin)
+    return (round(near, 6), round(full, 6), -candidate.length)
 
 
 def _reason(chosen: _Candidate, candidates: list[_Candidate], margin: float) -> str:
-    plan_safe = any(c.kind == "plan" and c.safety(margin) >= margin for c in candidates)
+    plan_safe = any(c.kind == "plan" and c.keeps(margin) for c in candidates)
     if chosen.kind == "plan":
         return "the new plan keeps the margin" if plan_safe else "the new plan is the safest choice"
     if chosen.kind == "current":
-        if chosen.safety(margin) >= margin:
+        if chosen.keeps(margin):
             return "the current track keeps the margin and is shorter"
-        return "no plan is safer than the current track"
+        return "nothing is clearly safer than the current track"
     return "no plan keeps the margin: escaping maximises the predicted separation"
 
 

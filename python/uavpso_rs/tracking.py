@@ -361,6 +361,7 @@ class Tracker:
         self.min_updates = int(min_updates)
         self.max_velocity_sigma = _positive("max_velocity_sigma", max_velocity_sigma)
         self.tracks: list[Track] = []
+        self.history: list[Track] = []  # every track ever started, dropped ones included
         self._next_id = 0
 
     def step(
@@ -381,6 +382,7 @@ class Tracker:
                 self._next_id += 1
                 track.predictor.update(m.position)
                 self.tracks.append(track)
+                self.history.append(track)
                 out.append((m, track, np.array(m.position, dtype=np.float64)))
                 continue
             prior = track.predictor.predicted_measurement()[0]
