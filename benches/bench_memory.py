@@ -1,6 +1,6 @@
 """Memory over many re-plans: resident set size every 500 of 10,000 re-plans of the kind the
-real-time loop makes (a fresh local scenario with predicted obstacle tracks, a deadline, and an
-avoidance restriction on every other one).
+real-time loop makes (predicted obstacle tracks added to the one static world with
+``World.with_moving``, a deadline, and an avoidance restriction on every other one).
 
     .venv/bin/python benches/bench_memory.py [--replans 10000]
 
@@ -15,6 +15,7 @@ import resource
 import numpy as np
 
 import uavpso_rs as up
+from uavpso_rs.planner import plan_in_world
 
 
 def rss_mib() -> float:
@@ -33,17 +34,16 @@ def main() -> None:
     rng = np.random.default_rng(0)
     # The UAV somewhere on its first track (clear of the static threats), as in the loop.
     first = up.plan(base.replace(moving=()), up.PlannerConfig(seed=0)).path
+    static = base.world.with_moving([])
     series = []
     for k in range(args.replans):
         here = first[int(rng.integers(0, len(first) // 3))]
         track = np.column_stack([np.linspace(60, 20, 61), np.full(61, 50.0) + rng.normal(0, 1)])
-        sc = base.replace(
-            start=(float(here[0]), float(here[1])),
-            start_time=10.0 * k,
-            moving=[up.MovingObstacle(track, 3.0, t0=10.0 * k, dt=1.0)],
-        )
+        world = static.with_moving([(np.ascontiguousarray(track), 3.0, 10.0 * k, 1.0)])
         restrictions = [(0, "left" if k % 4 else "right", 0.0)] if k % 2 else []
-        up.plan(sc, up.PlannerConfig(seed=k, deadline_ms=40.0), restrictions=restrictions)
+        start = (float(here[0]), float(here[1]))
+        config = up.PlannerConfig(seed=k, deadline_ms=40.0)
+        plan_in_world(world, start, base.goal, 10.0 * k, base.uav_speed, config, restrictions)
         if (k + 1) % 500 == 0:
             series.append((k + 1, rss_mib()))
             print(f"{k + 1:6d} re-plans: RSS {series[-1][1]:.1f} MiB", flush=True)

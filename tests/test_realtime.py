@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 import uavpso_rs as up
-from uavpso_rs.realtime import EVALUATIONS_PER_MS
+from uavpso_rs.realtime import ADOPTION_SHARE, ATTEMPT_US, MIN_BUDGET_SHARE, evaluation_us
 
 
 def dense_separation(result):
@@ -148,10 +148,9 @@ def test_flown_trajectory_holds_every_vertex_of_the_tracks_flown():
 
 
 def test_a_pop_up_head_on_is_escaped_even_when_no_plan_can_be_made():
-    # Visible at 10 km, closing at 0.2 km/s; one evaluation per re-plan: no plan clears it, so the
-    # loop must fly an escape rather than keep the colliding track.
-    obstacle = up.MovingObstacle([[100.0, 50.2], [-300.0, 50.2]], 2.0, 0.0, 4000.0, detectable_from_s=450.0)
-    sc = up.Scenario((0.0, 50.0), (100.0, 50.0), (), (-50.0, 150.0, -50.0, 150.0), 0.1, [obstacle])
+    # One evaluation per re-plan: no plan clears it, so the loop must fly an escape rather than keep
+    # the colliding track.
+    sc = head_on_popup()
     starved = sc.replace(simulation=dataclasses.replace(sc.simulation, max_evaluations=1))
     r = up.simulate(starved, seed=0)
     assert r.min_separation_km > 0.0
@@ -161,14 +160,26 @@ def test_a_pop_up_head_on_is_escaped_even_when_no_plan_can_be_made():
     assert up.simulate(blind, seed=0).min_separation_km < 0.0  # the encounter is real
 
 
+def head_on_popup():
+    """Visible at 10 km, closing at 0.2 km/s."""
+    obstacle = up.MovingObstacle([[100.0, 50.2], [-300.0, 50.2]], 2.0, 0.0, 4000.0, detectable_from_s=450.0)
+    return up.Scenario((0.0, 50.0), (100.0, 50.0), (), (-50.0, 150.0, -50.0, 150.0), 0.1, [obstacle])
+
+
 def test_an_infeasible_replan_spends_its_whole_budget():
-    sc = up.Scenario.named("paper-case1")
-    r = up.simulate(sc, seed=1)
-    budget = int(sc.simulation.budget_fraction * sc.simulation.period_s * 1e3 * EVALUATIONS_PER_MS)
-    for p in r.replans:
-        assert p.evaluations <= budget
+    # On the simulated clock a re-plan charges ATTEMPT_US per attempt and evaluation_us per
+    # evaluation; an infeasible one keeps trying until less than MIN_BUDGET_SHARE is left.
+    sc = head_on_popup()
+    planning_us = (1 - ADOPTION_SHARE) * sc.simulation.budget_fraction * sc.simulation.period_s * 1e6
+    infeasible = 0
+    for p in up.simulate(sc, seed=0).replans:
+        spent_us = p.attempts * ATTEMPT_US + p.evaluations * evaluation_us(1)
+        assert spent_us <= planning_us + 1e-6
         if not p.feasible:
-            assert p.evaluations >= 0.9 * budget
+            infeasible += 1
+            assert p.attempts > 1
+            assert spent_us >= (1 - MIN_BUDGET_SHARE) * planning_us - ATTEMPT_US - evaluation_us(1)
+    assert infeasible
 
 
 def test_wall_clock_mode_keeps_deadlines():
@@ -176,3 +187,33 @@ def test_wall_clock_mode_keeps_deadlines():
     assert r.clock == "wall" and r.reached_goal and r.min_separation_km > 0.0
     with pytest.raises(up.InvalidConfigError, match="clock"):
         up.simulate(up.Scenario.named("paper-case4"), seed=0, clock="sundial")
+
+
+@pytest.mark.parametrize(
+    ("field", "value"),
+    [
+        ("predictor", "particle"),
+        ("confidence", 1.0),
+        ("confidence", 0.2),
+        ("imm_turn_rates_deg_s", (3.0, -1.0)),
+        ("imm_turn_rates_deg_s", 5.0),
+        ("imm_q", 0.0),
+        ("track_timeout_s", math.inf),
+        ("escape_turn_radius_km", -1.0),
+    ],
+)
+def test_bad_tracking_settings_are_refused_naming_the_field(field, value):
+    with pytest.raises(up.InvalidScenarioError, match=f"simulation.{field}"):
+        up.SimulationSettings(**{field: value})
+
+
+def test_a_pop_up_time_must_be_finite_and_survives_a_file_round_trip(tmp_path):
+    with pytest.raises(up.InvalidScenarioError, match="detectable_from_s"):
+        up.MovingObstacle([[0.0, 0.0]], 1.0, detectable_from_s=math.nan)
+    ob = up.MovingObstacle([[10.0, 10.0], [20.0, 10.0]], 1.0, 0.0, 100.0, detectable_from_s=42.0)
+    sc = up.Scenario(
+        (0.0, 0.0), (100.0, 100.0), moving=[ob], simulation=up.SimulationSettings(predictor="kalman")
+    )
+    sc.to_file(tmp_path / "s.toml")
+    back = up.Scenario.from_file(tmp_path / "s.toml")
+    assert back.moving[0].detectable_from_s == 42.0 and back.simulation == sc.simulation

@@ -141,7 +141,7 @@ def _simulate_command(args: argparse.Namespace) -> int:
     scenario = _load_scenario(args.scenario)
     if args.no_avoidance:
         scenario = scenario.replace(simulation=dataclasses.replace(scenario.simulation, avoidance=False))
-    result = simulate(scenario, PlannerConfig(), seed=args.seed)
+    result = simulate(scenario, PlannerConfig(), seed=args.seed, clock=args.clock)
     summary = result.summary()
     if args.out:
         from .plots import animate, plot_3d, plot_simulation, plot_tracking, save
@@ -166,7 +166,8 @@ def _simulate_command(args: argparse.Namespace) -> int:
         lat = result.latency_summary()
         print(f"scenario     {scenario.name} (seed {args.seed})")
         print(
-            f"re-plans     {lat['replans']} ({summary['adopted_replans']} adopted), cases {summary['cases']}"
+            f"re-plans     {lat['replans']} ({summary['adopted_replans']} adopted, "
+            f"{summary['escapes']} escapes), cases {summary['cases']}"
         )
         print(
             f"latency      p50 {lat['p50_ms']:.2f} ms, p99 {lat['p99_ms']:.2f} ms, "
@@ -266,6 +267,12 @@ def build_parser() -> argparse.ArgumentParser:
     m.add_argument("--no-avoidance", action="store_true", help="re-plan without the four-case strategy")
     m.add_argument("--json", action="store_true", help="print one JSON object")
     m.add_argument("--out", help="folder for the figures (Fig. 6-8), the flight GIF and summary.json")
+    m.add_argument(
+        "--clock",
+        choices=("simulated", "wall"),
+        default="simulated",
+        help="bound re-plans by the evaluations their budget buys (reproducible) or by real deadlines",
+    )
     m.set_defaults(func=_simulate_command)
     c = sub.add_parser("compare", help="Monte Carlo comparison of the algorithms, with statistics")
     c.add_argument("--scenario", default="paper", help="scenario name or a .toml file")

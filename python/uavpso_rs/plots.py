@@ -174,7 +174,11 @@ def plot_simulation(result: SimulationResult, sample_every_s: float = 60.0) -> F
     for r in result.replans:
         if r.adopted:
             ax.plot(*r.position, "x", color="tab:red", ms=6)
+        elif r.flown == "escape":
+            ax.plot(*r.position, "^", color="tab:orange", ms=6)
     ax.plot([], [], "x", color="tab:red", label="re-plan adopted")
+    if any(r.flown == "escape" for r in result.replans):
+        ax.plot([], [], "^", color="tab:orange", label="escape flown")
     s = result.summary()
     ax.set_title(
         f"{result.scenario.name}: separation {s['min_separation_km']:.2f} km, {s['replans']} re-plans, "
@@ -247,7 +251,7 @@ def animate(result: SimulationResult, path: str | Path, frames: int = 80, fps: i
     (dot,) = ax.plot([], [], "o", color="tab:blue", ms=6)
     discs = [ax.add_patch(Circle((0, 0), r, color="tab:purple", alpha=0.35)) for r in result.obstacle_radii]
     title = ax.set_title("")
-    adopted = [r for r in result.replans if r.adopted]
+    changed = [r for r in result.replans if r.flown != "current"]  # a new plan or an escape was flown
     idx = np.linspace(0, len(uav) - 1, frames).astype(int)
 
     def draw(k: int) -> list:
@@ -255,8 +259,8 @@ def animate(result: SimulationResult, path: str | Path, frames: int = 80, fps: i
         t = uav[i, 0]
         flown.set_data(uav[: i + 1, 1], uav[: i + 1, 2])
         dot.set_data([uav[i, 1]], [uav[i, 2]])
-        current = [r for r in adopted if r.time_s <= t]
-        plan = current[-1].path if current else result.initial_plan.path
+        current = [r for r in changed if r.time_s <= t]
+        plan = current[-1].flown_path if current else result.initial_plan.path
         track.set_data(plan[:, 0], plan[:, 1])
         for disc, obstacle in zip(discs, result.obstacle_trajectories, strict=True):
             disc.center = tuple(obstacle[i, 1:])

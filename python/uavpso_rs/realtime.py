@@ -11,7 +11,7 @@ its radius inflated by the confidence circle of the predicted position at the ti
 approach. The static world is built once; a re-plan only adds its predicted obstacles to it.
 
 Clocks: ``simulate`` (``clock="simulated"``) bounds each re-plan by an evaluation budget derived
-from its time budget (:data:`EVALUATIONS_PER_MS`), so the same seed gives the same flight bit for bit
+from its time budget by a cost model (:class:`_Budget`), so the same seed gives the same flight bit for bit
 whatever the machine's load; the wall-clock latency is still measured and reported. A live
 ``RealtimePlanner(..., clock="wall")`` bounds re-plans by real deadlines. See docs/avoidance.md.
 """
@@ -38,12 +38,27 @@ from .tracking import ImmPredictor, Measurement, Predictor, Tracker, confidence_
 FloatArray = npt.NDArray[np.float64]
 Clock = Literal["simulated", "wall"]
 
-#: The simulated clock's exchange rate: evaluations one millisecond of re-plan budget buys. Measured
-#: on the reference 2-core machine: a paper-case re-plan spends 3,100-3,600 evaluations in 40 ms.
-EVALUATIONS_PER_MS = 80.0
+#: The simulated clock's cost model of a ``plan()`` call: a fixed cost per call (guidance, smoothing,
+#: the exact checks), then microseconds per evaluation plus this much per moving obstacle in the
+#: re-plan's world. Fitted (rounded up) on the reference 2-core machine to calls of 1 and 4,000
+#: evaluations: 0.5-1.5 ms per call; 0.25-0.34 us per evaluation with one moving obstacle, 1.35 with
+#: ten, 3.6 with thirty (``docs/benchmarks.md``).
+ATTEMPT_US = 1500.0
+EVALUATION_US = 0.4
+MOVING_EVALUATION_US = 0.12
+
+
+def evaluation_us(moving: int) -> float:
+    """The simulated clock's price of one evaluation among ``moving`` moving obstacles, us."""
+    return EVALUATION_US + MOVING_EVALUATION_US * moving
+
 
 #: A re-plan stops trying once less than this share of its budget is left.
 MIN_BUDGET_SHARE = 0.1
+
+#: The share of a wall-clock budget kept for the adoption policy (assessing the plans, the current
+#: track and the escapes against every prediction) after the planning attempts.
+ADOPTION_SHARE = 0.2
 
 #: The inflation grows with the predicted covariance up to this look-ahead and is held beyond it:
 #: conflicts further ahead are refreshed by later re-plans, with fresher predictions.
@@ -130,6 +145,7 @@ class Replan:
     predicted_separation_km: float = math.inf
     flown_path: FloatArray | None = None
     tracks: tuple[int, ...] = ()  # the ids of the tracks in conflict (``SimulationResult.track_sources``)
+    attempts: int = 1  # plans made (a re-plan keeps trying until one is feasible or the budget is spent)
 
     @property
     def overrun_ms(self) -> float:
@@ -283,34 +299,50 @@ def escape_path(
 
 
 class _Budget:
-    """One re-plan's budget, the one place the loop's budget rule lives: ``budget_ms`` of wall time
-    (``clock="wall"``) or the evaluations it buys (``clock="simulated"``), spent over attempts until
-    less than :data:`MIN_BUDGET_SHARE` is left. ``max_evaluations`` (the settings') caps either."""
+    """One re-plan's budget, the one place the loop's budget rule lives. The planning attempts get
+    all but :data:`ADOPTION_SHARE` of ``budget_ms``, which the adoption policy keeps, and go on until
+    less than :data:`MIN_BUDGET_SHARE` of it is left. ``clock="wall"``: real deadlines (each
+    ``plan()`` splits its own between search and smoothing, ``planner.SEARCH_SHARE``).
+    ``clock="simulated"``: the same time spent on a simulated clock that charges every attempt
+    :data:`ATTEMPT_US` and every evaluation :func:`evaluation_us`, so the attempts and their
+    evaluation budgets depend on nothing but the problem. ``max_evaluations`` (the settings') caps
+    the evaluations of the whole re-plan either way."""
 
-    def __init__(self, clock: Clock, budget_ms: float, max_evaluations: int | None) -> None:
+    def __init__(self, clock: Clock, budget_ms: float, max_evaluations: int | None, moving: int) -> None:
         self.clock, self.budget_ms = clock, budget_ms
         self.began = time.perf_counter()
-        derived = max(1, int(budget_ms * EVALUATIONS_PER_MS))
-        self.total = max_evaluations if clock == "wall" else min(derived, max_evaluations or derived)
-        self.left = self.total
+        self.planning_us = (1.0 - ADOPTION_SHARE) * budget_ms * 1e3
+        self.spent_us = 0.0  # on the simulated clock
+        self.eval_us = evaluation_us(moving)
+        self.evaluations_left = max_evaluations
+
+    def _elapsed_us(self) -> float:
+        if self.clock == "wall":
+            return (time.perf_counter() - self.began) * 1e6
+        return self.spent_us
 
     def limits(self) -> dict[str, float | int | None]:
         """The deadline and evaluation budget for the next attempt."""
+        left_us = self.planning_us - self._elapsed_us()
         if self.clock == "wall":
-            left_ms = self.budget_ms - (time.perf_counter() - self.began) * 1e3
-            return {"deadline_ms": max(0.0, left_ms), "max_evaluations": self.left}
-        return {"deadline_ms": None, "max_evaluations": self.left}
+            return {"deadline_ms": max(0.0, left_us / 1e3), "max_evaluations": self.evaluations_left}
+        affordable = max(1, int((left_us - ATTEMPT_US) / self.eval_us))
+        if self.evaluations_left is not None:
+            affordable = min(affordable, self.evaluations_left)
+        return {"deadline_ms": None, "max_evaluations": affordable}
 
     def spend(self, evaluations: int) -> None:
-        if self.left is not None:
-            self.left = max(0, self.left - evaluations)
+        self.spent_us += ATTEMPT_US + evaluations * self.eval_us
+        if self.evaluations_left is not None:
+            self.evaluations_left = max(0, self.evaluations_left - evaluations)
 
     def exhausted(self) -> bool:
-        if self.clock == "wall":
-            spent_ms = (time.perf_counter() - self.began) * 1e3
-            if spent_ms > (1.0 - MIN_BUDGET_SHARE) * self.budget_ms:
-                return True
-        return self.left is not None and self.total is not None and self.left < MIN_BUDGET_SHARE * self.total
+        if self.evaluations_left is not None and self.evaluations_left < 1:
+            return True
+        floor = MIN_BUDGET_SHARE * self.planning_us
+        if self.clock == "simulated":
+            floor = max(floor, ATTEMPT_US + self.eval_us)
+        return self.planning_us - self._elapsed_us() < floor
 
 
 @dataclass(frozen=True)
@@ -532,7 +564,7 @@ class RealtimePlanner:
     def _replan(self, predictions: list[Prediction], encounters: list[Encounter]) -> None:
         s = self.settings
         budget_ms = s.budget_fraction * s.period_s * 1e3
-        budget = _Budget(self.clock, budget_ms, s.max_evaluations)
+        budget = _Budget(self.clock, budget_ms, s.max_evaluations, len(predictions))
         began = budget.began
         world, restricted = self.replan_problem(predictions, encounters)
         start = (float(self.position[0]), float(self.position[1]))
@@ -601,6 +633,7 @@ class RealtimePlanner:
                 chosen.predicted_separation,
                 chosen.path,
                 tuple(sorted({predictions[e.obstacle].track for e in encounters})),
+                len(results),
             )
         )
 
