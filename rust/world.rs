@@ -558,6 +558,24 @@ impl SegmentThreats for CorridorThreats<'_> {
 mod tests {
     use super::*;
 
+    #[test]
+    fn with_moving_shares_the_threats_and_answers_as_a_fresh_world() {
+        let threats = crate::testing::mixed_threats(40, 7, 2.0, 6.0);
+        let bounds = Bounds::new(0.0, 100.0, 0.0, 100.0).unwrap();
+        let m = MovingObstacle::new(0, vec![p(80.0, 10.0), p(10.0, 80.0)], 3.0, 0.0, 700.0).unwrap();
+        let fixed = World::new(bounds, threats.clone(), vec![]);
+        let shared = fixed.with_moving(vec![m.clone()]);
+        let fresh = World::new(bounds, threats, vec![m]);
+        assert!(Arc::ptr_eq(&fixed.threats, &shared.threats) && Arc::ptr_eq(&fixed.index, &shared.index));
+        assert_eq!(shared, fresh);
+        let path = [p(0.0, 0.0), p(40.0, 60.0), p(100.0, 100.0)];
+        for t0 in [0.0, 100.0, 300.0] {
+            let (a, b) = (shared.path_clearance(&path, t0, 0.1), fresh.path_clearance(&path, t0, 0.1));
+            assert_eq!(a.to_bits(), b.to_bits());
+        }
+        assert!(fixed.path_clearance(&path, 0.0, 0.1) >= shared.path_clearance(&path, 0.0, 0.1));
+    }
+
     fn p(x: f64, y: f64) -> Point {
         Point::new(x, y)
     }

@@ -40,12 +40,13 @@ Clock = Literal["simulated", "wall"]
 
 #: The simulated clock's cost model of a ``plan()`` call: a fixed cost per call (guidance, smoothing,
 #: the exact checks), then microseconds per evaluation plus this much per moving obstacle in the
-#: re-plan's world. Fitted (rounded up) on the reference 2-core machine to calls of 1 and 4,000
-#: evaluations: 0.5-1.5 ms per call; 0.25-0.34 us per evaluation with one moving obstacle, 1.35 with
-#: ten, 3.6 with thirty (``docs/benchmarks.md``).
+#: re-plan's world. Fitted by least squares to 1,402 re-plan attempts of the stress benchmark on the
+#: reference 2-core machine (1.05 ms per call, 0.30 us per evaluation, 0.46 us per evaluation and
+#: moving obstacle) and rounded up by a third, so the simulated clock runs no faster than the wall
+#: clock (docs/benchmarks.md).
 ATTEMPT_US = 1500.0
 EVALUATION_US = 0.4
-MOVING_EVALUATION_US = 0.12
+MOVING_EVALUATION_US = 0.6
 
 
 def evaluation_us(moving: int) -> float:
