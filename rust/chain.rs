@@ -33,9 +33,11 @@ use crate::world::CorridorThreats;
 /// them; the slack lets those chords, which seed the swarm, start feasible.
 const FIELD_SLACK: f64 = 0.5;
 
-/// Most static threats for which the exact tangent graph is built (its cost grows with the square of
-/// the count: about 1 ms at 30 threats, 14 ms at 100 on the benchmark machine).
-pub const TANGENT_GRAPH_LIMIT: usize = 48;
+/// Most discs (`visibility::disc_count`: circles, polygons' convex vertices, ellipses' polygon
+/// vertices) for which the tangent graph is built. Its cost grows with the square of the count: on
+/// the benchmark machine 0.1 ms for the paper's 8 circles, 4 ms for 160 discs of 16 thin ellipses, 10
+/// ms for a 135-circle maze, 15 ms for 157 circles.
+pub const TANGENT_GRAPH_LIMIT: usize = 200;
 
 /// Largest angle, rad, between the vertices that stand for an arc of the guide.
 const ARC_STEP: f64 = 0.1;
@@ -239,7 +241,7 @@ impl Guidance {
         let mut candidates = Vec::with_capacity(3);
         let mut anchors: Vec<(Point, f64)> = Vec::new();
         // The graph has O(T^2) candidate edges; past the limit the field alone guides.
-        if world.threats().len() <= TANGENT_GRAPH_LIMIT {
+        if crate::visibility::disc_count(world) <= TANGENT_GRAPH_LIMIT {
             let graph = |inflation: f64| TangentGraph::build(world, inflation, problem.start, problem.goal);
             // A hair beyond the margin, so tangent segments that touch a disc clear it by rounding too.
             let exact = graph(margin + 1e-6);

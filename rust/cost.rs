@@ -265,9 +265,9 @@ fn quadrature_exposure(len: f64, band: f64, clearance: impl Fn(f64) -> f64) -> f
 fn static_segment_terms(t: &Threat, a: &Point, b: &Point, ab: &Point, len: f64, margin: f64, band: f64) -> (f64, f64) {
     match t {
         Threat::Circle { center, r } => disc_terms(a, ab, len, center, r + margin, band),
-        Threat::Ellipse(e) => {
+        Threat::Ellipse(_) | Threat::Polygon(_) => {
             // Cheap rejection: no part of the threat can be within margin + band of the segment.
-            if point_segment_distance(&e.center, a, b) >= e.bounding_radius() + margin + band {
+            if point_segment_distance(&t.center(), a, b) >= t.bounding_radius() + margin + band {
                 return (0.0, 0.0);
             }
             // The exact distance is an iterative search: ask for it only where cheap bounds cannot
@@ -277,7 +277,7 @@ fn static_segment_terms(t: &Threat, a: &Point, b: &Point, ab: &Point, len: f64, 
             if violation == 0.0 && t.segment_clear(a, b, margin + band) {
                 return (0.0, 0.0);
             }
-            let exposure = quadrature_exposure(len, band, |s| e.signed_distance(&(a + ab * s)) - margin);
+            let exposure = quadrature_exposure(len, band, |s| t.point_clearance(&(a + ab * s)) - margin);
             (exposure, violation)
         }
     }

@@ -87,6 +87,22 @@ impl EllipseShape {
         Point::new(self.cos * d.x + self.sin * d.y, -self.sin * d.x + self.cos * d.y)
     }
 
+    /// Vertices (counter-clockwise) of a polygon with `sides` sides that circumscribes the ellipse:
+    /// the regular polygon circumscribing the unit circle, mapped by the ellipse's affine map (which
+    /// keeps tangency, so the polygon contains the ellipse), enlarged by one part in a million so
+    /// that its edges clear the ellipse instead of touching it (exact tangency is a rounding coin
+    /// toss for a clearance test).
+    pub fn circumscribed(&self, sides: usize) -> Vec<Point> {
+        let scale = (1.0 + 1e-6) / (std::f64::consts::PI / sides as f64).cos();
+        (0..sides)
+            .map(|k| {
+                let th = std::f64::consts::TAU * k as f64 / sides as f64;
+                let (x, y) = (self.a * scale * th.cos(), self.b * scale * th.sin());
+                self.center + Point::new(self.cos * x - self.sin * y, self.sin * x + self.cos * y)
+            })
+            .collect()
+    }
+
     /// `(x/a)^2 + (y/b)^2` in the local frame: below 1 inside, 1 on the boundary.
     #[inline]
     pub fn level(&self, p: &Point) -> f64 {

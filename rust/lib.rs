@@ -14,6 +14,7 @@ pub mod field;
 pub mod geometry;
 pub mod immune;
 pub mod index;
+pub mod polygon;
 pub mod scenarios;
 pub mod swarm;
 pub mod termination;

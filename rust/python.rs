@@ -109,6 +109,19 @@ fn points_to<'py>(py: Python<'py>, points: &[Point]) -> PyResult<Bound<'py, PyAr
     PyArray1::from_vec(py, flat).reshape([points.len(), 2])
 }
 
+/// Validates a polygon's vertices (K, 2) as `PolygonThreat` makes it: returns them counter-clockwise
+/// without repeats, or raises naming `field`.
+#[pyfunction]
+fn check_polygon<'py>(
+    py: Python<'py>,
+    vertices: PyReadonlyArray2<'_, f64>,
+    field: &str,
+) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    let pts = points_from(py, &vertices, field)?;
+    let shape = crate::polygon::PolygonShape::new(field, &pts).map_err(|e| to_py(py, e))?;
+    points_to(py, shape.vertices())
+}
+
 /// A moving obstacle as it crosses the boundary: positions (K, 2), radius, t0, dt.
 type MovingRow<'py> = (PyReadonlyArray2<'py, f64>, f64, f64, f64);
 
@@ -131,11 +144,13 @@ pub struct World {
 #[pymethods]
 impl World {
     #[new]
+    #[pyo3(signature = (bounds, threats, moving, polygons=vec![]))]
     fn new(
         py: Python<'_>,
         bounds: (f64, f64, f64, f64),
         threats: PyReadonlyArray2<'_, f64>,
         moving: Vec<MovingRow<'_>>,
+        polygons: Vec<PyReadonlyArray2<'_, f64>>,
     ) -> PyResult<Self> {
         let bounds = Bounds::new(bounds.0, bounds.1, bounds.2, bounds.3).map_err(|e| to_py(py, e))?;
         let rows = threats.as_array();
@@ -147,7 +162,17 @@ impl World {
             let threat = match r[0] {
                 0.0 => Threat::circle(i, r[1], r[2], r[3]),
                 1.0 => Threat::ellipse(i, r[1], r[2], r[3], r[4], r[5]),
-                k => Err(PlanError::input(format!("threats[{i}].kind"), k, "must be 0 (circle) or 1 (ellipse)")),
+                2.0 => match polygons.get(r[1] as usize).filter(|_| r[1] >= 0.0 && r[1].fract() == 0.0) {
+                    Some(vertices) => {
+                        Threat::polygon(i, &points_from(py, vertices, &format!("threats[{i}].vertices"))?)
+                    }
+                    None => Err(PlanError::input(format!("threats[{i}].polygon"), r[1], "names no polygon")),
+                },
+                k => Err(PlanError::input(
+                    format!("threats[{i}].kind"),
+                    k,
+                    "must be 0 (circle), 1 (ellipse) or 2 (polygon)",
+                )),
             };
             list.push(threat.map_err(|e| to_py(py, e))?);
         }
@@ -556,6 +581,7 @@ fn core_module(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(path_cost, m)?)?;
     m.add_function(wrap_pyfunction!(default_config, m)?)?;
     m.add_function(wrap_pyfunction!(check_problem, m)?)?;
+    m.add_function(wrap_pyfunction!(check_polygon, m)?)?;
     m.add_function(wrap_pyfunction!(scattered_threats, m)?)?;
     #[cfg(feature = "panic-probe")]
     m.add_function(wrap_pyfunction!(_panic_probe, m)?)?;

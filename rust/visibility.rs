@@ -1,6 +1,11 @@
-//! The tangent visibility graph of a set of discs: the exact shortest routes among circular threats
-//! (tangent segments joined by arcs), searched by Dijkstra from the goal. Ellipses enter as their
-//! bounding discs, which contain them, so routes stay safe (and are exact for circles).
+//! The tangent visibility graph of a set of discs: the exact shortest routes among circular and
+//! polygonal threats (tangent segments joined by arcs), searched by Dijkstra from the goal. A polygon
+//! inflated by the margin is its convex vertices' discs of that radius joined by its offset edges, so
+//! its convex vertices enter as discs whose arcs are limited to the vertex's outward normal cone
+//! (at zero inflation: the exact visibility graph of the vertices). An ellipse enters as a
+//! circumscribed polygon (`ellipse_sides` sides: 24 while the graph is small, fewer as it grows),
+//! which contains it, so routes stay safe; they are exact for circles and polygons and within
+//! `1/cos(pi/sides) - 1` of exact along an ellipse (0.9% at 24 sides, 8% at the least, 8).
 //!
 //! It gives the planner an exact guide route and exact distances-to-goal at the tangent points, from
 //! which the distance field is propagated (see `field`), so narrow gaps between threats that a grid
@@ -12,12 +17,84 @@ use std::f64::consts::TAU;
 use std::ops::ControlFlow;
 
 use crate::geometry::{Point, point_segment_distance};
-use crate::world::{Bounds, World};
+use crate::world::{Bounds, Threat, World};
 
 #[derive(Clone, Copy, Debug)]
 struct Disc {
     c: Point,
     r: f64,
+    /// For a polygon's convex vertex: the part of the circle outside the inflated polygon, as
+    /// (start angle, counter-clockwise sweep); the rest of the circle lies inside it.
+    cone: Option<(f64, f64)>,
+}
+
+/// Angular slack (rad) at the edges of a vertex disc's cone: an arc that far past the edge moves
+/// `r * CONE_SLACK` off the offset edge, nothing at the graph's scales.
+const CONE_SLACK: f64 = 1e-7;
+
+impl Disc {
+    /// Whether `p` (on the disc's circle) lies in its vertex's outward cone, where the circle is the
+    /// inflated polygon's boundary; elsewhere it is inside the polygon's inflation, so no shortest
+    /// route touches it there (always true for a whole disc).
+    fn in_cone(&self, p: &Point) -> bool {
+        match self.cone {
+            None => true,
+            Some(_) if self.r == 0.0 => true,
+            Some((from, sweep)) => {
+                let v = p - self.c;
+                let rel = (v.y.atan2(v.x) - from).rem_euclid(TAU);
+                rel <= sweep + CONE_SLACK || rel >= TAU - CONE_SLACK
+            }
+        }
+    }
+}
+
+/// Sides of the polygons that stand for ellipses: at most `MAX_ELLIPSE_SIDES`, fewer when the graph
+/// would exceed `DISC_BUDGET` discs, never fewer than `MIN_ELLIPSE_SIDES`.
+pub const MAX_ELLIPSE_SIDES: usize = 24;
+pub const MIN_ELLIPSE_SIDES: usize = 8;
+pub const DISC_BUDGET: usize = 160;
+
+/// Discs of everything but the ellipses, and the number of ellipses.
+fn census(world: &World) -> (usize, usize) {
+    world.threats().iter().fold((0, 0), |(discs, ellipses), t| match t {
+        Threat::Polygon(p) => (discs + p.convex_vertices().count(), ellipses),
+        Threat::Ellipse(_) => (discs, ellipses + 1),
+        Threat::Circle { .. } => (discs + 1, ellipses),
+    })
+}
+
+/// The sides each ellipse's polygon gets in `world`'s graph.
+pub fn ellipse_sides(world: &World) -> usize {
+    let (discs, ellipses) = census(world);
+    if ellipses == 0 {
+        return MAX_ELLIPSE_SIDES;
+    }
+    (DISC_BUDGET.saturating_sub(discs) / ellipses).clamp(MIN_ELLIPSE_SIDES, MAX_ELLIPSE_SIDES)
+}
+
+/// How many discs the graph of `world`'s threats has: one per circle, one per convex vertex of each
+/// polygon and of each ellipse's polygon. The graph's cost grows with its square.
+pub fn disc_count(world: &World) -> usize {
+    let (discs, ellipses) = census(world);
+    discs + ellipses * ellipse_sides(world)
+}
+
+/// A disc on each convex vertex of the polygon `vertices` (counter-clockwise), of radius `r`, its
+/// arcs limited to the vertex's outward normal cone.
+fn vertex_discs(vertices: impl IntoIterator<Item = (Point, Point, Point)>, r: f64, out: &mut Vec<Disc>) {
+    for (vertex, n_in, n_out) in vertices {
+        let from = n_in.y.atan2(n_in.x);
+        let sweep = (n_out.y.atan2(n_out.x) - from).rem_euclid(TAU);
+        out.push(Disc { c: vertex, r, cone: Some((from, sweep)) });
+    }
+}
+
+/// The convex vertices of a convex counter-clockwise polygon with their outward edge normals.
+fn convex_polygon_vertices(v: &[Point]) -> Vec<(Point, Point, Point)> {
+    let n = v.len();
+    let outward = |e: Point| Point::new(e.y, -e.x) / e.norm();
+    (0..n).map(|i| (v[i], outward(v[i] - v[(i + n - 1) % n]), outward(v[(i + 1) % n] - v[i]))).collect()
 }
 
 #[derive(Clone, Copy, Debug)]
@@ -37,6 +114,8 @@ pub struct TangentGraph<'w> {
     world: &'w World,
     inflation: f64,
     discs: Vec<Disc>,
+    /// The disc of each threat that is one disc (circles, ellipses); `usize::MAX` for polygons.
+    whole: Vec<usize>,
     nodes: Vec<Point>,
     adjacency: Vec<Vec<(usize, f64, Edge)>>,
     /// Distance to the goal of each node (`INFINITY` where unreachable).
@@ -53,9 +132,27 @@ impl<'w> TangentGraph<'w> {
     /// points outside the map are dropped.
     pub fn build(world: &'w World, inflation: f64, start: Point, goal: Point) -> Self {
         let bounds = &world.bounds;
-        let discs: Vec<Disc> =
-            world.threats().iter().map(|t| Disc { c: t.center(), r: t.bounding_radius() + inflation }).collect();
-        let mut g = Self { world, inflation, discs, nodes: vec![], adjacency: vec![], distance: vec![], next: vec![] };
+        let mut discs = Vec::new();
+        let mut whole = Vec::with_capacity(world.threats().len());
+        let sides = ellipse_sides(world);
+        for t in world.threats() {
+            match t {
+                Threat::Polygon(p) => {
+                    whole.push(usize::MAX);
+                    vertex_discs(p.convex_vertices(), inflation, &mut discs);
+                }
+                Threat::Ellipse(e) => {
+                    whole.push(usize::MAX);
+                    vertex_discs(convex_polygon_vertices(&e.circumscribed(sides)), inflation, &mut discs);
+                }
+                Threat::Circle { center, r } => {
+                    whole.push(discs.len());
+                    discs.push(Disc { c: *center, r: r + inflation, cone: None });
+                }
+            }
+        }
+        let mut g =
+            Self { world, inflation, discs, whole, nodes: vec![], adjacency: vec![], distance: vec![], next: vec![] };
         let mut on_disc: Vec<Vec<usize>> = vec![Vec::new(); g.discs.len()];
         g.add_node(goal);
         g.add_node(start);
@@ -64,7 +161,7 @@ impl<'w> TangentGraph<'w> {
         for (i, d) in g.discs.clone().iter().enumerate() {
             for point in [GOAL, START] {
                 for t in point_tangents(&g.nodes[point], d) {
-                    if inside(&t) && g.point_free(&t, i) {
+                    if d.in_cone(&t) && inside(&t) && g.point_free(&t, i) {
                         let k = g.add_node(t);
                         on_disc[i].push(k);
                         g.connect(point, k);
@@ -74,9 +171,10 @@ impl<'w> TangentGraph<'w> {
         }
         for i in 0..g.discs.len() {
             for j in i + 1..g.discs.len() {
-                for (p, q) in bitangents(&g.discs[i], &g.discs[j]) {
-                    if inside(&p) && inside(&q) && g.point_free(&p, i) && g.point_free(&q, j) && g.segment_free(&p, &q)
-                    {
+                let (di, dj) = (g.discs[i], g.discs[j]);
+                for (p, q) in bitangents(&di, &dj) {
+                    let candidate = di.in_cone(&p) && dj.in_cone(&q) && inside(&p) && inside(&q);
+                    if candidate && g.point_free(&p, i) && g.point_free(&q, j) && g.segment_free(&p, &q) {
                         let (a, b) = (g.add_node(p), g.add_node(q));
                         on_disc[i].push(a);
                         on_disc[j].push(b);
@@ -114,34 +212,70 @@ impl<'w> TangentGraph<'w> {
         }
     }
 
-    // The index holds the threats' bounding discs; a disc here blocks only what comes within
-    // `inflation` of its threat's bounding disc, so that is the reach of the queries.
+    /// How far inside its inflation a point or segment may come and still count as free: rounding
+    /// in the tangent construction, relative to the inflation's scale.
+    fn tolerance(&self) -> f64 {
+        EPS * self.inflation.max(1.0)
+    }
+
+    // The index holds the threats' bounding discs; a threat here blocks only what comes within
+    // `inflation` of its bounding disc, so that is the reach of the queries.
     fn segment_free(&self, a: &Point, b: &Point) -> bool {
+        let tol = self.tolerance();
         self.world
             .index()
             .near_segment(a, b, self.inflation, |i| {
-                let d = &self.discs[i];
-                if point_segment_distance(&d.c, a, b) >= d.r - EPS * d.r.max(1.0) {
-                    ControlFlow::Continue(())
-                } else {
-                    ControlFlow::Break(())
-                }
+                let blocked = match &self.world.threats()[i] {
+                    Threat::Circle { .. } => {
+                        let d = &self.discs[self.whole[i]];
+                        point_segment_distance(&d.c, a, b) < d.r - EPS * d.r.max(1.0)
+                    }
+                    // Exact for the shape itself (an ellipse, not its polygon: chords inside the
+                    // polygon that miss the ellipse are allowed, and shorter).
+                    t => !t.segment_clear(a, b, self.inflation - tol),
+                };
+                if blocked { ControlFlow::Break(()) } else { ControlFlow::Continue(()) }
             })
             .is_continue()
     }
 
+    /// Whether `p` is outside every inflated threat; `skip` is the disc it lies on (a circle's or
+    /// ellipse's; a polygon's own distance test settles its vertices' tangent points).
     fn point_free(&self, p: &Point, skip: usize) -> bool {
+        let tol = self.tolerance();
         self.world
             .index()
             .near_point(p, self.inflation, |i| {
-                let d = &self.discs[i];
-                if i == skip || (p - d.c).norm() >= d.r - EPS * d.r.max(1.0) {
-                    ControlFlow::Continue(())
-                } else {
-                    ControlFlow::Break(())
-                }
+                let blocked = match &self.world.threats()[i] {
+                    Threat::Circle { .. } => {
+                        let k = self.whole[i];
+                        let d = &self.discs[k];
+                        k != skip && (p - d.c).norm() < d.r - EPS * d.r.max(1.0)
+                    }
+                    t => t.point_clearance(p) < self.inflation - tol,
+                };
+                if blocked { ControlFlow::Break(()) } else { ControlFlow::Continue(()) }
             })
             .is_continue()
+    }
+
+    /// Whether the arc of disc `d` from `from` over `sweep` stays clear of every polygon and ellipse, sampled
+    /// every 0.05 rad as `arc_in_bounds` is (the route is checked exactly before it is used).
+    fn arc_clear_of_polygons(&self, d: &Disc, from: f64, sweep: f64) -> bool {
+        let tol = self.tolerance();
+        let steps = ((sweep.abs() / 0.05).ceil() as usize).max(1);
+        (1..steps).all(|s| {
+            let a = from + sweep * s as f64 / steps as f64;
+            let p = d.c + Point::new(a.cos(), a.sin()) * d.r;
+            self.world
+                .index()
+                .near_point(&p, self.inflation, |i| match &self.world.threats()[i] {
+                    Threat::Circle { .. } => ControlFlow::Continue(()), // their discs' intervals settle it
+                    t if t.point_clearance(&p) < self.inflation - tol => ControlFlow::Break(()),
+                    _ => ControlFlow::Continue(()),
+                })
+                .is_continue()
+        })
     }
 
     /// Arcs between angularly consecutive nodes on disc `i` that no other disc overlaps and that stay
@@ -170,7 +304,7 @@ impl<'w> TangentGraph<'w> {
                 let rel = (lo - a0).rem_euclid(TAU);
                 !(rel < sweep - 1e-12 || rel + width > TAU + 1e-12)
             });
-            if free && arc_in_bounds(&d, a0, sweep, bounds) {
+            if free && arc_in_bounds(&d, a0, sweep, bounds) && self.arc_clear_of_polygons(&d, a0, sweep) {
                 self.link(k0, k1, d.r * sweep, Edge::Arc { disc: i, from: a0, sweep });
             }
         }
@@ -180,6 +314,12 @@ impl<'w> TangentGraph<'w> {
     fn blocked_intervals(&self, i: usize) -> Vec<(f64, f64)> {
         let di = self.discs[i];
         let mut out = Vec::new();
+        if let Some((from, sweep)) = di.cone {
+            // Inside its own inflated polygon. The cone's edges are where the offset edges leave the
+            // circle; tangent points there carry angle errors of about 1e-16 / r rad (1e-10 at the
+            // tangent graph's 1e-6 km inflation), so the interval is trimmed by CONE_SLACK.
+            out.push((from + sweep + CONE_SLACK, TAU - sweep - 2.0 * CONE_SLACK));
+        }
         for (j, dj) in self.discs.iter().enumerate() {
             if j == i {
                 continue;
@@ -274,6 +414,9 @@ fn point_tangents(p: &Point, d: &Disc) -> Vec<Point> {
     if dist <= d.r {
         return Vec::new();
     }
+    if d.r == 0.0 {
+        return vec![d.c]; // a polygon's vertex at zero inflation
+    }
     let base = v.y.atan2(v.x);
     let half = (d.r / dist).acos();
     [base + half, base - half].iter().map(|a| d.c + Point::new(a.cos(), a.sin()) * d.r).collect()
@@ -285,6 +428,10 @@ fn bitangents(a: &Disc, b: &Disc) -> Vec<(Point, Point)> {
     let dist = v.norm();
     let mut out = Vec::with_capacity(4);
     if dist <= 0.0 {
+        return out;
+    }
+    if a.r == 0.0 && b.r == 0.0 {
+        out.push((a.c, b.c));
         return out;
     }
     let base = v.y.atan2(v.x);

@@ -10,6 +10,7 @@ use crate::geometry::{
     segment_circle_clearance, segment_ellipse_clearance,
 };
 use crate::index::ThreatIndex;
+use crate::polygon::PolygonShape;
 
 /// Axis-aligned map rectangle, km.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -66,11 +67,12 @@ impl Bounds {
     }
 }
 
-/// A static threat: a disc or a rotated ellipse.
-#[derive(Clone, Copy, Debug, PartialEq)]
+/// A static threat: a disc, a rotated ellipse or a simple polygon.
+#[derive(Clone, Debug, PartialEq)]
 pub enum Threat {
     Circle { center: Point, r: f64 },
     Ellipse(EllipseShape),
+    Polygon(PolygonShape),
 }
 
 impl Threat {
@@ -92,11 +94,18 @@ impl Threat {
         Ok(Self::Ellipse(EllipseShape::new(Point::new(x, y), a, b, angle)))
     }
 
+    /// A simple polygon with `vertices` in km, convex or not, either orientation (see
+    /// `PolygonShape::new` for what is refused).
+    pub fn polygon(index: usize, vertices: &[Point]) -> Result<Self> {
+        Ok(Self::Polygon(PolygonShape::new(&format!("threats[{index}].vertices"), vertices)?))
+    }
+
     #[inline]
     pub fn center(&self) -> Point {
         match self {
             Self::Circle { center, .. } => *center,
             Self::Ellipse(e) => e.center,
+            Self::Polygon(p) => p.center,
         }
     }
 
@@ -106,6 +115,7 @@ impl Threat {
         match self {
             Self::Circle { r, .. } => *r,
             Self::Ellipse(e) => e.bounding_radius(),
+            Self::Polygon(p) => p.bounding_radius(),
         }
     }
 
@@ -115,6 +125,7 @@ impl Threat {
         match self {
             Self::Circle { center, r } => (p - center).norm() - r,
             Self::Ellipse(e) => e.signed_distance(p),
+            Self::Polygon(poly) => poly.signed_distance(p),
         }
     }
 
@@ -132,6 +143,7 @@ impl Threat {
                 let inner = if scaled >= 0.0 { scaled * e.a.min(e.b) } else { -e.a.max(e.b) };
                 outer.max(inner)
             }
+            Self::Polygon(p) => point_segment_distance(&p.center, a, b) - p.bounding_radius(),
         }
     }
 
@@ -158,6 +170,7 @@ impl Threat {
                 }
                 margin <= 0.0 || segment_ellipse_clearance(a, b, e) >= margin
             }
+            Self::Polygon(p) => p.segment_clear(a, b, margin),
         }
     }
 
@@ -167,6 +180,7 @@ impl Threat {
         match self {
             Self::Circle { center, r } => segment_circle_clearance(a, b, center, *r),
             Self::Ellipse(e) => segment_ellipse_clearance(a, b, e),
+            Self::Polygon(p) => p.segment_clearance(a, b),
         }
     }
 }

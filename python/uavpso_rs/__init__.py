@@ -6,7 +6,7 @@
 True
 """
 
-from . import avoidance, export, maps, reference, spline, terrain
+from . import avoidance, export, maps, reference, spline, terrain, tracking
 from .config import PlannerConfig
 from .errors import InternalError, InvalidConfigError, InvalidScenarioError, UavPsoError
 from .kalman import KalmanPredictor
@@ -16,14 +16,17 @@ from .scenario import (
     CircleThreat,
     EllipseThreat,
     MovingObstacle,
+    PolygonThreat,
     Scenario,
     SimulationSettings,
     scenario_names,
 )
+from .tracking import ImmPredictor
 
 __all__ = [
     "CircleThreat",
     "EllipseThreat",
+    "ImmPredictor",
     "InternalError",
     "InvalidConfigError",
     "InvalidScenarioError",
@@ -31,6 +34,7 @@ __all__ = [
     "MovingObstacle",
     "PlanResult",
     "PlannerConfig",
+    "PolygonThreat",
     "RealtimePlanner",
     "Replan",
     "Scenario",
@@ -47,5 +51,6 @@ __all__ = [
     "simulate",
     "spline",
     "terrain",
+    "tracking",
 ]
 __version__ = "0.1.0"

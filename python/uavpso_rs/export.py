@@ -21,7 +21,7 @@ import numpy.typing as npt
 import pymap3d
 
 from .errors import InvalidConfigError
-from .scenario import CircleThreat, EllipseThreat, Scenario, points_array
+from .scenario import CircleThreat, PolygonThreat, Scenario, Threat, points_array
 
 FloatArray = npt.NDArray[np.float64]
 
@@ -121,7 +121,10 @@ def to_csv(path: npt.ArrayLike, file: str | Path, origin: tuple[float, float, fl
     return out
 
 
-def _threat_polygon(t: CircleThreat | EllipseThreat, sides: int = 72) -> FloatArray:
+def _threat_polygon(t: Threat, sides: int = 72) -> FloatArray:
+    """The threat's outline as a closed ring (a polygon threat is itself)."""
+    if isinstance(t, PolygonThreat):
+        return np.vstack([t.array, t.array[:1]])
     th = np.linspace(0, 2 * math.pi, sides + 1)
     if isinstance(t, CircleThreat):
         return np.column_stack([t.x + t.r * np.cos(th), t.y + t.r * np.sin(th)])

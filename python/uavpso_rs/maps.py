@@ -6,7 +6,13 @@ line, always with a route (checked with the exact reference planner), in four fa
 - ``narrow``: the standard family plus pairs of circles across the straight line with gaps of
   0.6-2 km between them;
 - ``double_back``: the start inside a C of small circles that opens away from the goal, so every
-  route first flies away from the goal, plus 4-10 random circles.
+  route first flies away from the goal, plus 4-10 random circles;
+- ``polygons``: 6-16 polygonal zones (no-fly zones) of 4-14 km: random convex, star-shaped,
+  U-shaped and bar-shaped, at random orientations, overlapping freely;
+- ``thin_ellipses``: 6-16 ellipses of aspect 4-10 (the shapes terrain pre-treatment produces along
+  ridges), semi-major axes 6-16 km;
+- ``maze``: 40-160 circles of radius 1.5-3 km in 3-8 walls across the map, each wall with one gap
+  of 0.8-2 km at a random place.
 
 The same ``(seed, family)`` gives the same map (numpy's PCG64 ``Generator``).
 
@@ -22,27 +28,59 @@ import numpy as np
 
 from . import _core
 from .reference import shortest_path
-from .scenario import CircleThreat, Scenario
+from .scenario import CircleThreat, EllipseThreat, PolygonThreat, Scenario, Threat
 
-FAMILIES = ("standard", "dense", "narrow", "double_back")
-
-
-def _blocks_line(threats: list[CircleThreat], a: tuple[float, float], b: tuple[float, float]) -> bool:
-    ax, ay = a
-    dx, dy = b[0] - ax, b[1] - ay
-    den = dx * dx + dy * dy
-    for t in threats:
-        u = max(0.0, min(1.0, ((t.x - ax) * dx + (t.y - ay) * dy) / den))
-        if math.hypot(ax + u * dx - t.x, ay + u * dy - t.y) < t.r:
-            return True
-    return False
+FAMILIES = ("standard", "dense", "narrow", "double_back", "polygons", "thin_ellipses", "maze")
 
 
-def _clear_of(threats: list[CircleThreat], p: tuple[float, float], gap: float) -> bool:
-    return all(math.hypot(p[0] - t.x, p[1] - t.y) > t.r + gap for t in threats)
+def _rotate(points: np.ndarray, angle: float, centre: np.ndarray) -> np.ndarray:
+    c, s = math.cos(angle), math.sin(angle)
+    return centre + points @ np.array([[c, s], [-s, c]])
 
 
-def _candidate(rng: np.random.Generator, family: str) -> tuple[list[CircleThreat], tuple, tuple]:
+def _zone(rng: np.random.Generator) -> PolygonThreat:
+    """One random polygonal zone: convex, star-shaped, U-shaped or a bar, 4-14 km across."""
+    size = rng.uniform(4.0, 14.0)
+    centre = rng.uniform(12.0, 88.0, size=2)
+    angle = rng.uniform(0.0, math.pi)
+    kind = rng.integers(0, 4)
+    if kind == 0:  # convex: points on an ellipse-ish ring at sorted angles
+        th = np.sort(rng.uniform(0.0, 2 * math.pi, int(rng.integers(4, 9))))
+        pts = np.column_stack([np.cos(th), np.sin(th) * rng.uniform(0.4, 1.0)]) * size / 2
+    elif kind == 1:  # star: alternating radii
+        k = int(rng.integers(4, 8))
+        th = np.arange(2 * k) * math.pi / k
+        r = np.where(np.arange(2 * k) % 2 == 0, 1.0, rng.uniform(0.3, 0.6)) * size / 2
+        pts = np.column_stack([r * np.cos(th), r * np.sin(th)])
+    elif kind == 2:  # U: a slot of width w cut into a square from one side
+        h, w = size / 2, rng.uniform(0.25, 0.5) * size / 2
+        floor = rng.uniform(-0.6, 0.2) * h
+        pts = np.array([[-h, -h], [h, -h], [h, h], [w, h], [w, floor], [-w, floor], [-w, h], [-h, h]])
+    else:  # bar
+        pts = np.array([[-1.0, -1.0], [1.0, -1.0], [1.0, 1.0], [-1.0, 1.0]]) * [
+            size / 2,
+            rng.uniform(0.4, 1.5),
+        ]
+    return PolygonThreat(tuple(map(tuple, _rotate(pts, angle, centre))))
+
+
+def _clearances(threats: list[Threat], points: list[tuple[float, float]]) -> np.ndarray:
+    """Exact clearance of each segment of ``points`` from the threats (a point as a zero segment)."""
+    world = _core.World((-1e3, 1e3, -1e3, 1e3), np.zeros((0, 6)), [])
+    if threats:
+        world = Scenario((-999.0, -999.0), (999.0, 999.0), threats, (-1e3, 1e3, -1e3, 1e3)).world
+    return world.segment_clearances(np.ascontiguousarray(points, dtype=np.float64))
+
+
+def _blocks_line(threats: list[Threat], a: tuple[float, float], b: tuple[float, float]) -> bool:
+    return bool(_clearances(threats, [a, b])[0] < 0.0)
+
+
+def _clear_of(threats: list[Threat], p: tuple[float, float], gap: float) -> bool:
+    return bool(_clearances(threats, [p, p])[0] > gap)
+
+
+def _candidate(rng: np.random.Generator, family: str) -> tuple[list[Threat], tuple, tuple]:
     def circles(count: int, rmin: float, rmax: float) -> list[CircleThreat]:
         xy = rng.uniform(12.0, 88.0, size=(count, 2))
         r = rng.uniform(rmin, rmax, size=count)
@@ -85,6 +123,34 @@ def _candidate(rng: np.random.Generator, family: str) -> tuple[list[CircleThreat
             if math.hypot(c.x - sx, c.y - sy) > c.r + 20
         ]
         return cup + others, (sx, sy), goal
+    if family == "polygons":
+        return [_zone(rng) for _ in range(int(rng.integers(6, 17)))], start, goal
+    if family == "thin_ellipses":
+        threats: list[Threat] = []
+        for _ in range(int(rng.integers(6, 17))):
+            a = rng.uniform(6.0, 16.0)
+            x, y = rng.uniform(12.0, 88.0, size=2)
+            threats.append(
+                EllipseThreat(float(x), float(y), a, a / rng.uniform(4.0, 10.0), rng.uniform(0, math.pi))
+            )
+        return threats, start, goal
+    if family == "maze":
+        walls: list[Threat] = []
+        count = int(rng.integers(3, 9))
+        for k in range(count):
+            x = 15.0 + 70.0 * (k + rng.uniform(0.2, 0.8)) / count
+            r = rng.uniform(1.5, 3.0)
+            gap = rng.uniform(0.8, 2.0)
+            y_gap = rng.uniform(15.0, 85.0)
+            # Overlapping discs from each map edge to the gap, the gap's edges exactly gap apart.
+            for sign, y0 in ((-1.0, y_gap - gap / 2 - r), (1.0, y_gap + gap / 2 + r)):
+                y = y0
+                while -r < y < 100.0 + r:
+                    walls.append(CircleThreat(float(x), float(y), float(r)))
+                    y += sign * 1.5 * r
+        if not 40 <= len(walls) <= 160:
+            return [], start, goal  # out of the family's range: draw again
+        return walls, start, goal
     raise ValueError(f"family = {family!r}: must be one of {', '.join(FAMILIES)}")
 
 
@@ -93,7 +159,7 @@ def random_map(seed: int, family: str = "standard") -> Scenario:
     rng = np.random.default_rng([seed, FAMILIES.index(family) if family in FAMILIES else 99])
     for _ in range(1000):
         threats, start, goal = _candidate(rng, family)
-        if not (_clear_of(threats, start, 1.5) and _clear_of(threats, goal, 1.5)):
+        if not threats or not (_clear_of(threats, start, 1.5) and _clear_of(threats, goal, 1.5)):
             continue
         if not _blocks_line(threats, start, goal):
             continue

@@ -9,7 +9,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 import numpy.typing as npt
 
-from .scenario import CircleThreat, EllipseThreat, Scenario
+from .scenario import CircleThreat, EllipseThreat, PolygonThreat, Scenario
 
 if TYPE_CHECKING:
     from matplotlib.axes import Axes
@@ -31,7 +31,7 @@ def _pyplot():
 
 def draw_scenario(ax: Axes, scenario: Scenario) -> None:
     """Map bounds, threats (filled) and the start and goal on ``ax``."""
-    from matplotlib.patches import Circle, Ellipse, Rectangle
+    from matplotlib.patches import Circle, Ellipse, Polygon, Rectangle
 
     xmin, xmax, ymin, ymax = scenario.bounds
     ax.add_patch(Rectangle((xmin, ymin), xmax - xmin, ymax - ymin, fill=False, lw=1.0, color="0.3"))
@@ -43,6 +43,9 @@ def draw_scenario(ax: Axes, scenario: Scenario) -> None:
             kw = {"width": 2 * t.a, "height": 2 * t.b, "angle": math.degrees(t.angle)}
             ax.add_patch(Ellipse((t.x, t.y), color="tab:red", alpha=0.25, lw=0, **kw))
             ax.add_patch(Ellipse((t.x, t.y), fill=False, color="tab:red", lw=1.0, **kw))
+        elif isinstance(t, PolygonThreat):
+            ax.add_patch(Polygon(t.array, closed=True, color="tab:red", alpha=0.25, lw=0))
+            ax.add_patch(Polygon(t.array, closed=True, fill=False, color="tab:red", lw=1.0))
     ax.plot(*scenario.start, "o", color="tab:green", ms=8, label="start")
     ax.plot(*scenario.goal, "*", color="tab:green", ms=12, label="goal")
     pad = 0.03 * max(xmax - xmin, ymax - ymin)
@@ -196,8 +199,14 @@ def terrain_from_threats(scenario: Scenario, cells: int = 160) -> tuple[np.ndarr
     x, y = np.meshgrid(np.linspace(xmin, xmax, cells), np.linspace(ymin, ymax, cells))
     z = np.zeros_like(x)
     for t in scenario.threats:
-        r = t.r if isinstance(t, CircleThreat) else max(t.a, t.b)
-        z += 0.15 * r * np.exp(-((x - t.x) ** 2 + (y - t.y) ** 2) / (2 * (0.6 * r) ** 2))
+        if isinstance(t, PolygonThreat):
+            v = t.array
+            cx, cy = v.mean(axis=0)
+            r = float(np.max(np.hypot(v[:, 0] - cx, v[:, 1] - cy)))
+        else:
+            cx, cy = t.x, t.y
+            r = t.r if isinstance(t, CircleThreat) else max(t.a, t.b)
+        z += 0.15 * r * np.exp(-((x - cx) ** 2 + (y - cy) ** 2) / (2 * (0.6 * r) ** 2))
     return x, y, z
 
 

@@ -1,10 +1,16 @@
-"""The exact shortest collision-free path among circular threats: the tangent visibility graph
-(tangent segments between circles, from the start and to the goal, joined by arcs along the
-circles), searched with Dijkstra. Ellipses are replaced by a fine circumscribed polygon (which
-contains the ellipse, so the route stays safe and its length is an upper bound within ~0.1%).
+"""The exact shortest collision-free path among circular and polygonal threats: the tangent
+visibility graph (tangent segments between circles, from the start and to the goal, joined by arcs
+along the circles, and straight segments between polygon vertices), searched with Dijkstra.
 
-It is the tests' independent truth for optimality gaps, and a baseline for users. Map bounds are not
-obstacles here: the result says whether the path stays inside them.
+A polygon threat inflated by the margin is the union of the polygon, a rectangle on each edge (the
+edge offset outward by the margin) and a circle of the margin's radius on each convex vertex: the
+circles enter the tangent graph, the polygon (as ear-clipped triangles) and the rectangles block. At
+zero margin the polygon's vertices are graph nodes. Ellipses are replaced by a fine circumscribed
+polygon (which contains the ellipse, so the route stays safe and its length is an upper bound within
+~0.1%). Map bounds are obstacles: no node, segment or arc leaves them.
+
+It is the tests' independent truth for optimality gaps, and a baseline for users. It shares no code
+with the core's graph (``rust/visibility.rs``).
 """
 
 from __future__ import annotations
@@ -16,7 +22,7 @@ from dataclasses import dataclass
 import numpy as np
 import numpy.typing as npt
 
-from .scenario import CircleThreat, EllipseThreat, Scenario
+from .scenario import CircleThreat, EllipseThreat, PolygonThreat, Scenario
 
 FloatArray = npt.NDArray[np.float64]
 _EPS = 1e-9
@@ -75,10 +81,71 @@ def _segment_enters_polygon(a: tuple[float, float], b: tuple[float, float], poly
     return (t1 - t0) * math.hypot(dx, dy) > 1e-7
 
 
+def _triangles(vertices: FloatArray) -> list[FloatArray]:
+    """Ear-clipping triangulation of a simple counter-clockwise polygon (CCW triangles)."""
+    idx = list(range(len(vertices)))
+    out = []
+
+    def cross(o: np.ndarray, a: np.ndarray, b: np.ndarray) -> float:
+        return float((a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0]))
+
+    guard = 0
+    while len(idx) > 3 and guard < 10 * len(vertices) ** 2:
+        guard += 1
+        for k in range(len(idx)):
+            i0, i1, i2 = idx[k - 1], idx[k], idx[(k + 1) % len(idx)]
+            a, b, c = vertices[i0], vertices[i1], vertices[i2]
+            if cross(a, b, c) <= 0:
+                continue  # reflex or flat: not an ear
+            inside = False
+            for j in idx:
+                if j in (i0, i1, i2):
+                    continue
+                p = vertices[j]
+                if cross(a, b, p) >= 0 and cross(b, c, p) >= 0 and cross(c, a, p) >= 0:
+                    inside = True
+                    break
+            if not inside:
+                out.append(np.array([a, b, c]))
+                del idx[k]
+                break
+    out.append(vertices[idx])
+    return out
+
+
+def _inflated_polygon(t: PolygonThreat, margin: float) -> tuple[list[_Circle], list[FloatArray]]:
+    """The circles (on convex vertices) and convex blocking pieces (triangles, edge rectangles) whose
+    union is the polygon inflated by ``margin``."""
+    v = t.array
+    n = len(v)
+    pieces = _triangles(v)
+    circles = []
+    if margin > 0:
+        for i in range(n):
+            prev, here, nxt = v[i - 1], v[i], v[(i + 1) % n]
+            e_in, e_out = here - prev, nxt - here
+            if e_in[0] * e_out[1] - e_in[1] * e_out[0] > 0:
+                circles.append(_Circle(float(here[0]), float(here[1]), margin))
+            normal = np.array([e_out[1], -e_out[0]]) / math.hypot(*e_out)
+            pieces.append(np.array([here, here + margin * normal, nxt + margin * normal, nxt]))
+    return circles, pieces
+
+
 class _Graph:
-    def __init__(self, circles: list[_Circle], polygons: list[FloatArray]) -> None:
+    def __init__(
+        self,
+        circles: list[_Circle],
+        polygons: list[FloatArray],
+        bounds: tuple[float, float, float, float],
+        whole: list[FloatArray] = (),  # type: ignore[assignment]
+    ) -> None:
         self.circles = circles
         self.polygons = polygons
+        self.bounds = bounds
+        self.whole = list(whole)  # simple polygons whose interior blocks (non-convex ones too)
+        self.boxes = [(p[:, 0].min(), p[:, 0].max(), p[:, 1].min(), p[:, 1].max()) for p in polygons]
+        self.centres = np.array([(c.x, c.y) for c in circles]).reshape(-1, 2)
+        self.radii = np.array([c.r for c in circles])
         self.nodes: list[tuple[float, float, int]] = []  # (x, y, circle index or -1)
         self.edges: dict[int, list[tuple[int, float, tuple[str, object]]]] = {}
         self.on_circle: dict[int, list[int]] = {i: [] for i in range(len(circles))}
@@ -92,17 +159,37 @@ class _Graph:
             self.on_circle[circle].append(k)
         return k
 
+    def in_bounds(self, x: float, y: float) -> bool:
+        xmin, xmax, ymin, ymax = self.bounds
+        return xmin - 1e-9 <= x <= xmax + 1e-9 and ymin - 1e-9 <= y <= ymax + 1e-9
+
     def segment_free(self, a: tuple[float, float], b: tuple[float, float]) -> bool:
-        for c in self.circles:
-            if _segment_distance(c.x, c.y, a[0], a[1], b[0], b[1]) < c.r - 1e-7:
+        if len(self.circles):
+            # Distances from every centre to the segment at once.
+            d = np.array([b[0] - a[0], b[1] - a[1]])
+            den = float(d @ d)
+            rel = self.centres - np.array(a)
+            t = np.clip(rel @ d / den, 0.0, 1.0) if den > 0 else np.zeros(len(rel))
+            dist = np.hypot(*(rel - t[:, None] * d).T)
+            if np.any(dist < self.radii - 1e-7):
                 return False
-        return not any(_segment_enters_polygon(a, b, p) for p in self.polygons)
+        lo_x, hi_x, lo_y, hi_y = min(a[0], b[0]), max(a[0], b[0]), min(a[1], b[1]), max(a[1], b[1])
+        for p, (x0, x1, y0, y1) in zip(self.polygons, self.boxes, strict=True):
+            if x1 < lo_x or x0 > hi_x or y1 < lo_y or y0 > hi_y:
+                continue
+            if _segment_enters_polygon(a, b, p):
+                return False
+        # A segment along a diagonal between two pieces enters neither: its midpoint settles it.
+        mid = (0.5 * (a[0] + b[0]), 0.5 * (a[1] + b[1]))
+        return not any(_strictly_inside_simple(mid[0], mid[1], w) for w in self.whole)
 
     def point_free(self, x: float, y: float, skip: int = -1) -> bool:
+        if not self.in_bounds(x, y):
+            return False
         for i, c in enumerate(self.circles):
             if i != skip and math.hypot(x - c.x, y - c.y) < c.r - 1e-7:
                 return False
-        return True
+        return not any(_inside_polygon(x, y, p) for p in self.polygons)
 
     def _blocked_intervals(self, i: int) -> list[tuple[float, float]]:
         """Angular intervals (centre, half-width) of circle i's boundary inside other circles."""
@@ -132,14 +219,15 @@ class _Graph:
             lo = (centre - half - a0) % (2 * math.pi)
             if lo < sweep - 1e-9 or lo + 2 * half > 2 * math.pi + 1e-9:
                 return False
-        if self.polygons:
-            c = self.circles[i]
-            steps = max(2, int(sweep / 0.005))
-            for s in np.linspace(0, sweep, steps):
-                x, y = c.x + c.r * math.cos(a0 + s), c.y + c.r * math.sin(a0 + s)
-                for p in self.polygons:
-                    if _inside_polygon(x, y, p):
-                        return False
+        c = self.circles[i]
+        steps = max(2, int(sweep / 0.005))
+        for s in np.linspace(0, sweep, steps):
+            x, y = c.x + c.r * math.cos(a0 + s), c.y + c.r * math.sin(a0 + s)
+            if not self.in_bounds(x, y):
+                return False
+            for p in self.polygons:
+                if _inside_polygon(x, y, p):
+                    return False
         return True
 
     def connect(self, u: int, v: int) -> None:
@@ -149,6 +237,19 @@ class _Graph:
             w = math.hypot(b[0] - a[0], b[1] - a[1])
             self.edges[u].append((v, w, ("line", None)))
             self.edges[v].append((u, w, ("line", None)))
+
+
+def _strictly_inside_simple(x: float, y: float, poly: FloatArray) -> bool:
+    """Crossing-number test for any simple polygon; points within 1e-9 km of an edge are outside."""
+    n = len(poly)
+    inside = False
+    for i in range(n):
+        p, q = poly[i], poly[(i + 1) % n]
+        if _segment_distance(x, y, p[0], p[1], q[0], q[1]) < 1e-9:
+            return False
+        if (p[1] > y) != (q[1] > y) and p[0] + (y - p[1]) / (q[1] - p[1]) * (q[0] - p[0]) > x:
+            inside = not inside
+    return inside
 
 
 def _inside_polygon(x: float, y: float, poly: FloatArray) -> bool:
@@ -197,18 +298,43 @@ def shortest_path(
     circles = [
         _Circle(t.x, t.y, t.r + safety_margin) for t in scenario.threats if isinstance(t, CircleThreat)
     ]
-    polygons = [_polygon_of(t, safety_margin) for t in scenario.threats if isinstance(t, EllipseThreat)]
-    g = _Graph(circles, polygons)
+    ellipses = [_polygon_of(t, safety_margin) for t in scenario.threats if isinstance(t, EllipseThreat)]
+    polygons = list(ellipses)
+    corners = list(ellipses)  # polygons whose vertices are graph nodes
+    whole = []
+    for threat in scenario.threats:
+        if isinstance(threat, PolygonThreat):
+            more, pieces = _inflated_polygon(threat, safety_margin)
+            circles += more
+            polygons += pieces
+            whole.append(threat.array)
+            if safety_margin == 0:
+                corners.append(threat.array)
+    g = _Graph(circles, polygons, scenario.bounds, whole)
     s = g.add_node(*scenario.start, -1)
     t = g.add_node(*scenario.goal, -1)
     points = [s, t]
-    for poly in polygons:
-        for x, y in poly:
-            if g.point_free(x, y) and not any(_inside_polygon(x, y, p) for p in polygons):
-                points.append(g.add_node(float(x), float(y), -1))
+    neighbours: dict[int, tuple[FloatArray, FloatArray]] = {}
+    for poly in corners:
+        for k, (x, y) in enumerate(poly):
+            if g.point_free(x, y):
+                node = g.add_node(float(x), float(y), -1)
+                points.append(node)
+                neighbours[node] = (poly[k - 1], poly[(k + 1) % len(poly)])
+
+    def tangent_at(u: int, v: int) -> bool:
+        # A shortest path bends round a polygon's vertex only along a line that keeps both of the
+        # vertex's neighbours on one side: any other edge from it can be shortened.
+        if u not in neighbours:
+            return True
+        (ux, uy, _), (vx, vy, _) = g.nodes[u], g.nodes[v]
+        sides = [(vx - ux) * (q[1] - uy) - (vy - uy) * (q[0] - ux) for q in neighbours[u]]
+        return sides[0] * sides[1] >= -1e-12
+
     for i, u in enumerate(points):
         for v in points[i + 1 :]:
-            g.connect(u, v)
+            if tangent_at(u, v) and tangent_at(v, u):
+                g.connect(u, v)
     for ci, c in enumerate(circles):
         for u in points:
             for tx, ty in _point_tangents(g.nodes[u][0], g.nodes[u][1], c):

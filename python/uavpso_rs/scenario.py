@@ -112,7 +112,40 @@ class EllipseThreat:
         return [1.0, self.x, self.y, self.a, self.b, self.angle]
 
 
-Threat = CircleThreat | EllipseThreat
+@dataclass(frozen=True)
+class PolygonThreat:
+    """A polygonal threat zone (a no-fly zone, an airspace, a built-up area): a simple polygon,
+    convex or not, ``vertices`` (K, 2) km in either orientation. Kept counter-clockwise without
+    repeated vertices (a closing vertex equal to the first is dropped). Refused here, naming the field
+    and value: fewer than 3 distinct vertices, values that are not finite numbers, crossing or
+    touching edges, zero area. A path that crosses an edge or enters the interior collides; one that
+    only touches the boundary does not."""
+
+    vertices: tuple[tuple[float, float], ...]
+
+    def __post_init__(self) -> None:
+        pts = points_array("threat.vertices", self.vertices, allow_empty=False)
+        checked = _core.check_polygon(np.ascontiguousarray(pts), "threat.vertices")
+        object.__setattr__(self, "vertices", tuple((float(x), float(y)) for x, y in checked))
+
+    @property
+    def array(self) -> FloatArray:
+        """The vertices as a (K, 2) array (a copy)."""
+        return np.array(self.vertices, dtype=np.float64)
+
+    @property
+    def area(self) -> float:
+        """Area, km^2 (the shoelace formula)."""
+        v = self.array
+        return 0.5 * float(np.sum(v[:, 0] * np.roll(v[:, 1], -1) - np.roll(v[:, 0], -1) * v[:, 1]))
+
+    def row(self, ordinal: int) -> list[float]:
+        """The core's row encoding: kind 2 and this polygon's position in the world's polygon list."""
+        return [2.0, float(ordinal), 0.0, 0.0, 0.0, 0.0]
+
+
+Threat = CircleThreat | EllipseThreat | PolygonThreat
+THREAT_TYPES = (CircleThreat, EllipseThreat, PolygonThreat)
 
 
 @dataclass(frozen=True, eq=False)
@@ -292,8 +325,10 @@ class Scenario:
         object.__setattr__(self, "bounds", checked)
         threats, moving = _items("threats", self.threats), _items("moving", self.moving)
         for i, t in enumerate(threats):
-            if not isinstance(t, (CircleThreat, EllipseThreat)):
-                raise InvalidScenarioError(f"threats[{i}] = {t!r}: must be a CircleThreat or EllipseThreat")
+            if not isinstance(t, THREAT_TYPES):
+                raise InvalidScenarioError(
+                    f"threats[{i}] = {t!r}: must be a CircleThreat, EllipseThreat or PolygonThreat"
+                )
         for i, m in enumerate(moving):
             if not isinstance(m, MovingObstacle):
                 raise InvalidScenarioError(f"moving[{i}] = {m!r}: must be a MovingObstacle")
@@ -314,9 +349,16 @@ class Scenario:
     @cached_property
     def world(self) -> _core.World:
         """The validated core world (built once)."""
-        rows = np.array([t.row() for t in self.threats], dtype=np.float64).reshape(-1, 6)
+        rows, polygons = [], []
+        for t in self.threats:
+            if isinstance(t, PolygonThreat):
+                rows.append(t.row(len(polygons)))
+                polygons.append(np.ascontiguousarray(t.array))
+            else:
+                rows.append(t.row())
+        table = np.array(rows, dtype=np.float64).reshape(-1, 6)
         moving = [(m.positions, m.radius, m.t0, m.dt) for m in self.moving]
-        return _core.World(self.bounds, rows, moving)
+        return _core.World(self.bounds, table, moving, polygons)
 
     def replace(self, **changes: Any) -> Scenario:
         """A copy with some fields changed (validated again)."""

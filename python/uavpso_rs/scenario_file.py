@@ -22,6 +22,10 @@ a = 8.0
 b = 3.0
 angle = 0.5
 
+[[threats]]
+kind = "polygon"              # a simple polygon, convex or not, either orientation (km)
+vertices = [[40.0, 80.0], [55.0, 80.0], [55.0, 95.0], [48.0, 88.0], [40.0, 95.0]]
+
 [[moving]]                    # true motion: sampled positions ...
 radius = 3.0
 positions = [[10.0, 50.0], [12.0, 50.0]]
@@ -56,7 +60,15 @@ from typing import Any
 import numpy as np
 
 from .errors import InvalidScenarioError
-from .scenario import CircleThreat, EllipseThreat, MovingObstacle, Scenario, SimulationSettings
+from .scenario import (
+    CircleThreat,
+    EllipseThreat,
+    MovingObstacle,
+    PolygonThreat,
+    Scenario,
+    SimulationSettings,
+    Threat,
+)
 
 MAX_FILE_BYTES = 10_000_000
 MAX_POSITIONS = 200_000
@@ -89,7 +101,7 @@ def _pair(where: str, value: object) -> tuple[float, float]:
     return (_num(f"{where}[0]", value[0]), _num(f"{where}[1]", value[1]))
 
 
-def _threat(i: int, t: object) -> CircleThreat | EllipseThreat:
+def _threat(i: int, t: object) -> Threat:
     where = f"threats[{i}]"
     kind = t.get("kind", "circle") if isinstance(t, dict) else None
     if kind == "circle":
@@ -99,9 +111,19 @@ def _threat(i: int, t: object) -> CircleThreat | EllipseThreat:
         t = _check_keys(where, t, {"kind", "x", "y", "a", "b", "angle"}, {"x", "y", "a", "b"})
         values = [_num(f"{where}.{k}", t[k]) for k in ("x", "y", "a", "b")]
         return EllipseThreat(*values, _num(f"{where}.angle", t.get("angle", 0.0)))
+    if kind == "polygon":
+        t = _check_keys(where, t, {"kind", "vertices"}, {"vertices"})
+        vertices = t["vertices"]
+        if not isinstance(vertices, list) or len(vertices) > MAX_POSITIONS:
+            raise InvalidScenarioError(f"{where}.vertices: must be a list of at most {MAX_POSITIONS} pairs")
+        rows = [_pair(f"{where}.vertices[{k}]", v) for k, v in enumerate(vertices)]
+        try:
+            return PolygonThreat(tuple(rows))
+        except InvalidScenarioError as exc:
+            raise InvalidScenarioError(str(exc).replace("threat.vertices", f"{where}.vertices", 1)) from None
     if not isinstance(t, dict):
         raise InvalidScenarioError(f"{where} = {t!r}: must be a table")
-    raise InvalidScenarioError(f"{where}.kind = {kind!r}: must be 'circle' or 'ellipse'")
+    raise InvalidScenarioError(f"{where}.kind = {kind!r}: must be 'circle', 'ellipse' or 'polygon'")
 
 
 def _moving(i: int, m: object) -> MovingObstacle:
@@ -239,6 +261,8 @@ def dump(scenario: Scenario, path: str | Path) -> Path:
         lines.append("\n[[threats]]")
         if isinstance(t, CircleThreat):
             lines += ['kind = "circle"', f"x = {t.x!r}", f"y = {t.y!r}", f"r = {t.r!r}"]
+        elif isinstance(t, PolygonThreat):
+            lines += ['kind = "polygon"', f"vertices = {_fmt([list(v) for v in t.vertices])}"]
         else:
             lines += [
                 'kind = "ellipse"',
