@@ -115,8 +115,9 @@ class EllipseThreat:
 @dataclass(frozen=True)
 class PolygonThreat:
     """A polygonal threat zone (a no-fly zone, an airspace, a built-up area): a simple polygon,
-    convex or not, ``vertices`` (K, 2) km in either orientation. Kept counter-clockwise without
-    repeated vertices (a closing vertex equal to the first is dropped). Refused here, naming the field
+    convex or not, ``vertices`` (K, 2) km in either orientation. Kept counter-clockwise from its
+    lowest vertex (smallest x, then y) without repeated vertices (a closing vertex equal to the first
+    is dropped), so equal polygons compare equal. Refused here, naming the field
     and value: fewer than 3 distinct vertices, values that are not finite numbers, crossing or
     touching edges, zero area. A path that crosses an edge or enters the interior collides; one that
     only touches the boundary does not."""
@@ -126,7 +127,10 @@ class PolygonThreat:
     def __post_init__(self) -> None:
         pts = points_array("threat.vertices", self.vertices, allow_empty=False)
         checked = _core.check_polygon(np.ascontiguousarray(pts), "threat.vertices")
-        object.__setattr__(self, "vertices", tuple((float(x), float(y)) for x, y in checked))
+        # Counter-clockwise from the lowest vertex: the same polygon is the same value.
+        first = min(range(len(checked)), key=lambda k: (checked[k][0], checked[k][1]))
+        ring = np.roll(checked, -first, axis=0)
+        object.__setattr__(self, "vertices", tuple((float(x), float(y)) for x, y in ring))
 
     @property
     def array(self) -> FloatArray:
