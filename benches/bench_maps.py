@@ -1,10 +1,12 @@
 """Quality and speed over the random map families, for the default planner and the paper's mode.
 
-    .venv/bin/python benches/bench_maps.py [--maps 100] [--families standard,dense,narrow,double_back]
+    .venv/bin/python benches/bench_maps.py [--maps 100] [--families standard,...] [--configs "default;paper mode"]
 
-Per family and configuration: collision-free share (checked exactly), median / p90 / worst gap to the
-exact shortest path (over feasible runs), median and p99 plan time, and where the returned path came
-from (swarm, guide better, guide fallback).
+Per family and configuration: collision-free share (checked exactly and independently: every
+segment's clearance and the map bounds), how often a path was reported feasible that is not (must
+be 0), median / p90 / worst gap to the reference shortest path (over feasible runs), median and p99
+plan time, and where the returned path came from (swarm, guide better, guide fallback). Per family
+also the route graph's own time (``World.shortest_distance``, the core's tangent graph built once).
 """
 
 from __future__ import annotations
@@ -31,22 +33,37 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--maps", type=int, default=100)
     parser.add_argument("--families", default=",".join(FAMILIES))
+    parser.add_argument("--configs", default=";".join(CONFIGS), help="names of CONFIGS, separated by ';'")
     args = parser.parse_args()
+    configs = {name: CONFIGS[name] for name in args.configs.split(";")}
     print(f"{args.maps} maps per family, seeds 0..{args.maps - 1}; plan seed = map seed")
     columns = ["family", "configuration", "collision-free", "median gap", "p90 gap", "worst gap"]
-    columns += ["median ms", "p99 ms", "sources"]
+    columns += ["falsely feasible", "median ms", "p99 ms", "sources"]
     print("| " + " | ".join(columns) + " |")
-    print("|---|---|---|---|---|---|---|---|---|")
+    print("|---|---|---|---|---|---|---|---|---|---|")
+    graph_rows = []
     for family in args.families.split(","):
         maps = [random_map(s, family) for s in range(args.maps)]
         optima = [up.reference.shortest_path(m)[0] for m in maps]
-        for name, config in CONFIGS.items():
-            gaps, feasible, wall, sources = [], [], [], Counter()
+        graph_ms = []
+        for m in maps:
+            t = time.perf_counter()
+            m.world.shortest_distance(m.start, m.goal, 1e-6)
+            graph_ms.append((time.perf_counter() - t) * 1e3)
+        graph_rows.append((family, np.median(graph_ms), np.percentile(graph_ms, 99)))
+        for name, config in configs.items():
+            gaps, feasible, wall, sources, false_ok = [], [], [], Counter(), 0
             for seed, (sc, optimum) in enumerate(zip(maps, optima, strict=True)):
                 t = time.perf_counter()
                 r = up.plan(sc, config.replace(seed=seed))
                 wall.append((time.perf_counter() - t) * 1e3)
-                ok = r.feasible and sc.world.path_clearance(r.path, 0.0, sc.uav_speed) >= 0.0
+                path = np.ascontiguousarray(r.path)
+                clear = (
+                    float(np.min(sc.world.segment_clearances(path))) >= r.safety_margin_km
+                    and sc.world.bounds_margin(path) >= 0.0
+                )
+                false_ok += r.feasible and not clear
+                ok = r.feasible and clear
                 feasible.append(ok)
                 sources[r.source] += 1
                 if ok:
@@ -55,10 +72,14 @@ def main() -> None:
             src = ", ".join(f"{k} {v}" for k, v in sorted(sources.items()))
             print(
                 f"| {family} | {name} | {100 * np.mean(feasible):.0f}% | {np.median(g):.2f}% "
-                f"| {np.percentile(g, 90):.2f}% | {np.max(g):.2f}% | {np.median(wall):.2f} "
+                f"| {np.percentile(g, 90):.2f}% | {np.max(g):.2f}% | {false_ok} | {np.median(wall):.2f} "
                 f"| {np.percentile(wall, 99):.2f} | {src} |",
                 flush=True,
             )
+    print("\n| family | route graph median ms | p99 ms |")
+    print("|---|---|---|")
+    for family, p50, p99 in graph_rows:
+        print(f"| {family} | {p50:.2f} | {p99:.2f} |")
 
 
 if __name__ == "__main__":

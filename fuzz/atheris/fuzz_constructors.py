@@ -36,10 +36,14 @@ def one_input(data: bytes) -> None:
     try:
         threats = []
         for _ in range(fdp.ConsumeIntInRange(0, 6)):
-            if fdp.ConsumeBool():
+            kind = fdp.ConsumeIntInRange(0, 2)
+            if kind == 0:
                 threats.append(up.CircleThreat(value(fdp), value(fdp), value(fdp)))
-            else:
+            elif kind == 1:
                 threats.append(up.EllipseThreat(value(fdp), value(fdp), value(fdp), value(fdp), value(fdp)))
+            else:
+                vertices = [[value(fdp), value(fdp)] for _ in range(fdp.ConsumeIntInRange(0, 6))]
+                threats.append(up.PolygonThreat(vertices))
         moving = []
         for _ in range(fdp.ConsumeIntInRange(0, 2)):
             k = fdp.ConsumeIntInRange(0, 4)

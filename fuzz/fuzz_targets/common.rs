@@ -48,7 +48,7 @@ impl<'a> Bytes<'a> {
     }
 }
 
-/// A world on a 100 x 100 km map from the bytes: circles and ellipses, maybe moving obstacles.
+/// A world on a 100 x 100 km map from the bytes: circles, ellipses and polygons, maybe moving obstacles.
 /// `None` when the bytes describe an invalid one (which the constructors must have rejected cleanly).
 pub fn world(b: &mut Bytes<'_>) -> Option<uavpso_rs::World> {
     use uavpso_rs::{Bounds, MovingObstacle, Threat, World};
@@ -56,10 +56,14 @@ pub fn world(b: &mut Bytes<'_>) -> Option<uavpso_rs::World> {
     let mut threats = Vec::new();
     for i in 0..b.count(12) {
         let c = b.point(-10.0, 160.0);
-        let t = if b.byte() % 2 == 0 {
-            Threat::circle(i, c.x, c.y, b.number(0.0, 30.0))
-        } else {
-            Threat::ellipse(i, c.x, c.y, b.number(0.0, 30.0), b.number(0.0, 30.0), b.number(-7.0, 7.0))
+        let t = match b.byte() % 3 {
+            0 => Threat::circle(i, c.x, c.y, b.number(0.0, 30.0)),
+            1 => Threat::ellipse(i, c.x, c.y, b.number(0.0, 30.0), b.number(0.0, 30.0), b.number(-7.0, 7.0)),
+            // Any vertices at all: crossing, collinear and repeated ones must be refused cleanly.
+            _ => {
+                let vertices: Vec<_> = (0..1 + b.count(7)).map(|_| c + b.point(-20.0, 20.0)).collect();
+                Threat::polygon(i, &vertices)
+            }
         };
         threats.push(t.ok()?);
     }
