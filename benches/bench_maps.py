@@ -1,6 +1,7 @@
 """Quality and speed over the random map families, for the default planner and the paper's mode.
 
-    .venv/bin/python benches/bench_maps.py [--maps 100] [--families standard,...] [--configs "default;paper mode"]
+    .venv/bin/python benches/bench_maps.py [--maps 100] [--families standard,...]
+        [--configs "default;paper mode"]
 
 Per family and configuration: collision-free share (checked exactly and independently: every
 segment's clearance and the map bounds), how often a path was reported feasible that is not (must
