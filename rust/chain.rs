@@ -241,7 +241,8 @@ impl Guidance {
         let mut candidates = Vec::with_capacity(3);
         let mut anchors: Vec<(Point, f64)> = Vec::new();
         // The graph has O(T^2) candidate edges; past the limit the field alone guides.
-        if crate::visibility::disc_count(world) <= TANGENT_GRAPH_LIMIT {
+        let small = crate::visibility::disc_count(world) <= TANGENT_GRAPH_LIMIT;
+        if small {
             let graph = |inflation: f64| TangentGraph::build(world, inflation, problem.start, problem.goal);
             // A hair beyond the margin, so tangent segments that touch a disc clear it by rounding too.
             let exact = graph(margin + 1e-6);
@@ -256,7 +257,14 @@ impl Guidance {
         if complete {
             candidates.push(field.guide(world, problem.start, margin));
         }
-        let guide = candidates.into_iter().flatten().find(clear);
+        let mut guide = candidates.into_iter().flatten().find(clear);
+        if guide.is_none() && !small {
+            // Past the limit the field's grid guides, but it can close a passage narrower than a
+            // cell: it must not be the only judge of whether a route exists. The exact graph, for as
+            // long as the deadline allows, decides.
+            let exact = TangentGraph::build_until(world, margin + 1e-6, problem.start, problem.goal, deadline);
+            guide = exact.and_then(|g| g.route(ARC_STEP)).filter(clear);
+        }
         let field = (complete && config.cost_to_go != CostToGo::StraightLine).then_some(field);
         Self { field, guide }
     }

@@ -131,6 +131,21 @@ impl<'w> TangentGraph<'w> {
     /// The graph of `world`'s threats inflated by `inflation`, with `start` and `goal`; tangent
     /// points outside the map are dropped.
     pub fn build(world: &'w World, inflation: f64, start: Point, goal: Point) -> Self {
+        match Self::build_until(world, inflation, start, goal, None) {
+            Some(graph) => graph,
+            None => unreachable!("without a deadline the build always finishes"),
+        }
+    }
+
+    /// As `build`, giving up (`None`) once `deadline` has passed: the bitangent sweep, quadratic
+    /// in the discs, checks the clock after each disc.
+    pub fn build_until(
+        world: &'w World,
+        inflation: f64,
+        start: Point,
+        goal: Point,
+        deadline: Option<std::time::Instant>,
+    ) -> Option<Self> {
         let bounds = &world.bounds;
         let mut discs = Vec::new();
         let mut whole = Vec::with_capacity(world.threats().len());
@@ -170,6 +185,9 @@ impl<'w> TangentGraph<'w> {
             }
         }
         for i in 0..g.discs.len() {
+            if deadline.is_some_and(|d| std::time::Instant::now() > d) {
+                return None;
+            }
             for j in i + 1..g.discs.len() {
                 let (di, dj) = (g.discs[i], g.discs[j]);
                 for (p, q) in bitangents(&di, &dj) {
@@ -187,7 +205,7 @@ impl<'w> TangentGraph<'w> {
             g.add_arcs(i, members, bounds);
         }
         g.search_from_goal();
-        g
+        Some(g)
     }
 
     fn add_node(&mut self, p: Point) -> usize {

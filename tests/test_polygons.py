@@ -187,3 +187,27 @@ def test_polygon_scenarios_round_trip_through_files_and_export(tmp_path):
     assert len(rings[0]) == len(U) + 1  # the polygon itself, closed
     result = up.plan(sc, up.PlannerConfig(seed=0, safety_margin=0.5))
     assert result.feasible and result.min_clearance_km >= 0.5
+
+
+def test_past_the_graph_limit_the_field_does_not_decide_alone():
+    # Seven walls of overlapping 3 km circles across the map, each with one 1 km gap at a random
+    # height: 238 discs, past the tangent graph's limit, so the field guides. Its 1.56 km grid
+    # cannot thread the gaps (checked: it finds no route), so the exact graph must decide.
+    rng = np.random.default_rng(0)
+    threats = []
+    for k in range(7):
+        x, y_gap = 15 + 70 * k / 6, rng.uniform(20, 80)
+        for y0, sign in ((y_gap - 0.5 - 3.0, -1.0), (y_gap + 0.5 + 3.0, 1.0)):
+            y = y0
+            while -3.0 < y < 103.0:
+                threats.append(up.CircleThreat(float(x), float(y), 3.0))
+                y += sign * 3.0
+    sc = up.Scenario((5.0, 50.0), (95.0, 50.0), threats)
+    assert len(threats) > 200
+    _, field_route = sc.world.distance_field(sc.goal, 0.0, 64, np.zeros((1, 2)), sc.start)
+    assert field_route is None
+    for seed in range(2):
+        result = up.plan(sc, up.PlannerConfig(seed=seed))
+        assert result.route_known and result.feasible
+        assert sc.world.path_clearance(np.ascontiguousarray(result.path), 0.0, 0.1) >= 0.0
+        assert sc.world.bounds_margin(np.ascontiguousarray(result.path)) >= 0.0

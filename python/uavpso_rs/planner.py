@@ -32,9 +32,12 @@ class PlanResult:
     closer than the safety margin to anything, checked exactly. ``status`` says
     why the search stopped: ``max_iterations``, ``stalled``, ``target_cost``, ``evaluation_budget`` or
     ``deadline`` (the last two return the best path found so far); or ``guide_fallback`` when the
-    swarm's path was infeasible and the distance field's guide route, feasible, is returned instead
-    (``search_status`` keeps the swarm's reason). ``route_known`` is False when the field found no
-    route at all: then an infeasible result means none was found, not just that the swarm failed.
+    swarm's path was infeasible and the guide route (the exact route graph's, or the distance
+    field's), feasible, is returned instead (``search_status`` keeps the swarm's reason).
+    ``route_known`` is False when no guide route clear of the static threats was found: up to the
+    route graph's limit (200 discs) that means none exists; past it the field's grid looked first and
+    the exact graph was then built within the deadline, so False means none exists or the deadline
+    ran out first.
     """
 
     control_points: FloatArray
@@ -61,7 +64,7 @@ class PlanResult:
 
     @property
     def route_known(self) -> bool:
-        """Whether the distance field found a route clear of the static threats."""
+        """Whether a guide route clear of the static threats was found (see the class docstring)."""
         return self.guide is not None
 
     def gap(self, reference_length_km: float) -> float:
