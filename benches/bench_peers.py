@@ -5,6 +5,12 @@ numpy reference of the same algorithm (``uavpso_rs.numpy_reference``: the paper'
 eq. 1-5 and the core's exact cost), which shows what the Rust core itself buys.
 
     .venv/bin/pip install pyswarms && .venv/bin/python benches/bench_peers.py [--seeds 10] [--repeats 3]
+    .venv/bin/pip install ompl && .venv/bin/python benches/bench_peers.py --ompl [--maps 10]
+        [--families standard,dense,narrow,double_back,polygons] [--budgets 0.01,0.05,0.2,1.0]
+
+With ``--ompl``: OMPL's RRTConnect (with path simplification), RRT*, Informed RRT* and BIT* on the
+random map families, with an exact motion validator (``benches/ompl_peer.py``), at several time
+budgets; CPU time; and the smallest budget at which each reaches uavpso_rs's median gap on every map.
 
 Every planner runs each seed ``repeats`` times in a row (warm, as in a re-planning loop) and the
 median of those is the seed's time; the table gives the median over seeds. uavpso_rs's rows are
@@ -67,15 +73,43 @@ def timed(run, repeats: int):  # noqa: ANN001, ANN201 - any callable, its result
     return float(np.median(times)), out
 
 
+def ompl_main(maps_per_family: int, families: list[str], budgets: tuple[float, ...]) -> None:
+    """The OMPL comparison (``--ompl``): per family, uavpso_rs's default plan against RRTConnect
+    (with path simplification), RRT*, Informed RRT* and BIT* at each time budget."""
+    import sys
+    from pathlib import Path
+
+    sys.path.insert(0, str(Path(__file__).parent))
+    from ompl_peer import compare
+
+    from uavpso_rs.maps import random_map
+
+    for family in families:
+        maps = [random_map(seed, family) for seed in range(maps_per_family)]
+        optima = [up.reference.shortest_path(m)[0] for m in maps]
+        print(f"\n{family}: {maps_per_family} maps, gap to the reference shortest path\n")
+        print("| planner | budget s | solved | median gap | median CPU ms |")
+        print("|---|---|---|---|---|")
+        compare(maps, optima, budgets, lambda line: print(line, flush=True))
+
+
 def main() -> None:
     """Command-line entry point."""
-    import pyswarms as ps
-
-    logging.getLogger("pyswarms").setLevel(logging.ERROR)
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--seeds", type=int, default=10)
     parser.add_argument("--repeats", type=int, default=3)
+    parser.add_argument("--ompl", action="store_true", help="compare with OMPL's planners instead")
+    parser.add_argument("--maps", type=int, default=10, help="--ompl: maps per family")
+    parser.add_argument("--families", default="standard,dense,narrow,double_back,polygons")
+    parser.add_argument("--budgets", default="0.01,0.05,0.2,1.0", help="--ompl: seconds per plan")
     args = parser.parse_args()
+    if args.ompl:
+        budgets = tuple(float(b) for b in args.budgets.split(","))
+        ompl_main(args.maps, args.families.split(","), budgets)
+        return
+    import pyswarms as ps
+
+    logging.getLogger("pyswarms").setLevel(logging.ERROR)
     sc = up.Scenario.paper()
     optimum, _ = up.reference.shortest_path(sc)
     n, particles = 20, 20
