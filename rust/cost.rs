@@ -9,7 +9,7 @@
 //! on how finely the path is divided, and for circles it has a closed form, so it is exact.
 
 use crate::error::{MAX_COORDINATE, MIN_SIZE, PlanError, Result, finite, number, speed as speed_in_range};
-use crate::geometry::{Point, point_segment_distance, turn_angle};
+use crate::geometry::{Point, point_segment_distance, segment_ellipse_clearance_estimate, turn_angle};
 use crate::world::{MovingObstacle, SegmentThreats, Threat, World};
 
 /// Largest cost weight: with the map's size bounded, every cost stays finite (fuzzing found 1e300
@@ -272,8 +272,17 @@ fn static_segment_terms(t: &Threat, a: &Point, b: &Point, ab: &Point, len: f64, 
             }
             // The exact distance is an iterative search: ask for it only where cheap bounds cannot
             // settle the question.
-            let violation =
-                if t.segment_clear(a, b, margin) { 0.0 } else { (margin - t.segment_clearance(a, b)).max(0.0) };
+            // The violation's sign is exact (`segment_clear`); its size only steers the penalty, so
+            // a segment inside an ellipse gets the cheaper estimate of its depth.
+            let violation = if t.segment_clear(a, b, margin) {
+                0.0
+            } else {
+                let clearance = match t {
+                    Threat::Ellipse(e) => segment_ellipse_clearance_estimate(a, b, e),
+                    _ => t.segment_clearance(a, b),
+                };
+                (margin - clearance).max(f64::MIN_POSITIVE)
+            };
             if violation == 0.0 && t.segment_clear(a, b, margin + band) {
                 return (0.0, 0.0);
             }

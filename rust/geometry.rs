@@ -222,13 +222,62 @@ pub fn segment_intersects_ellipse(a: &Point, b: &Point, e: &EllipseShape) -> boo
 
 /// Signed clearance of segment `a`-`b` from an ellipse (negative inside), to about 1e-9 km.
 ///
-/// The signed distance to a convex set is a convex function of the point, hence of the segment
-/// parameter, so a golden-section search finds its minimum exactly (up to the tolerance).
+/// A segment that misses the ellipse is settled in closed form: the ellipse's point nearest the
+/// segment's line is its support point toward the line (where its tangent is parallel to the
+/// segment), found from the support function `sqrt((a n_u)^2 + (b n_v)^2)`; if that point projects
+/// inside the segment, the clearance is the line's distance, else (the distance being convex along
+/// the segment) the nearer endpoint's. Only a segment that enters the ellipse, whose depth is the
+/// maximum of a concave function, falls back to the golden-section search below.
 pub fn segment_ellipse_clearance(a: &Point, b: &Point, e: &EllipseShape) -> f64 {
+    if !segment_intersects_ellipse(a, b, e) {
+        let (pa, pb) = (e.to_local(a), e.to_local(b));
+        let d = pb - pa;
+        let len = d.norm();
+        if len > 0.0 {
+            // Unit normal of the line, pointing from the ellipse's centre toward the line.
+            let mut n = Point::new(-d.y, d.x) / len;
+            let offset = n.dot(&pa);
+            if offset < 0.0 {
+                n = -n;
+            }
+            let support = (e.a * n.x).hypot(e.b * n.y);
+            let line_distance = offset.abs() - support;
+            if line_distance > 0.0 {
+                let touch = Point::new(e.a * e.a * n.x, e.b * e.b * n.y) / support;
+                let t = (touch - pa).dot(&d) / (len * len);
+                if (0.0..=1.0).contains(&t) {
+                    return line_distance;
+                }
+            }
+        }
+        return e.signed_distance(a).min(e.signed_distance(b));
+    }
+    golden_segment_clearance(a, b, e)
+}
+
+/// The golden-section search for the smallest signed distance along the segment: exact because the
+/// signed distance to a convex set is a convex function of the point, hence of the parameter.
+fn golden_segment_clearance(a: &Point, b: &Point, e: &EllipseShape) -> f64 {
+    // Near the minimum the distance is flat to second order, so 1e-7 km along the segment is ample.
+    golden_search(a, b, e, 1e-7)
+}
+
+/// An estimate of the clearance of a segment for the cost's violation term, where only the sign
+/// must be exact and the depth steers the penalty: exact (closed form) for a segment that misses
+/// the ellipse; for one that enters it, the golden-section search to 10 m along the segment, which
+/// costs a third of the exact search's distance evaluations and is never positive.
+pub fn segment_ellipse_clearance_estimate(a: &Point, b: &Point, e: &EllipseShape) -> f64 {
+    if !segment_intersects_ellipse(a, b, e) {
+        return segment_ellipse_clearance(a, b, e);
+    }
+    golden_search(a, b, e, 1e-2).min(-f64::MIN_POSITIVE)
+}
+
+/// The smallest signed distance along `a`-`b`, to `step_km` along the segment.
+fn golden_search(a: &Point, b: &Point, e: &EllipseShape, step_km: f64) -> f64 {
     let f = |t: f64| e.signed_distance(&(a + (b - a) * t));
     let length = (b - a).norm();
-    // Near the minimum the distance is flat to second order, so 1e-7 in the parameter is ample.
-    let tolerance = if length > 0.0 { 1e-7 / length.max(1.0) } else { 1.0 };
+    let tolerance = if length > 0.0 { step_km / length.max(1.0) } else { 1.0 };
     let inv_phi = (5.0_f64.sqrt() - 1.0) / 2.0;
     let (mut lo, mut hi) = (0.0_f64, 1.0_f64);
     let mut x1 = hi - inv_phi * (hi - lo);
@@ -394,6 +443,30 @@ mod tests {
         assert!((segment_ellipse_clearance(&p(6.0, -1.0), &p(6.0, 1.0), &e) - 2.0).abs() < 1e-9);
         assert!(segment_intersects_ellipse(&p(-10.0, 1.9), &p(10.0, 1.9), &e));
         assert!(!segment_intersects_ellipse(&p(-10.0, 2.1), &p(10.0, 2.1), &e));
+    }
+
+    #[test]
+    fn closed_form_segment_clearance_agrees_with_the_golden_section_search() {
+        // Two implementations: the support-point closed form for segments that miss the ellipse,
+        // and the search over the segment's parameter (exact by convexity); thin and round
+        // ellipses, segments near, far, parallel to an axis and ending close by.
+        let mut u = crate::testing::uniform(5);
+        let mut missed = 0;
+        for _ in 0..4000 {
+            let a_axis = 0.5 + 15.0 * u();
+            let e = EllipseShape::new(p(50.0, 50.0), a_axis, a_axis * (0.1 + 0.9 * u()), 7.0 * u());
+            let q0 = p(50.0 + 40.0 * (u() - 0.5), 50.0 + 40.0 * (u() - 0.5));
+            let q1 = if u() < 0.1 {
+                q0 + p(10.0 * (u() - 0.5), 0.0)
+            } else {
+                p(50.0 + 40.0 * (u() - 0.5), 50.0 + 40.0 * (u() - 0.5))
+            };
+            let fast = segment_ellipse_clearance(&q0, &q1, &e);
+            let slow = golden_segment_clearance(&q0, &q1, &e);
+            assert!((fast - slow).abs() <= 1e-8 * slow.abs().max(1.0), "{fast} vs {slow}: {q0:?} {q1:?} {e:?}");
+            missed += usize::from(fast > 0.0);
+        }
+        assert!(missed > 1000);
     }
 
     #[test]
