@@ -286,7 +286,11 @@ fn static_segment_terms(t: &Threat, a: &Point, b: &Point, ab: &Point, len: f64, 
             if violation == 0.0 && t.segment_clear(a, b, margin + band) {
                 return (0.0, 0.0);
             }
-            let exposure = quadrature_exposure(len, band, |s| t.point_clearance(&(a + ab * s)) - margin);
+            let exposure = match t {
+                // The band weight needs distances to a metre, not the exact root search's precision.
+                Threat::Ellipse(e) => quadrature_exposure(len, band, |s| e.band_distance(&(a + ab * s)) - margin),
+                _ => quadrature_exposure(len, band, |s| t.point_clearance(&(a + ab * s)) - margin),
+            };
             (exposure, violation)
         }
     }

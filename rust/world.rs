@@ -91,6 +91,13 @@ impl Threat {
         size(&format!("threats[{index}].a"), a)?;
         size(&format!("threats[{index}].b"), b)?;
         finite(&format!("threats[{index}].angle"), angle)?;
+        if angle.abs() > std::f64::consts::TAU {
+            return Err(PlanError::input(
+                format!("threats[{index}].angle"),
+                number(angle),
+                "must be in radians, within +-2 pi (a larger value is likely degrees)",
+            ));
+        }
         Ok(Self::Ellipse(EllipseShape::new(Point::new(x, y), a, b, angle)))
     }
 
@@ -167,6 +174,9 @@ impl Threat {
                 }
                 if scaled * e.a.min(e.b) >= margin {
                     return true;
+                }
+                if scaled * e.a.max(e.b) < margin {
+                    return false; // even the upper bound falls short of the margin
                 }
                 margin <= 0.0 || segment_ellipse_clearance(a, b, e) >= margin
             }

@@ -16,15 +16,15 @@ import uavpso_rs as up
         (lambda: up.CircleThreat(1, 2, "x"), "threat.r"),
         (
             lambda: up.Scenario(start=(0, 0), goal=(1, 1), threats=[up.CircleThreat(5, 5, -1)]),
-            "threats[0].r = -1",
+            "threat.r = -1",
         ),
         (
             lambda: up.Scenario(start=(0, 0), goal=(1, 1), threats=[up.CircleThreat(5, 5, 0)]),
-            "threats[0].r = 0",
+            "threat.r = 0",
         ),
         (
             lambda: up.Scenario(start=(0, 0), goal=(1, 1), threats=[up.EllipseThreat(5, 5, 2, -1)]),
-            "threats[0].b",
+            "threat.b",
         ),
         (lambda: up.Scenario(start=(math.nan, 0), goal=(1, 1)), "start[0] = NaN"),
         (lambda: up.Scenario(start=(0, 0), goal=(math.inf, 1)), "goal[0] = inf"),
@@ -102,11 +102,11 @@ def test_wrong_shapes_are_value_errors(paper):
         (lambda: up.Scenario(start=(0, 0), goal=(1, 1), moving=3), "moving = 3"),
         (
             lambda: up.Scenario(start=(0, 0), goal=(1, 1), threats=[up.CircleThreat(1e300, 5, 1)]),
-            "threats[0].x = 1e300",
+            "threat.x = 1e300",
         ),
         (
             lambda: up.Scenario(start=(0, 0), goal=(1, 1), threats=[up.CircleThreat(50, 50, 1e7)]),
-            "threats[0].r = 10000000: must not exceed",
+            "threat.r = 10000000: must not exceed",
         ),
         (lambda: up.Scenario(start=(0, 0), goal=(1, 1), bounds=(0, 1e300, 0, 100)), "bounds.xmax = 1e300"),
         (lambda: up.MovingObstacle([[0, 0], [1]], 1.0), "moving.positions"),

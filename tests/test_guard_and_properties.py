@@ -79,7 +79,8 @@ def test_only_documented_exceptions_escape_from_bad_threats(values):
     try:
         up.Scenario(start=(0.0, 0.0), goal=(100.0, 100.0), threats=[up.CircleThreat(x, y, r)])
     except up.InvalidScenarioError as exc:
-        assert "threats[0]" in str(exc) or "start" in str(exc) or "goal" in str(exc)
+        # The constructor names its own field (threat.r); the scenario names start or goal.
+        assert "threat." in str(exc) or "start" in str(exc) or "goal" in str(exc)
 
 
 odd = st.one_of(

@@ -69,7 +69,7 @@ def _plan_command(args: argparse.Namespace) -> int:
                 plot_terrain(dem, list(scenario.threats), JACKSBORO_ALTITUDE_M, scenario, result),
                 out / "terrain.png",
             )
-        (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
+        (out / "summary.json").write_text(strict_json(summary, indent=2) + "\n")
         summary["out"] = str(out)
     if args.export:
         from .export import write
@@ -77,7 +77,7 @@ def _plan_command(args: argparse.Namespace) -> int:
         origin = _parse_origin(args.origin)
         summary["export"] = str(write(result.path, args.export, origin, args.altitude_m, scenario))
     if args.json:
-        print(json.dumps(summary))
+        print(strict_json(summary))
     else:
         print(f"scenario     {scenario.name} ({config.algorithm}, {args.mode} mode, seed {result.seed})")
         if math.isfinite(ref_length):
@@ -137,6 +137,22 @@ def _load_scenario(name_or_file: str) -> Scenario:
     return Scenario.named(name_or_file)
 
 
+def _finite_or_none(value: object) -> object:
+    """``value`` with every non-finite float (NaN, infinities) replaced by None, recursively."""
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    if isinstance(value, dict):
+        return {k: _finite_or_none(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_finite_or_none(v) for v in value]
+    return value
+
+
+def strict_json(value: object, **kw: object) -> str:
+    """JSON as the standard defines it: ``null`` where Python would write NaN or Infinity."""
+    return json.dumps(_finite_or_none(value), allow_nan=False, **kw)  # type: ignore[arg-type]
+
+
 def _simulate_command(args: argparse.Namespace) -> int:
     scenario = _load_scenario(args.scenario)
     if args.no_avoidance:
@@ -158,10 +174,10 @@ def _simulate_command(args: argparse.Namespace) -> int:
             header="t_s,x_km,y_km",
             comments="",
         )
-        (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
+        (out / "summary.json").write_text(strict_json(summary, indent=2) + "\n")
         summary["out"] = str(out)
     if args.json:
-        print(json.dumps(summary))
+        print(strict_json(summary))
     else:
         lat = result.latency_summary()
         print(f"scenario     {scenario.name} (seed {args.seed})")
@@ -206,9 +222,9 @@ def _compare_command(args: argparse.Namespace) -> int:
         out = Path(args.out)
         out.mkdir(parents=True, exist_ok=True)
         result["figures"] = plot_comparison(result, str(out))
-        (out / "comparison.json").write_text(json.dumps(result, indent=1, default=float) + "\n")
+        (out / "comparison.json").write_text(strict_json(result, indent=1, default=float) + "\n")
     if args.json:
-        print(json.dumps({k: v for k, v in result.items() if k != "rows"}, default=float))
+        print(strict_json({k: v for k, v in result.items() if k != "rows"}, default=float))
         return 0
     head = f"scenario {result['scenario']}, {result['runs']} runs each"
     print(f"{head}, reference {result['reference_km']:.3f} km")

@@ -4,6 +4,7 @@ are kept; the core also checks every value and names the field it rejects."""
 from __future__ import annotations
 
 import dataclasses
+import numbers
 from dataclasses import dataclass
 from typing import Any, Literal
 
@@ -23,10 +24,11 @@ MAX_DEADLINE_MS = 86_400_000.0
 
 
 def check_seed(name: str, value: object) -> None:
-    """A seed is ``None`` or an integer in [0, 2**64), or an error naming ``name``."""
+    """A seed is ``None`` or an integer in [0, 2**64) (numpy's integers too), or an error naming
+    ``name``."""
     if value is None:
         return
-    if isinstance(value, bool) or not isinstance(value, int) or not 0 <= value < 2**64:
+    if isinstance(value, bool) or not isinstance(value, numbers.Integral) or not 0 <= int(value) < 2**64:
         raise InvalidConfigError(f"{name} = {value!r}: must be an integer in [0, 2**64) or None")
 
 
@@ -102,14 +104,16 @@ class PlannerConfig:
                 if not isinstance(value, bool):
                     raise InvalidConfigError(f"{f.name} = {value!r}: must be True or False")
             elif kind.startswith("int"):
-                if isinstance(value, bool) or not isinstance(value, int):
+                # numpy's integers are integers (numbers.Integral); bools are not.
+                if isinstance(value, bool) or not isinstance(value, numbers.Integral):
                     raise InvalidConfigError(f"{f.name} = {value!r}: must be an integer")
                 if f.name == "seed":
                     check_seed("seed", value)
                 elif value < 0 or (value == 0 and f.name != "chaos_candidates"):
                     raise InvalidConfigError(f"{f.name} = {value!r}: must be >= 1")
+                object.__setattr__(self, f.name, int(value))
             elif kind.startswith("float"):
-                if isinstance(value, bool) or not isinstance(value, (int, float)):
+                if isinstance(value, bool) or not isinstance(value, numbers.Real):
                     raise InvalidConfigError(f"{f.name} = {value!r}: must be a number")
                 object.__setattr__(self, f.name, float(value))
         for name, allowed in (

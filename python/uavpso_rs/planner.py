@@ -67,6 +67,13 @@ class PlanResult:
         """Whether a guide route clear of the static threats was found (see the class docstring)."""
         return self.guide is not None
 
+    def __repr__(self) -> str:
+        return (
+            f"PlanResult(length_km={self.length_km:.3f}, feasible={self.feasible}, "
+            f"min_clearance_km={self.min_clearance_km:.3f}, status={self.status!r}, source={self.source!r}, "
+            f"evaluations={self.evaluations}, elapsed_ms={self.elapsed_ms:.2f}, seed={self.seed})"
+        )
+
     def gap(self, reference_length_km: float) -> float:
         """Relative excess length over a reference (e.g. the exact shortest path): 0.02 is 2%."""
         return self.length_km / reference_length_km - 1.0
@@ -114,6 +121,10 @@ def plan(
     the track. The GIL is released while the Rust core searches. The same ``config.seed`` gives the
     same path.
     """
+    if not isinstance(scenario, Scenario):
+        raise TypeError(f"scenario: expected Scenario, got {type(scenario).__name__}")
+    if config is not None and not isinstance(config, PlannerConfig):
+        raise TypeError(f"config: expected PlannerConfig or None, got {type(config).__name__}")
     return plan_in_world(
         scenario.world,
         scenario.start,

@@ -76,9 +76,19 @@ def _point(field_name: str, value: object) -> tuple[float, float]:
     return (_number(f"{field_name}[0]", x), _number(f"{field_name}[1]", y))
 
 
+def _check_in_core(row: list[float]) -> None:
+    """Validates one threat row by the core's rules (the one place they live), naming the field
+    ``threat.<name>``: a world of just that threat is built and dropped."""
+    try:
+        _core.World((-4e5, 4e5, -4e5, 4e5), np.array([row], dtype=np.float64), [])
+    except InvalidScenarioError as exc:
+        raise InvalidScenarioError(str(exc).replace("threats[0].", "threat.", 1)) from None
+
+
 @dataclass(frozen=True)
 class CircleThreat:
-    """A circular threat zone: centre ``(x, y)`` and radius ``r``, km."""
+    """A circular threat zone: centre ``(x, y)`` and radius ``r``, km. Refused here, naming the field
+    and value: non-finite or out-of-range coordinates, a radius that is not positive."""
 
     x: float
     y: float
@@ -87,6 +97,7 @@ class CircleThreat:
     def __post_init__(self) -> None:
         for name in ("x", "y", "r"):
             object.__setattr__(self, name, _number(f"threat.{name}", getattr(self, name)))
+        _check_in_core(self.row())
 
     def row(self) -> list[float]:
         """The core's row encoding ``[kind, x, y, p1, p2, p3]``."""
@@ -95,7 +106,8 @@ class CircleThreat:
 
 @dataclass(frozen=True)
 class EllipseThreat:
-    """An elliptical threat zone: centre, semi-axes ``a`` and ``b`` (km), ``angle`` (rad, CCW from +x)."""
+    """An elliptical threat zone: centre, semi-axes ``a`` and ``b`` (km), ``angle`` (rad, CCW from +x,
+    within +-2 pi). Refused here, naming the field and value, like :class:`CircleThreat`."""
 
     x: float
     y: float
@@ -106,6 +118,7 @@ class EllipseThreat:
     def __post_init__(self) -> None:
         for name in ("x", "y", "a", "b", "angle"):
             object.__setattr__(self, name, _number(f"threat.{name}", getattr(self, name)))
+        _check_in_core(self.row())
 
     def row(self) -> list[float]:
         """The core's row encoding ``[kind, x, y, p1, p2, p3]``."""
@@ -178,6 +191,22 @@ class MovingObstacle:
             if not math.isfinite(v):
                 raise InvalidScenarioError(f"moving.detectable_from_s = {v!r}: must be finite or None")
             object.__setattr__(self, "detectable_from_s", v)
+
+    def _key(self) -> tuple:
+        return (
+            self.positions.shape,
+            self.positions.tobytes(),
+            self.radius,
+            self.t0,
+            self.dt,
+            self.detectable_from_s,
+        )
+
+    def __eq__(self, other: object) -> bool:
+        return isinstance(other, MovingObstacle) and self._key() == other._key()
+
+    def __hash__(self) -> int:
+        return hash(self._key())
 
     def position_at(self, t: float) -> FloatArray:
         """Centre at time ``t`` (the same motion model as the core)."""
@@ -341,6 +370,26 @@ class Scenario:
         object.__setattr__(self, "uav_speed", _number("uav_speed", self.uav_speed))
         object.__setattr__(self, "start_time", _number("start_time", self.start_time))
         _core.check_problem(self.world, self.start, self.goal, self.start_time, self.uav_speed)
+
+    def _key(self) -> tuple:
+        return (
+            self.start,
+            self.goal,
+            self.threats,
+            self.bounds,
+            self.uav_speed,
+            self.moving,
+            self.start_time,
+            self.name,
+            self.simulation,
+        )
+
+    def __eq__(self, other: object) -> bool:
+        """Scenarios are values: equal when every field is (the core world is derived)."""
+        return isinstance(other, Scenario) and self._key() == other._key()
+
+    def __hash__(self) -> int:
+        return hash(self._key())
 
     def __getstate__(self) -> dict[str, Any]:
         # The core world is rebuilt on demand: it does not pickle (process pools send scenarios).

@@ -103,6 +103,14 @@ def _pair(where: str, value: object) -> tuple[float, float]:
 
 def _threat(i: int, t: object) -> Threat:
     where = f"threats[{i}]"
+    try:
+        return _make_threat(where, t)
+    except InvalidScenarioError as exc:
+        # The constructors name their own fields (threat.r); a file names the table (threats[2].r).
+        raise InvalidScenarioError(str(exc).replace("threat.", f"{where}.", 1)) from None
+
+
+def _make_threat(where: str, t: object) -> Threat:
     kind = t.get("kind", "circle") if isinstance(t, dict) else None
     if kind == "circle":
         t = _check_keys(where, t, {"kind", "x", "y", "r"}, {"x", "y", "r"})
@@ -117,10 +125,7 @@ def _threat(i: int, t: object) -> Threat:
         if not isinstance(vertices, list) or len(vertices) > MAX_POSITIONS:
             raise InvalidScenarioError(f"{where}.vertices: must be a list of at most {MAX_POSITIONS} pairs")
         rows = [_pair(f"{where}.vertices[{k}]", v) for k, v in enumerate(vertices)]
-        try:
-            return PolygonThreat(tuple(rows))
-        except InvalidScenarioError as exc:
-            raise InvalidScenarioError(str(exc).replace("threat.vertices", f"{where}.vertices", 1)) from None
+        return PolygonThreat(tuple(rows))
     if not isinstance(t, dict):
         raise InvalidScenarioError(f"{where} = {t!r}: must be a table")
     raise InvalidScenarioError(f"{where}.kind = {kind!r}: must be 'circle', 'ellipse' or 'polygon'")

@@ -13,7 +13,6 @@ import time
 
 import numpy as np
 import numpy.typing as npt
-from scipy.interpolate import BSpline
 
 from . import _core
 from .scenario import arc_lengths, polyline_length
@@ -37,6 +36,8 @@ def bspline_track(
     inner = np.arange(1, n - k) / (n - k)
     knots = np.concatenate([np.zeros(k + 1), inner, np.ones(k + 1)])
     # The knots are clamped and non-decreasing and there are n control points by construction, so
+    from scipy.interpolate import BSpline  # scipy takes 0.3 s to import: only when smoothing
+
     # BSpline's input checks (a tenth of a re-plan's smoothing time) are skipped.
     curve = BSpline.construct_fast(knots, pts, k)
     count = max(math.ceil(polyline_length(pts) / spacing_km) + 1, 2 * n)

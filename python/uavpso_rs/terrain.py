@@ -16,8 +16,6 @@ from dataclasses import dataclass
 
 import numpy as np
 import numpy.typing as npt
-from scipy import ndimage
-from scipy.spatial import ConvexHull, QhullError
 
 from .errors import InvalidScenarioError
 from .scenario import EllipseThreat
@@ -93,6 +91,8 @@ def _corners(cells: np.ndarray, x0: float, y0: float, dx: float, dy: float) -> F
 def _fit(
     cells: np.ndarray, x0: float, y0: float, dx: float, dy: float, max_overhead: float, depth: int
 ) -> list:
+    from scipy.spatial import ConvexHull, QhullError  # scipy is slow to import: only when used
+
     corners = _corners(cells, x0, y0, dx, dy)
     try:
         hull = corners[ConvexHull(corners).vertices]
@@ -176,6 +176,8 @@ def _threats(elevation, cell_size_km, altitude, origin, clearance, max_overhead)
         raise InvalidScenarioError(f"max_overhead = {max_overhead!r}: must be >= 1")
     x0, y0 = float(origin[0]), float(origin[1])
     danger = z > altitude - clearance
+    from scipy import ndimage  # scipy is slow to import: only when used
+
     labels, count = ndimage.label(danger, structure=np.ones((3, 3), dtype=int))
     threats: list[EllipseThreat] = []
     for k in range(1, count + 1):
