@@ -72,3 +72,18 @@ def test_a_spent_deadline_returns_the_checked_control_polygon(paper):
     assert np.array_equal(r.path, r.control_points)
     exact = paper.world.path_clearance(r.path, 0.0, paper.uav_speed)
     assert r.min_clearance_km == exact and r.feasible == (exact >= 0.0 and r.bounds_margin_km >= 0.0)
+
+
+def test_de_boor_matches_scipys_bspline():
+    # A second implementation: scipy's BSpline (imported only here; the package evaluates the
+    # spline itself so that a first plan does not pay scipy's import).
+    from scipy.interpolate import BSpline
+
+    from uavpso_rs.spline import de_boor
+
+    rng = np.random.default_rng(0)
+    for n in range(4, 40):
+        control = rng.uniform(0, 100, (n, 2))
+        knots = np.concatenate([np.zeros(4), np.arange(1, n - 3) / (n - 3), np.ones(4)])
+        u = np.concatenate([np.linspace(0, 1, 997), knots[3 : n + 1]])  # the knots themselves too
+        np.testing.assert_allclose(de_boor(knots, control, 3, u), BSpline(knots, control, 3)(u), atol=1e-11)
