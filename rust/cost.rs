@@ -288,7 +288,9 @@ fn static_segment_terms(t: &Threat, a: &Point, b: &Point, ab: &Point, len: f64, 
             }
             let exposure = match t {
                 // The band weight needs distances to a metre, not the exact root search's precision.
-                Threat::Ellipse(e) => quadrature_exposure(len, band, |s| e.band_distance(&(a + ab * s)) - margin),
+                Threat::Ellipse(e) => {
+                    quadrature_exposure(len, band, |s| e.band_distance(&(a + ab * s), margin + band) - margin)
+                }
                 _ => quadrature_exposure(len, band, |s| t.point_clearance(&(a + ab * s)) - margin),
             };
             (exposure, violation)

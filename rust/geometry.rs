@@ -128,15 +128,24 @@ impl EllipseShape {
     /// weight, where the exact root search's cost buys nothing: three steps of a trig-free
     /// fixed-point iteration on the closest point (the evolute construction, "Simple method for
     /// distance to ellipse", 0xfaded 2017). For points inside it returns `-0.0`: inside, the band
-    /// weight is 1 whatever the depth (use `signed_distance` for the depth).
-    pub fn band_distance(&self, p: &Point) -> f64 {
+    /// weight is 1 whatever the depth (use `signed_distance` for the depth); for points that cheap
+    /// bounds put at least `reach` away, such a lower bound (the band weight is 0 there).
+    pub fn band_distance(&self, p: &Point, reach: f64) -> f64 {
         // Coordinates are bounded (error::coordinate): squares cannot overflow, and sqrt is much
         // cheaper than libm's hypot here.
         let q = self.to_local(p);
         let (px, py) = (q.x.abs(), q.y.abs());
         let (a, b) = (self.a, self.b);
-        if (px / a).powi(2) + (py / b).powi(2) <= 1.0 {
+        let level = (px / a).powi(2) + (py / b).powi(2);
+        if level <= 1.0 {
             return -0.0;
+        }
+        // Lower bounds first: the unit-circle frame shrinks distances by at most min(a, b), and
+        // the bounding circle is at most max(a, b) from the centre. Beyond `reach` the caller
+        // needs no more than that.
+        let bound = ((level.sqrt() - 1.0) * a.min(b)).max((px * px + py * py).sqrt() - a.max(b));
+        if bound >= reach {
+            return bound;
         }
         let (mut tx, mut ty) = (std::f64::consts::FRAC_1_SQRT_2, std::f64::consts::FRAC_1_SQRT_2);
         for _ in 0..3 {
@@ -539,7 +548,7 @@ mod tests {
             let e = EllipseShape::new(p(10.0, -5.0), a, a / (1.0 + 9.0 * u()), 7.0 * u() - 3.5);
             let q = e.center + p(40.0 * (u() - 0.5), 40.0 * (u() - 0.5));
             let exact = e.signed_distance(&q);
-            let fast = e.band_distance(&q);
+            let fast = e.band_distance(&q, 3.0);
             if exact > 0.0 && exact <= 3.0 {
                 // Within the reach of any danger band the weight reads (margin + band).
                 worst = worst.max((fast - exact).abs());
