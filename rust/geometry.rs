@@ -259,11 +259,16 @@ fn ellipse_root(r0: f64, z0: f64, z1: f64, g: f64) -> f64 {
 
 /// Does segment `a`-`b` meet the closed ellipse? Exact: in the frame scaled to a unit circle.
 pub fn segment_intersects_ellipse(a: &Point, b: &Point, e: &EllipseShape) -> bool {
-    let pa = e.to_local(a);
-    let pb = e.to_local(b);
+    scaled_centre_distance(a, b, e) <= 1.0
+}
+
+/// The distance from the ellipse's centre to the segment in the frame where the ellipse is the unit
+/// circle: at most 1 exactly when the segment meets the closed ellipse.
+fn scaled_centre_distance(a: &Point, b: &Point, e: &EllipseShape) -> f64 {
+    let (pa, pb) = (e.to_local(a), e.to_local(b));
     let ua = Point::new(pa.x / e.a, pa.y / e.b);
     let ub = Point::new(pb.x / e.a, pb.y / e.b);
-    point_segment_distance(&Point::zeros(), &ua, &ub) <= 1.0
+    point_segment_distance(&Point::zeros(), &ua, &ub)
 }
 
 /// Signed clearance of segment `a`-`b` from an ellipse (negative inside), to about 1e-9 km.
@@ -275,37 +280,32 @@ pub fn segment_intersects_ellipse(a: &Point, b: &Point, e: &EllipseShape) -> boo
 /// the segment) the nearer endpoint's. Only a segment that enters the ellipse, whose depth is the
 /// maximum of a concave function, falls back to the golden-section search below.
 pub fn segment_ellipse_clearance(a: &Point, b: &Point, e: &EllipseShape) -> f64 {
-    if !segment_intersects_ellipse(a, b, e) {
-        let (pa, pb) = (e.to_local(a), e.to_local(b));
-        let d = pb - pa;
-        let len = d.norm();
-        if len > 0.0 {
-            // Unit normal of the line, pointing from the ellipse's centre toward the line.
-            let mut n = Point::new(-d.y, d.x) / len;
-            let offset = n.dot(&pa);
-            if offset < 0.0 {
-                n = -n;
-            }
-            let support = ((e.a * n.x) * (e.a * n.x) + (e.b * n.y) * (e.b * n.y)).sqrt();
-            let line_distance = offset.abs() - support;
-            if line_distance > 0.0 {
-                let touch = Point::new(e.a * e.a * n.x, e.b * e.b * n.y) / support;
-                let t = (touch - pa).dot(&d) / (len * len);
-                if (0.0..=1.0).contains(&t) {
-                    return line_distance;
-                }
-            }
-        }
-        return e.signed_distance(a).min(e.signed_distance(b));
-    }
-    golden_segment_clearance(a, b, e)
+    if segment_intersects_ellipse(a, b, e) { golden_segment_clearance(a, b, e) } else { missing_clearance(a, b, e) }
 }
 
-/// The golden-section search for the smallest signed distance along the segment: exact because the
-/// signed distance to a convex set is a convex function of the point, hence of the parameter.
-fn golden_segment_clearance(a: &Point, b: &Point, e: &EllipseShape) -> f64 {
-    // Near the minimum the distance is flat to second order, so 1e-7 km along the segment is ample.
-    golden_search(a, b, e, 1e-7)
+/// The closed form above, for a segment known to miss the ellipse.
+fn missing_clearance(a: &Point, b: &Point, e: &EllipseShape) -> f64 {
+    let (pa, pb) = (e.to_local(a), e.to_local(b));
+    let d = pb - pa;
+    let len = d.norm();
+    if len > 0.0 {
+        // Unit normal of the line, pointing from the ellipse's centre toward the line.
+        let mut n = Point::new(-d.y, d.x) / len;
+        let offset = n.dot(&pa);
+        if offset < 0.0 {
+            n = -n;
+        }
+        let support = ((e.a * n.x) * (e.a * n.x) + (e.b * n.y) * (e.b * n.y)).sqrt();
+        let line_distance = offset.abs() - support;
+        if line_distance > 0.0 {
+            let touch = Point::new(e.a * e.a * n.x, e.b * e.b * n.y) / support;
+            let t = (touch - pa).dot(&d) / (len * len);
+            if (0.0..=1.0).contains(&t) {
+                return line_distance;
+            }
+        }
+    }
+    e.signed_distance(a).min(e.signed_distance(b))
 }
 
 /// An estimate of the clearance of a segment for the cost's violation term, where only the sign
@@ -315,21 +315,20 @@ fn golden_segment_clearance(a: &Point, b: &Point, e: &EllipseShape) -> f64 {
 /// that frame shrinks distances by at most `min(a, b)`, so the point there is at least
 /// `(1 - rho) min(a, b)` deep. Never positive for a segment that enters; deeper scores deeper.
 pub fn segment_ellipse_clearance_estimate(a: &Point, b: &Point, e: &EllipseShape) -> f64 {
-    let (pa, pb) = (e.to_local(a), e.to_local(b));
-    let ua = Point::new(pa.x / e.a, pa.y / e.b);
-    let ub = Point::new(pb.x / e.a, pb.y / e.b);
-    let rho = point_segment_distance(&Point::zeros(), &ua, &ub);
+    let rho = scaled_centre_distance(a, b, e);
     if rho > 1.0 {
-        return segment_ellipse_clearance(a, b, e);
+        return missing_clearance(a, b, e);
     }
     (-(1.0 - rho) * e.a.min(e.b)).min(-f64::MIN_POSITIVE)
 }
 
-/// The smallest signed distance along `a`-`b`, to `step_km` along the segment.
-fn golden_search(a: &Point, b: &Point, e: &EllipseShape, step_km: f64) -> f64 {
+/// The golden-section search for the smallest signed distance along the segment: exact because the
+/// signed distance to a convex set is a convex function of the point, hence of the parameter.
+fn golden_segment_clearance(a: &Point, b: &Point, e: &EllipseShape) -> f64 {
     let f = |t: f64| e.signed_distance(&(a + (b - a) * t));
     let length = (b - a).norm();
-    let tolerance = if length > 0.0 { step_km / length.max(1.0) } else { 1.0 };
+    // Near the minimum the distance is flat to second order, so 1e-7 km along the segment is ample.
+    let tolerance = if length > 0.0 { 1e-7 / length.max(1.0) } else { 1.0 };
     let inv_phi = (5.0_f64.sqrt() - 1.0) / 2.0;
     let (mut lo, mut hi) = (0.0_f64, 1.0_f64);
     let mut x1 = hi - inv_phi * (hi - lo);

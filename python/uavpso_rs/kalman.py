@@ -11,7 +11,7 @@ import numpy as np
 import numpy.typing as npt
 
 from .errors import InvalidConfigError
-from .tracking import ForecastPowers, as_measurement, as_steps
+from .tracking import ForecastPowers, as_measurement, as_steps, position_sigma, velocity_sigma
 
 FloatArray = npt.NDArray[np.float64]
 
@@ -127,10 +127,8 @@ class KalmanPredictor:
 
     def velocity_sigma(self) -> float:
         """The larger standard deviation of the velocity estimate, km/s."""
-        p = self.covariance
-        return float(np.sqrt(max(p[1, 1], p[3, 3])))
+        return velocity_sigma(self.covariance)
 
     def position_sigma(self) -> float:
         """The larger standard deviation of the position estimate, km."""
-        p = self.covariance
-        return float(np.sqrt(max(p[0, 0], p[2, 2])))
+        return position_sigma(self.covariance)

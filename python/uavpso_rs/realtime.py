@@ -467,9 +467,7 @@ class RealtimePlanner:
         times = self.t + period * np.arange(0, steps + 1)
         hold = max(1, min(steps, round(INFLATION_HORIZON_S / period)))
         out = []
-        for track in self.tracker.tracks:
-            if track.updates < MIN_TRACK_UPDATES or track.predictor.velocity_sigma() > MAX_VELOCITY_SIGMA:
-                continue
+        for track in self.tracker.confirmed():
             centres, reach = forecast_region(track.predictor, steps, self.settings)
             reach[hold + 1 :] = reach[hold]
             out.append(Prediction(track.id, times, centres, track.radius + reach))

@@ -87,6 +87,16 @@ def largest_sigma(covs: FloatArray) -> FloatArray:
     return np.sqrt(np.maximum(half + np.sqrt(np.maximum(0.25 * (a - c) ** 2 + b * b, 0.0)), 0.0))
 
 
+def velocity_sigma(covariance: FloatArray) -> float:
+    """The larger standard deviation of the velocity in a 4 x 4 ``[x, vx, y, vy]`` covariance."""
+    return float(math.sqrt(max(covariance[1, 1], covariance[3, 3])))
+
+
+def position_sigma(covariance: FloatArray) -> float:
+    """The larger standard deviation of the position in a 4 x 4 ``[x, vx, y, vy]`` covariance."""
+    return float(math.sqrt(max(covariance[0, 0], covariance[2, 2])))
+
+
 def confidence_scale(probability: float) -> float:
     """The radius, in standard deviations, of the circle that holds ``probability`` of a circular 2-D
     Gaussian (the chi-square quantile with two degrees of freedom): 2.45 for 0.95."""
@@ -288,13 +298,11 @@ class ImmPredictor:
 
     def velocity_sigma(self) -> float:
         """The larger standard deviation of the combined velocity estimate, km/s."""
-        p = self.covariance
-        return float(math.sqrt(max(p[1, 1], p[3, 3])))
+        return velocity_sigma(self.covariance)
 
     def position_sigma(self) -> float:
         """The larger standard deviation of the combined position estimate, km."""
-        p = self.covariance
-        return float(math.sqrt(max(p[0, 0], p[2, 2])))
+        return position_sigma(self.covariance)
 
 
 def as_measurement(z: npt.ArrayLike) -> FloatArray:
