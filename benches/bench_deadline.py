@@ -44,7 +44,7 @@ def replan_overruns(flights: int) -> tuple[np.ndarray, np.ndarray]:
     """Latencies and overruns (ms) of the real-time loop's re-plans over the four encounter cases."""
     lat, over = [], []
     for case in (1, 2, 3, 4):
-        sc = up.Scenario.named(f"paper-case{case}")
+        sc = up.named_scenario(f"paper-case{case}")
         for seed in range(flights):
             for r in up.simulate(sc, seed=seed, clock="wall").replans:
                 lat.append(r.latency_ms)
@@ -67,7 +67,7 @@ def main() -> None:
     parser.add_argument("--plans", type=int, default=200)
     parser.add_argument("--flights", type=int, default=5)
     args = parser.parse_args()
-    maps = {"jacksboro (54 ellipses)": up.Scenario.named("jacksboro"), "3,000 threats": scattered(3000, 0)}
+    maps = {"jacksboro (54 ellipses)": up.named_scenario("jacksboro"), "3,000 threats": scattered(3000, 0)}
     print(f"{os.cpu_count()} cores; load = {os.cpu_count()} spinning processes")
     columns = "workload, deadline ms, load, plans, p50 ms, p99 ms, p99 overrun ms, max overrun ms, overruns"
     print("| " + " | ".join(columns.split(", ")) + " |")

@@ -30,7 +30,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--replans", type=int, default=10_000)
     args = parser.parse_args()
-    base = up.Scenario.named("paper-case1")
+    base = up.named_scenario("paper-case1")
     rng = np.random.default_rng(0)
     # The UAV somewhere on its first track (clear of the static threats), as in the loop.
     first = up.plan(base.replace(moving=()), up.PlannerConfig(seed=0)).path

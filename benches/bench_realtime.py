@@ -31,7 +31,7 @@ def latency(seeds: int, clock: str) -> None:
     print("|---|---|---|---|---|---|---|---|---|")
     every = []
     for case in (1, 2, 3, 4):
-        sc = up.Scenario.named(f"paper-case{case}")
+        sc = up.named_scenario(f"paper-case{case}")
         lat, seps, budget, overruns = [], [], 0.0, 0
         for seed in range(seeds):
             r = up.simulate(sc, seed=seed, clock=clock)
@@ -60,7 +60,7 @@ def latency(seeds: int, clock: str) -> None:
 
 def first_replan_problem(case: int, seed: int) -> tuple[RealtimePlanner, object, list, up.PlannerConfig]:
     """The loop (stopped at its first re-plan), that re-plan's world, restriction and config."""
-    loop = RealtimePlanner(up.Scenario.named(f"paper-case{case}"), None, seed)
+    loop = RealtimePlanner(up.named_scenario(f"paper-case{case}"), None, seed)
     captured = []
 
     def capture(predictions: list, encounters: list) -> None:

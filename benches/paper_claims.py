@@ -64,7 +64,7 @@ def main() -> None:
         f"Static map, the default planner, {args.runs} seeds",
     )
     for case in (1, 2, 3, 4):
-        sc = up.Scenario.named(f"paper-case{case}")
+        sc = up.named_scenario(f"paper-case{case}")
         for avoidance in (True, False):
             variant = sc.replace(simulation=dataclasses.replace(sc.simulation, avoidance=avoidance))
             result = compare(variant, ["standard", "immune", "improved"], args.flights, jobs=args.jobs)

@@ -61,7 +61,7 @@ def test_compare_cli_json(capsys):
 
 
 def test_dynamic_scenario_reports_separation():
-    result = compare(up.Scenario.named("paper-case3"), ["improved"], runs=2)
+    result = compare(up.named_scenario("paper-case3"), ["improved"], runs=2)
     s = result["algorithms"]["improved"]
     assert s["success_rate"] == 1.0 and s["median_min_separation_km"] > 0
     assert np.isfinite(s["median_replan_p50_ms"])

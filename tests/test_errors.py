@@ -50,7 +50,7 @@ import uavpso_rs as up
             lambda: up.Scenario(start=(0, 0), goal=(1, 1), moving=[up.MovingObstacle([[5, math.nan]], 1.0)]),
             "moving[0].positions[0][1]",
         ),
-        (lambda: up.Scenario.named("nowhere"), "scenario = 'nowhere'"),
+        (lambda: up.named_scenario("nowhere"), "scenario = 'nowhere'"),
     ],
 )
 def test_bad_scenarios(build, field):
@@ -177,7 +177,7 @@ def test_other_entry_points_name_the_field(tmp_path):
     with pytest.raises(up.InvalidScenarioError, match="elevation"):
         terrain.threats_from_dem([["a"]], 1.0, 1.0)
     with pytest.raises(up.InvalidConfigError, match="seed = -1"):
-        up.simulate(up.Scenario.named("paper-case1"), seed=-1)
+        up.simulate(up.named_scenario("paper-case1"), seed=-1)
     with pytest.raises(up.InvalidScenarioError, match="file"):
         scenario_file.load(tmp_path)  # a directory
     deep = tmp_path / "deep.toml"

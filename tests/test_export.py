@@ -1,8 +1,11 @@
-"""Mission export: coordinates, QGroundControl .plan, QGC WPL 110 and GeoJSON."""
+"""Mission export: coordinates, complete QGroundControl .plan and QGC WPL 110 missions (loaded back
+by real clients: pymavlink's waypoint loader and MAVSDK's QGC import), GeoJSON and CSV."""
 
 from __future__ import annotations
 
 import json
+import math
+import time
 
 import numpy as np
 import pytest
@@ -29,55 +32,142 @@ def test_one_km_north_and_east_in_degrees():
 
 @pytest.fixture(scope="module")
 def planned():
-    sc = up.Scenario.paper()
+    sc = up.Scenario.paper().replace(
+        origin=ORIGIN,
+        threats=[*up.Scenario.paper().threats[:7], up.EllipseThreat(85, 45, 7, 4, 0.3)],
+    )
     return sc, up.plan(sc, up.PlannerConfig(seed=1))
 
 
-def test_qgc_plan_fields_and_items(planned):
+def mavsdk_import(path):
+    """MAVSDK's QGroundControl import (4.x, native): it needs a System, which a MAVLink heartbeat
+    fed through a raw:// connection provides without a vehicle."""
+    import mavsdk
+    from mavsdk.plugins.mission_raw import MissionRaw
+    from pymavlink.dialects.v20 import common as mavlink2
+
+    config = mavsdk.Configuration.create_with_component_type(mavsdk.ComponentType.GROUND_STATION)
+    with mavsdk.Mavsdk(config) as m:
+        m.add_any_connection("raw://")
+        m.subscribe_raw_bytes_to_be_sent(lambda _data: None)
+        link = mavlink2.MAVLink(None, srcSystem=1, srcComponent=1)
+        beat = link.heartbeat_encode(mavlink2.MAV_TYPE_FIXED_WING, mavlink2.MAV_AUTOPILOT_PX4, 0, 0, 0)
+        system = None
+        for _ in range(50):
+            m.pass_received_raw_bytes(bytes(beat.pack(link)))
+            system = m.first_autopilot(0.1)
+            if system is not None:
+                break
+            time.sleep(0.01)
+        assert system is not None
+        plugin = MissionRaw(system)
+        data = plugin.import_qgroundcontrol_mission(str(path))
+        plugin.destroy()
+        system.destroy()
+    config.destroy()
+    return data.mission_items, data.geofence_items
+
+
+def test_plan_is_complete_and_loads_in_mavsdk(planned, tmp_path):
     sc, r = planned
-    plan = export.to_qgc_plan(r.path, ORIGIN, altitude_m=120.0, scenario=sc)
-    for key in ("fileType", "version", "groundStation", "mission", "geoFence", "rallyPoints"):
-        assert key in plan
-    assert plan["fileType"] == "Plan"
-    mission = plan["mission"]
-    items = mission["items"]
+    plan = export.to_qgc_plan(r.path, sc)
+    items = plan["mission"]["items"]
+    assert [it["command"] for it in items[:2]] == [22, 178]  # takeoff, then the planned speed
+    assert items[1]["params"][1] == pytest.approx(sc.uav_speed * 1000)
+    assert plan["mission"]["cruiseSpeed"] == pytest.approx(100.0)
+    assert items[-1]["command"] == 21  # land at the goal
+    assert all(it["command"] == 16 and it["frame"] == 3 for it in items[2:-1])
     assert [it["doJumpId"] for it in items] == list(range(1, len(items) + 1))
-    assert all(it["command"] == 16 and it["frame"] == 3 and it["type"] == "SimpleItem" for it in items)
-    assert all(it["params"][6] == 120.0 for it in items)
-    assert mission["plannedHomePosition"][:2] == pytest.approx(items[0]["params"][4:6])
-    assert mission["plannedHomePosition"][2] == ORIGIN[2]
-    # The thinned waypoints, flown as straight legs, keep the track's clearance.
-    latlon = np.array([it["params"][4:6] for it in items])
-    legs = export.to_local(latlon, ORIGIN)
-    assert len(items) < len(r.path) / 5
-    assert sc.world.path_clearance(legs, 0.0, 1.0) >= -1e-6
-    assert np.allclose(legs[0], sc.start, atol=1e-6) and np.allclose(legs[-1], sc.goal, atol=1e-6)
-    json.dumps(plan)  # serialisable
+    fence = plan["geoFence"]
+    assert len(fence["circles"]) == 7 and len(fence["polygons"]) == 1  # one exclusion per threat
+    assert not any(f["inclusion"] for f in fence["circles"] + fence["polygons"])
+    (tmp_path / "m.plan").write_text(json.dumps(plan, allow_nan=False))
+    loaded, fences = mavsdk_import(tmp_path / "m.plan")
+    assert [it.command for it in loaded] == [it["command"] for it in items]
+    for it, want in zip(loaded, items, strict=True):
+        if it.command != 178:
+            assert it.x / 1e7 == pytest.approx(want["params"][4], abs=1e-7)
+            assert it.y / 1e7 == pytest.approx(want["params"][5], abs=1e-7)
+            assert it.z == pytest.approx(want["params"][6])
+    circles = [f for f in fences if f.command == 5004]  # MAV_CMD_NAV_FENCE_CIRCLE_EXCLUSION
+    vertices = [f for f in fences if f.command == 5002]  # ..._POLYGON_VERTEX_EXCLUSION
+    assert len(circles) == 7 and circles[0].param1 == pytest.approx(sc.threats[0].r * 1000)
+    assert len(vertices) == len(sc.threats[7].outline()) and vertices[0].param1 == len(vertices)
 
 
-def test_wpl_110(planned):
+def test_waypoints_keep_the_clearance_and_start_and_end_at_the_route(planned):
     sc, r = planned
-    text = export.to_wpl(r.path, ORIGIN, altitude_m=80.0, scenario=sc)
-    lines = text.strip().split("\n")
-    assert lines[0] == "QGC WPL 110"
-    rows = [line.split("\t") for line in lines[1:]]
-    assert all(len(row) == 12 for row in rows)
-    assert [int(row[0]) for row in rows] == list(range(len(rows)))
-    assert rows[0][1] == "1" and rows[0][2] == "0"  # home: current, absolute frame
-    assert all(row[2] == "3" and row[3] == "16" and row[1] == "0" for row in rows[1:])
-    assert float(rows[1][10]) == 80.0
+    m = export.mission(r.path, sc)
+    legs = m.waypoints_km
+    assert len(legs) < len(r.path) / 5
+    own = sc.world.path_clearance(r.path, 0.0, 1.0)
+    need = min(own, sc.simulation.safety_margin_km)
+    assert sc.world.path_clearance(legs, 0.0, 1.0) >= need - 1e-9
+    assert np.allclose(legs[0], sc.start, atol=1e-9) and np.allclose(legs[-1], sc.goal, atol=1e-9)
+    # The positions are those waypoints (after the takeoff at the start), in latitude and longitude.
+    positions = [(it.lat, it.lon) for it in m.items if it.command == 16]
+    assert np.allclose(export.to_local(positions, ORIGIN), legs[1:], atol=1e-9)
 
 
-def test_geojson(planned):
+def test_wpl_loads_in_pymavlink_with_the_same_waypoints_as_mavsdk(planned, tmp_path):
+    from pymavlink import mavwp
+
     sc, r = planned
-    gj = export.to_geojson(r.path, ORIGIN, sc)
-    track, *threats = gj["features"]
-    assert track["geometry"]["type"] == "LineString" and len(track["geometry"]["coordinates"]) == len(r.path)
-    assert len(threats) == len(sc.threats)
-    ring = threats[0]["geometry"]["coordinates"][0]
-    assert ring[0] == pytest.approx(ring[-1])  # closed
+    (tmp_path / "m.waypoints").write_text(export.to_wpl(r.path, sc, finish="rtl"))
+    (tmp_path / "m.plan").write_text(json.dumps(export.to_qgc_plan(r.path, sc, finish="rtl")))
+    loader = mavwp.MAVWPLoader()
+    loader.load(str(tmp_path / "m.waypoints"))
+    wpl = [loader.wp(k) for k in range(loader.count())]
+    assert wpl[0].command == 16 and wpl[0].z == ORIGIN[2]  # home, absolute altitude
+    plan, _ = mavsdk_import(tmp_path / "m.plan")
+    assert [w.command for w in wpl[1:]] == [p.command for p in plan]
+    assert plan[-1].command == 20  # return to launch
+    for w, p in zip(wpl[1:], plan, strict=True):
+        if w.command in (16, 22):
+            assert (w.x, w.y, w.z) == pytest.approx((p.x / 1e7, p.y / 1e7, p.z), abs=1e-7)
+            assert w.frame == p.frame == 3
+
+
+def test_terrain_cut_missions_fly_above_mean_sea_level():
+    sc = up.named_scenario("jacksboro")
+    r = up.plan(sc, up.PlannerConfig(seed=0))
+    plan = export.to_qgc_plan(r.path, sc)
+    assert plan["mission"]["globalPlanAltitudeMode"] == 2  # absolute
+    flying = [it for it in plan["mission"]["items"] if it["command"] in (16, 22)]
+    assert all(it["frame"] == 0 and it["params"][6] == 800.0 for it in flying)
+    assert json.loads(json.dumps(export.to_qgc_plan(r.path, sc, altitude_m=900.0)))
+    with pytest.raises(up.InvalidConfigError, match="altitude_m = 700"):
+        export.to_qgc_plan(r.path, sc, altitude_m=700.0)
+
+
+def test_missions_refuse_bad_values(planned):
+    sc, r = planned
+    for kwargs, field in [
+        ({"altitude_m": math.nan}, "altitude_m"),
+        ({"altitude_m": -5.0}, "altitude_m"),
+        ({"finish": "crash"}, "finish"),
+        ({"cruise_speed_ms": 0.0}, "cruise_speed_ms"),
+        ({"origin": (95.0, 0.0, 0.0)}, "origin"),
+    ]:
+        with pytest.raises(ValueError, match=field):
+            export.to_wpl(r.path, sc, **kwargs)
+        with pytest.raises(ValueError, match=field):
+            export.to_qgc_plan(r.path, sc, **kwargs)
+    with pytest.raises(up.InvalidConfigError, match="origin = None"):
+        export.to_qgc_plan(r.path, up.Scenario.paper())
+    with pytest.raises(TypeError, match="scenario"):
+        export.to_qgc_plan(r.path, None)
+
+
+def test_geojson_track_and_zones(planned):
+    sc, r = planned
+    gj = export.to_geojson(r.path, sc)
+    track = gj["features"][0]
+    assert track["properties"]["role"] == "track" and len(track["geometry"]["coordinates"]) == len(r.path)
     lon, lat = track["geometry"]["coordinates"][0]
     assert (lat, lon) == pytest.approx(ORIGIN[:2])
+    back = up.Scenario.from_geojson(gj)  # the track is skipped, the zones come back
+    assert len(back.threats) == len(sc.threats) and back.origin == ORIGIN
 
 
 def test_cli_export_by_extension(tmp_path, capsys):
@@ -91,9 +181,15 @@ def test_cli_export_by_extension(tmp_path, capsys):
     capsys.readouterr()
     assert main(["plan", "--seed", "1", "--export", str(tmp_path / "m.kml"), "--origin", "47.4,8.5,400"]) == 2
     assert "extension" in capsys.readouterr().err
-    assert main(["plan", "--seed", "1", "--export", str(tmp_path / "m.plan")]) == 2
+    assert main(["plan", "--seed", "1", "--export", str(tmp_path / "m.plan")]) == 2  # no origin
+    assert "origin" in capsys.readouterr().err
+    # jacksboro knows its origin; Python and the CLI write the same mission.
+    assert main(["plan", "--scenario", "jacksboro", "--seed", "0", "--export", str(tmp_path / "j.plan")]) == 0
+    sc = up.named_scenario("jacksboro")
+    want = export.to_qgc_plan(up.plan(sc, up.PlannerConfig(seed=0)).path, sc)
+    assert json.loads((tmp_path / "j.plan").read_text()) == json.loads(json.dumps(want))
 
 
 def test_bad_origin():
-    with pytest.raises(up.InvalidConfigError, match="origin"):
+    with pytest.raises(up.InvalidScenarioError, match="origin"):
         export.to_geodetic([[0, 0]], (95.0, 0.0, 0.0))

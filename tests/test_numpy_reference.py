@@ -52,4 +52,4 @@ def test_refuses_what_it_does_not_implement():
     with pytest.raises(ValueError, match=r"config\.encoding"):
         ref.plan(up.Scenario.paper(), up.PlannerConfig())
     with pytest.raises(ValueError, match="static circular"):
-        ref.ReferenceCost(up.Scenario.named("jacksboro"), up.PlannerConfig.paper(), 3, 0.0)
+        ref.ReferenceCost(up.named_scenario("jacksboro"), up.PlannerConfig.paper(), 3, 0.0)

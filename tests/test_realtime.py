@@ -28,7 +28,7 @@ def dense_separation(result):
 
 @pytest.mark.parametrize("case", [1, 2, 3, 4])
 def test_loop_keeps_separation_and_reaches_the_goal(case):
-    sc = up.Scenario.named(f"paper-case{case}")
+    sc = up.named_scenario(f"paper-case{case}")
     for seed in range(3):
         r = up.simulate(sc, seed=seed)
         assert r.reached_goal, (case, seed)
@@ -41,14 +41,14 @@ def test_loop_keeps_separation_and_reaches_the_goal(case):
 
 def test_without_re_planning_the_original_track_collides():
     # Blind sensor: the loop flies the static plan, which the obstacle crosses.
-    sc = up.Scenario.named("paper-case2")
+    sc = up.named_scenario("paper-case2")
     blind = sc.replace(simulation=dataclasses.replace(sc.simulation, sensor_range_km=1e-3))
     r = up.simulate(blind, seed=0)
     assert not r.replans and r.min_separation_km < 0
 
 
 def test_deadline_handling_with_an_evaluation_budget():
-    sc = up.Scenario.named("paper-case3")
+    sc = up.named_scenario("paper-case3")
     tight = sc.replace(simulation=dataclasses.replace(sc.simulation, max_evaluations=60))
     r = up.simulate(tight, seed=0)
     assert r.replans
@@ -59,14 +59,14 @@ def test_deadline_handling_with_an_evaluation_budget():
 
 
 def test_same_seed_same_flight():
-    sc = up.Scenario.named("paper-case4")
+    sc = up.named_scenario("paper-case4")
     a = up.simulate(sc, seed=5)
     b = up.simulate(sc, seed=5)
     assert np.array_equal(a.uav_trajectory, b.uav_trajectory)
 
 
 def test_tracking_records_predictions_near_the_truth():
-    r = up.simulate(up.Scenario.named("paper-case1"), seed=2)
+    r = up.simulate(up.named_scenario("paper-case1"), seed=2)
     rows = r.tracking[0]
     assert rows.shape[1] == 7 and len(rows) > 50
     err = np.hypot(rows[:, 5] - rows[:, 1], rows[:, 6] - rows[:, 2])
@@ -82,7 +82,7 @@ def _busy(seconds):
 
 def test_same_seed_same_flight_on_a_loaded_machine():
     # Re-plans are bounded by evaluations, not the clock: two cores kept busy change nothing.
-    sc = up.Scenario.named("paper-case2")
+    sc = up.named_scenario("paper-case2")
     quiet = up.simulate(sc, seed=7)
     ctx = multiprocessing.get_context("spawn")
     load = [ctx.Process(target=_busy, args=(30.0,)) for _ in range(2)]
@@ -136,7 +136,7 @@ def test_several_crossing_obstacles_keep_separation_and_the_exact_check_agrees()
 
 
 def test_flown_trajectory_holds_every_vertex_of_the_tracks_flown():
-    r = up.simulate(up.Scenario.named("paper-case3"), seed=0)
+    r = up.simulate(up.named_scenario("paper-case3"), seed=0)
     first = r.replans[0].time_s
     path, t0 = r.initial_plan.path, r.scenario.start_time
     times = t0 + np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(path, axis=0).T))]) / r.scenario.uav_speed
@@ -183,10 +183,10 @@ def test_an_infeasible_replan_spends_its_whole_budget():
 
 
 def test_wall_clock_mode_keeps_deadlines():
-    r = up.simulate(up.Scenario.named("paper-case4"), seed=0, clock="wall")
+    r = up.simulate(up.named_scenario("paper-case4"), seed=0, clock="wall")
     assert r.clock == "wall" and r.reached_goal and r.min_separation_km > 0.0
     with pytest.raises(up.InvalidConfigError, match="clock"):
-        up.simulate(up.Scenario.named("paper-case4"), seed=0, clock="sundial")
+        up.simulate(up.named_scenario("paper-case4"), seed=0, clock="sundial")
 
 
 @pytest.mark.parametrize(

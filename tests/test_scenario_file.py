@@ -13,7 +13,7 @@ SCENARIOS = Path(__file__).resolve().parent.parent / "scenarios"
 
 
 def test_round_trip(tmp_path):
-    sc = up.Scenario.named("paper-case3")
+    sc = up.named_scenario("paper-case3")
     path = tmp_path / "s.toml"
     sc.to_file(path)
     back = up.Scenario.from_file(path)

@@ -14,7 +14,7 @@ from uavpso_rs.terrain import jacksboro_dem, min_volume_ellipse, terrain_report,
 def corners_covered(elevation, cell, level, origin, threats) -> bool:
     """An independent check over every corner of every cell above ``level``."""
     dx, dy = cell
-    rows, cols = np.nonzero(np.asarray(elevation) > level)
+    rows, cols = np.nonzero(~(np.asarray(elevation) < level))  # at or above, or no data
     pts = np.concatenate(
         [
             np.column_stack([origin[0] + (cols + i) * dx, origin[1] + (rows + j) * dy])
@@ -60,8 +60,16 @@ def test_real_dem_every_danger_cell_is_covered():
     assert dem.cell_size_km == pytest.approx((0.0745, 0.0925), abs=5e-4)
     threats, report = terrain_report(dem.elevation, dem.cell_size_km, altitude=800.0)
     assert corners_covered(dem.elevation, dem.cell_size_km, 800.0, (0.0, 0.0), threats)
-    assert report.danger_cells == int((dem.elevation > 800).sum())
+    assert report.danger_cells == int((dem.elevation >= 800).sum())
     assert report.overhead < 3.0
+
+
+def test_cells_without_data_are_danger():
+    z = synthetic_peaks()
+    z[5:9, 100:104] = np.nan  # a void far from the peaks
+    threats = threats_from_dem(z, 0.2, altitude=400.0)
+    assert corners_covered(z, (0.2, 0.2), 400.0, (0.0, 0.0), threats)
+    assert len(threats) > len(threats_from_dem(synthetic_peaks(), 0.2, altitude=400.0))
 
 
 def test_min_volume_ellipse_recovers_a_known_ellipse():
@@ -82,7 +90,6 @@ def test_min_volume_ellipse_recovers_a_known_ellipse():
     ("kwargs", "field"),
     [
         ({"elevation": np.zeros(5)}, "elevation"),
-        ({"elevation": np.full((3, 3), np.nan)}, "elevation"),
         ({"cell_size_km": -1.0}, "cell_size_km.dx"),
         ({"cell_size_km": (0.1, 0.0)}, "cell_size_km.dy"),
         ({"altitude": float("inf")}, "altitude"),
@@ -95,7 +102,7 @@ def test_bad_input(kwargs, field):
 
 
 def test_jacksboro_scenario_plans_a_feasible_path():
-    sc = up.Scenario.named("jacksboro")
+    sc = up.named_scenario("jacksboro")
     assert len(sc.threats) > 20 and all(isinstance(t, up.EllipseThreat) for t in sc.threats)
     r = up.plan(sc, up.PlannerConfig(seed=0))
     assert r.feasible and sc.world.path_clearance(r.path, 0.0, sc.uav_speed) >= 0.0

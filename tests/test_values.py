@@ -53,7 +53,7 @@ def test_scenarios_are_values(tmp_path):
     a, b = up.Scenario.paper(), up.Scenario.paper()
     assert a == b and hash(a) == hash(b) and a is not b
     assert a != a.replace(start=(0.0, 1.0))
-    case = up.Scenario.named("paper-case2")
+    case = up.named_scenario("paper-case2")
     case.to_file(tmp_path / "c.toml")
     assert up.Scenario.from_file(tmp_path / "c.toml") == case
     assert pickle.loads(pickle.dumps(case)) == case

@@ -6,7 +6,8 @@
 True
 """
 
-from . import avoidance, export, maps, reference, spline, terrain, tracking
+from . import avoidance, export, geodesy, geojson, maps, reference, spline, terrain, threats, tracking
+from .catalogue import named_scenario, paper_case, scenario_names
 from .config import PlannerConfig
 from .errors import InternalError, InvalidConfigError, InvalidScenarioError, UavPsoError
 from .kalman import KalmanPredictor
@@ -19,7 +20,6 @@ from .scenario import (
     PolygonThreat,
     Scenario,
     SimulationSettings,
-    scenario_names,
 )
 from .tracking import ImmPredictor
 
@@ -43,7 +43,11 @@ __all__ = [
     "UavPsoError",
     "avoidance",
     "export",
+    "geodesy",
+    "geojson",
     "maps",
+    "named_scenario",
+    "paper_case",
     "path_cost",
     "plan",
     "reference",
@@ -51,6 +55,7 @@ __all__ = [
     "simulate",
     "spline",
     "terrain",
+    "threats",
     "tracking",
 ]
 __version__ = "0.1.0"

@@ -13,15 +13,16 @@ from pathlib import Path
 import numpy as np
 
 from . import reference
+from .catalogue import SCENARIO_DESCRIPTIONS, named_scenario, scenario_names
 from .config import PlannerConfig
-from .errors import InvalidConfigError, UavPsoError
+from .errors import InvalidConfigError, InvalidScenarioError, UavPsoError
 from .planner import plan
 from .realtime import simulate
-from .scenario import SCENARIO_DESCRIPTIONS, EllipseThreat, Scenario, scenario_names
+from .scenario import EllipseThreat, Scenario
 
 
 def _plan_command(args: argparse.Namespace) -> int:
-    scenario = _load_scenario(args.scenario)
+    scenario = _load_scenario(args.scenario, args)
     make = PlannerConfig.paper if args.mode == "paper" else PlannerConfig
     overrides = {
         k: v
@@ -60,22 +61,20 @@ def _plan_command(args: argparse.Namespace) -> int:
         from .plots import plot_plan, save
 
         save(plot_plan(scenario, result, ref_path), out / "plan.png")
-        if scenario.name == "jacksboro":
+        dem = _dem_of(args.scenario)
+        if dem is not None and scenario.altitude_amsl_m is not None:
             from .plots import plot_terrain
-            from .terrain import JACKSBORO_ALTITUDE_M, jacksboro_dem
 
-            dem = jacksboro_dem()
-            save(
-                plot_terrain(dem, list(scenario.threats), JACKSBORO_ALTITUDE_M, scenario, result),
-                out / "terrain.png",
-            )
+            fig = plot_terrain(dem, list(scenario.threats), scenario.altitude_amsl_m, scenario, result)
+            save(fig, out / "terrain.png")
         (out / "summary.json").write_text(strict_json(summary, indent=2) + "\n")
         summary["out"] = str(out)
     if args.export:
         from .export import write
 
-        origin = _parse_origin(args.origin)
-        summary["export"] = str(write(result.path, args.export, origin, args.altitude_m, scenario))
+        origin = _parse_origin(args.origin) if args.origin else None
+        written = write(result.path, args.export, scenario, origin, args.altitude_m, args.finish)
+        summary["export"] = str(written)
     if args.json:
         print(strict_json(summary))
     else:
@@ -96,9 +95,7 @@ def _plan_command(args: argparse.Namespace) -> int:
     return 0 if result.feasible else 3
 
 
-def _parse_origin(text: str | None) -> tuple[float, float, float]:
-    if text is None:
-        raise InvalidConfigError("origin: --export needs --origin LAT,LON,ALT")
+def _parse_origin(text: str) -> tuple[float, float, float]:
     try:
         lat, lon, alt = (float(v) for v in text.split(","))
     except ValueError:
@@ -109,17 +106,61 @@ def _parse_origin(text: str | None) -> tuple[float, float, float]:
 def _terrain_command(args: argparse.Namespace) -> int:
     from .plots import plot_terrain, save
     from .scenario_file import dump
-    from .terrain import load_dem, terrain_report
+    from .terrain import load_dem, local_box, scenario_from_dem, terrain_report
 
     dem = load_dem(args.dem)
-    threats, report = terrain_report(dem.elevation, dem.cell_size_km, args.altitude, clearance=args.clearance)
-    width, height = dem.extent_km
+    name = Path(args.dem).stem
     out = Path(args.out or "terrain")
     out.mkdir(parents=True, exist_ok=True)
-    sc = Scenario(start=(0.0, 0.0), goal=(width, height), threats=(), bounds=(0.0, width, 0.0, height))
-    scenario = dataclasses.replace(sc, threats=tuple(threats), name=Path(args.dem).stem)
+    width, height = dem.extent_km
+    if args.start or args.goal:
+        if not (args.start and args.goal and dem.georeference):
+            raise InvalidConfigError(
+                "start, goal: --start and --goal (LAT,LON) need each other and a georeferenced DEM"
+            )
+        scenario = scenario_from_dem(
+            dem,
+            args.altitude,
+            _parse_latlon("start", args.start),
+            _parse_latlon("goal", args.goal),
+            clearance_m=args.clearance,
+            name=name,
+        )
+        threats = list(scenario.threats)
+        report = terrain_report(
+            dem.elevation,
+            dem.cell_size_km,
+            args.altitude,
+            clearance=args.clearance,
+            corner_map=dem.corner_map(scenario.origin),
+        )[1]
+        edit = ""
+    else:
+        # Threats in the grid's frame (from its south-west corner); start and goal left to edit.
+        origin = (*dem.origin_latlon, 0.0) if dem.georeference and dem.origin_latlon else None
+        threats, report = terrain_report(
+            dem.elevation,
+            dem.cell_size_km,
+            args.altitude,
+            clearance=args.clearance,
+            corner_map=dem.corner_map(origin),
+        )
+        box = local_box(dem, origin) if origin else (0.0, width, 0.0, height)
+        try:
+            scenario = Scenario(
+                start=(box[0], box[2]),
+                goal=(box[1], box[3]),
+                threats=threats,
+                bounds=box,
+                name=name,
+                origin=origin,
+                altitude_amsl_m=args.altitude if origin else None,
+            )
+        except InvalidScenarioError as exc:
+            raise InvalidScenarioError(f"{exc} (the placeholder corners: give --start and --goal)") from None
+        edit = " (edit start and goal)"
     dump(scenario, out / "threats.toml")
-    save(plot_terrain(dem, threats, args.altitude), out / "terrain.png")
+    save(plot_terrain(dem, threats, args.altitude, scenario if not edit else None), out / "terrain.png")
     rows, cols = dem.elevation.shape
     dx, dy = (1000 * v for v in dem.cell_size_km)
     size = f"{cols} x {rows} cells of {dx:.1f} x {dy:.1f} m ({width:.1f} x {height:.1f} km)"
@@ -127,14 +168,53 @@ def _terrain_command(args: argparse.Namespace) -> int:
     level = args.altitude - args.clearance
     print(f"danger       {report.danger_cells} cells above {level:g}, {report.regions} regions")
     print(f"threats      {report.ellipses} ellipses, area overhead {report.overhead:.2f}")
-    print(f"wrote        {out / 'threats.toml'} (edit start and goal), {out / 'terrain.png'}")
+    print(f"wrote        {out / 'threats.toml'}{edit}, {out / 'terrain.png'}")
     return 0
 
 
-def _load_scenario(name_or_file: str) -> Scenario:
-    if name_or_file.endswith(".toml"):
+def _load_scenario(name_or_file: str, args: argparse.Namespace | None = None) -> Scenario:
+    """A named scenario, a ``.toml`` file, GeoJSON zones (``--start``/``--goal`` LAT,LON) or a GeoTIFF
+    DEM (with ``--altitude-m``, the flight altitude above mean sea level, and ``--start``/``--goal``)."""
+    suffix = Path(name_or_file).suffix.lower()
+    if suffix == ".toml":
         return Scenario.from_file(name_or_file)
-    return Scenario.named(name_or_file)
+    if suffix in (".geojson", ".json", ".tif", ".tiff"):
+        start = _parse_latlon("start", getattr(args, "start", None))
+        goal = _parse_latlon("goal", getattr(args, "goal", None))
+        if suffix in (".geojson", ".json"):
+            return Scenario.from_geojson(
+                Path(name_or_file), start=start, goal=goal, name=Path(name_or_file).stem
+            )
+        altitude = getattr(args, "altitude_m", None)
+        if altitude is None or start is None or goal is None:
+            raise InvalidConfigError(
+                f"scenario = {name_or_file!r}: a DEM needs --altitude-m (AMSL), --start and --goal (LAT,LON)"
+            )
+        from .terrain import scenario_from_dem
+
+        return scenario_from_dem(name_or_file, altitude, start, goal, name=Path(name_or_file).stem)
+    return named_scenario(name_or_file)
+
+
+def _dem_of(name_or_file: str) -> object | None:
+    """The DEM behind a terrain scenario (for its figure), else None."""
+    from .terrain import jacksboro_dem, load_dem
+
+    if name_or_file == "jacksboro":
+        return jacksboro_dem()
+    if Path(name_or_file).suffix.lower() in (".tif", ".tiff"):
+        return load_dem(name_or_file)
+    return None
+
+
+def _parse_latlon(field_name: str, text: str | None) -> tuple[float, float] | None:
+    if text is None:
+        return None
+    try:
+        lat, lon = (float(v) for v in text.split(","))
+    except ValueError:
+        raise InvalidConfigError(f"{field_name} = {text!r}: must be LAT,LON") from None
+    return lat, lon
 
 
 def _finite_or_none(value: object) -> object:
@@ -254,7 +334,13 @@ def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="uavpso", description="UAV path planning with an improved PSO")
     sub = parser.add_subparsers(dest="command", required=True)
     p = sub.add_parser("plan", help="plan a path across a scenario")
-    p.add_argument("--scenario", default="paper", help="scenario name (see `uavpso scenarios`)")
+    p.add_argument(
+        "--scenario",
+        default="paper",
+        help="scenario name (see `uavpso scenarios`), a .toml file, GeoJSON zones or a GeoTIFF DEM",
+    )
+    p.add_argument("--start", help="LAT,LON of the start, for a GeoJSON or GeoTIFF scenario")
+    p.add_argument("--goal", help="LAT,LON of the goal, for a GeoJSON or GeoTIFF scenario")
     p.add_argument("--algorithm", choices=["standard", "linear", "improved", "immune"])
     p.add_argument(
         "--mode",
@@ -272,9 +358,23 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.add_argument("--out", help="folder for path.csv, plan.png and summary.json")
     p.add_argument("--export", help="write the track as .csv, .geojson, .plan (QGroundControl) or .waypoints")
-    p.add_argument("--origin", help="geodetic origin of the map's (0, 0) for --export: LAT,LON,ALT_M")
     p.add_argument(
-        "--altitude-m", type=float, default=100.0, help="waypoint altitude above home for --export"
+        "--origin",
+        help="geodetic origin of the map's (0, 0) for --export, LAT,LON,ALT_M (default: the scenario's own)",
+    )
+    p.add_argument(
+        "--finish",
+        choices=("land", "rtl"),
+        default="land",
+        help="how an exported mission ends: land at the goal, or the autopilot's return to launch",
+    )
+    p.add_argument(
+        "--altitude-m",
+        type=float,
+        default=None,
+        help="mission altitude for --export: above home on a local map (default 100), above mean sea "
+        "level on a terrain-cut one (default and least: the cut altitude); for a GeoTIFF scenario, "
+        "the flight altitude (AMSL) the terrain is cut at",
     )
     p.set_defaults(func=_plan_command)
     m = sub.add_parser("simulate", help="fly a scenario with real-time re-planning")
@@ -303,8 +403,16 @@ def build_parser() -> argparse.ArgumentParser:
     c.add_argument("--out", help="folder for comparison.json, boxplots.png and convergence.png")
     c.set_defaults(func=_compare_command)
     t = sub.add_parser("terrain", help="turn a DEM into elliptical threats")
-    t.add_argument("--dem", required=True, help=".npz with elevation and cell_size_km (or a geographic grid)")
-    t.add_argument("--altitude", type=float, required=True, help="flight altitude, in the DEM's units")
+    t.add_argument(
+        "--dem",
+        required=True,
+        help="a GeoTIFF, or an .npz with elevation and cell_size_km (or a geographic grid)",
+    )
+    t.add_argument(
+        "--altitude", type=float, required=True, help="flight altitude, in the DEM's units (m AMSL)"
+    )
+    t.add_argument("--start", help="LAT,LON: write a complete scenario from this start (georeferenced DEMs)")
+    t.add_argument("--goal", help="LAT,LON of the goal, with --start")
     t.add_argument("--clearance", type=float, default=0.0, help="vertical clearance above the terrain")
     t.add_argument("--out", help="folder for threats.toml and terrain.png (default: terrain/)")
     t.set_defaults(func=_terrain_command)

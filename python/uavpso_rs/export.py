@@ -1,66 +1,77 @@
 """Mission export: CSV, GeoJSON, QGroundControl ``.plan`` and ``QGC WPL 110``.
 
-Local coordinates are km east (x) and north (y) of a geodetic ``origin = (lat, lon, alt_m)``; they are
-mapped to latitude and longitude on the WGS-84 ellipsoid with ``pymap3d`` (east-north-up to geodetic),
-a well-kept library that gets the ellipsoid right where a flat-earth formula drifts.
+Local coordinates are km east (x) and north (y) of the scenario's geodetic ``origin`` (lat, lon,
+alt_m), mapped to WGS-84 by :mod:`uavpso_rs.geodesy`; an ``origin`` argument overrides it.
 
 Waypoints: a flight controller flies straight lines between them, so the dense smoothed track is
-thinned (Douglas-Peucker) only as far as the thinned polyline keeps the track's clearance, checked
-exactly against the scenario; without a scenario the track is exported as it is.
+thinned (Douglas-Peucker) only as far as the thinned polyline keeps the track's clearance (up to the
+scenario's safety margin), checked exactly against the scenario's threats and bounds.
+
+A mission (:func:`mission`) is complete: takeoff at the start, the planned speed, the waypoints, then
+landing at the goal or return to launch, at the altitude frame of the scenario (relative to home on
+a local map, above mean sea level on a terrain-cut map, whose threats hold only at that altitude),
+and a geofence with one exclusion zone per threat.
 """
 
 from __future__ import annotations
 
 import json
 import math
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import numpy.typing as npt
-import pymap3d
 
+from . import geojson
 from .errors import InvalidConfigError
-from .scenario import CircleThreat, PolygonThreat, Scenario, Threat, points_array
+from .geodesy import Origin, check_origin, to_geodetic, to_local
+from .scenario import CircleThreat, Scenario, points_array
+
+__all__ = [
+    "FINISHES",
+    "Mission",
+    "MissionItem",
+    "mission",
+    "to_csv",
+    "to_geodetic",
+    "to_geojson",
+    "to_local",
+    "to_qgc_plan",
+    "to_wpl",
+    "waypoints",
+    "write",
+]
 
 FloatArray = npt.NDArray[np.float64]
 
+# MAVLink commands and frames (common.xml).
 MAV_CMD_NAV_WAYPOINT = 16
-MAV_FRAME_GLOBAL = 0
-MAV_FRAME_GLOBAL_RELATIVE_ALT = 3
+MAV_CMD_NAV_RETURN_TO_LAUNCH = 20
+MAV_CMD_NAV_LAND = 21
+MAV_CMD_NAV_TAKEOFF = 22
+MAV_CMD_DO_CHANGE_SPEED = 178
+MAV_FRAME_GLOBAL = 0  # altitude above mean sea level
+MAV_FRAME_MISSION = 2  # a command without a position
+MAV_FRAME_GLOBAL_RELATIVE_ALT = 3  # altitude above home
+# QGroundControl's altitude modes (AltitudeModeRelative, AltitudeModeAbsolute).
+QGC_ALT_RELATIVE = 1
+QGC_ALT_ABSOLUTE = 2
+#: How a mission ends: landing at the goal, or the autopilot's own return to launch (its return leg
+#: is the autopilot's straight line home, which nothing here plans or checks).
+FINISHES = ("land", "rtl")
+DEFAULT_RELATIVE_ALTITUDE_M = 100.0
 
 
-def _origin(origin: tuple[float, float, float]) -> tuple[float, float, float]:
-    try:
-        lat, lon, alt = (float(v) for v in origin)
-    except (TypeError, ValueError):
-        raise InvalidConfigError(f"origin = {origin!r}: must be (lat, lon, alt_m)") from None
-    if not (-90 <= lat <= 90 and -180 <= lon <= 180 and math.isfinite(alt)):
-        raise InvalidConfigError(f"origin = {origin!r}: latitude in [-90, 90], longitude in [-180, 180]")
-    return lat, lon, alt
-
-
-def to_geodetic(points_km: npt.ArrayLike, origin: tuple[float, float, float]) -> FloatArray:
-    """(N, 2) local km east and north -> (N, 2) latitude and longitude in degrees.
-
-    Local x, y are the east and north coordinates (in the origin's ENU frame) of points at the
-    origin's ellipsoidal height, not on the tangent plane, which at 100 km is some 800 m above it;
-    so :func:`to_local` inverts this exactly."""
-    lat0, lon0, alt0 = _origin(origin)
-    p = points_array("points_km", points_km) * 1000.0
-    up = np.zeros(len(p))
-    for _ in range(4):  # the height error shrinks by (distance / earth radius)^2 per step
-        lat, lon, h = pymap3d.enu2geodetic(p[:, 0], p[:, 1], up, lat0, lon0, alt0)
-        up -= h - alt0
-    return np.column_stack([lat, lon])
-
-
-def to_local(latlon: npt.ArrayLike, origin: tuple[float, float, float]) -> FloatArray:
-    """(N, 2) latitude and longitude in degrees -> (N, 2) local km east and north (the inverse)."""
-    lat0, lon0, alt0 = _origin(origin)
-    g = points_array("latlon", latlon)
-    e, n, _ = pymap3d.geodetic2enu(g[:, 0], g[:, 1], np.full(len(g), alt0), lat0, lon0, alt0)
-    return np.column_stack([e, n]) / 1000.0
+def _origin(origin: object | None, scenario: Scenario | None) -> Origin:
+    if origin is not None:
+        return check_origin(origin)
+    if scenario is not None and scenario.origin is not None:
+        return scenario.origin
+    raise InvalidConfigError(
+        "origin = None: the scenario has no geodetic origin; give origin=(lat, lon, alt_m)"
+    )
 
 
 def _douglas_peucker(p: FloatArray, tolerance: float) -> list[int]:
@@ -84,25 +95,32 @@ def _douglas_peucker(p: FloatArray, tolerance: float) -> list[int]:
 
 
 def waypoints(
-    path: npt.ArrayLike, scenario: Scenario | None = None, margin: float = 0.0, tolerance_km: float = 0.05
+    path: npt.ArrayLike, scenario: Scenario, margin_km: float | None = None, tolerance_km: float = 0.05
 ) -> FloatArray:
     """The fewest vertices of ``path`` (Douglas-Peucker, from ``tolerance_km`` down) whose straight
-    legs keep ``margin`` from every threat of ``scenario`` (checked exactly); ``path`` itself when no
-    thinning keeps it, or when no scenario is given."""
-    p = np.ascontiguousarray(points_array("path", path))
-    if scenario is None or len(p) <= 2:
+    legs keep ``min(margin_km, the track's own clearance)`` from every static threat of ``scenario``
+    and stay inside its bounds (both checked exactly); ``path`` itself when no thinning keeps that.
+    ``margin_km`` defaults to the scenario's safety margin (``simulation.safety_margin_km``)."""
+    p = np.ascontiguousarray(points_array("path", path, allow_empty=False))
+    if not isinstance(scenario, Scenario):
+        raise TypeError(f"scenario = {scenario!r}: must be a Scenario")
+    margin = scenario.simulation.safety_margin_km if margin_km is None else float(margin_km)
+    if not (math.isfinite(margin) and margin >= 0):
+        raise InvalidConfigError(f"margin_km = {margin_km!r}: must be finite and >= 0")
+    if len(p) <= 2:
         return p.copy()
     world = scenario.replace(moving=()).world
+    need = min(margin, world.path_clearance(p, 0.0, 1.0))
     tol = tolerance_km
     while tol > 1e-4:
         thin = p[_douglas_peucker(p, tol)]
-        if world.path_clearance(thin, 0.0, 1.0) >= margin and world.bounds_margin(thin) >= 0:
+        if world.path_clearance(thin, 0.0, 1.0) >= need and world.bounds_margin(thin) >= 0:
             return thin
         tol /= 2
     return p.copy()
 
 
-def to_csv(path: npt.ArrayLike, file: str | Path, origin: tuple[float, float, float] | None = None) -> Path:
+def to_csv(path: npt.ArrayLike, file: str | Path, origin: object | None = None) -> Path:
     """Writes ``x_km,y_km`` (and ``lat,lon`` with an origin) per track point."""
     p = points_array("path", path)
     out = Path(file)
@@ -121,173 +139,242 @@ def to_csv(path: npt.ArrayLike, file: str | Path, origin: tuple[float, float, fl
     return out
 
 
-def _threat_polygon(t: Threat, sides: int = 72) -> FloatArray:
-    """The threat's outline as a closed ring (a polygon threat is itself)."""
-    if isinstance(t, PolygonThreat):
-        return np.vstack([t.array, t.array[:1]])
-    th = np.linspace(0, 2 * math.pi, sides + 1)
-    if isinstance(t, CircleThreat):
-        return np.column_stack([t.x + t.r * np.cos(th), t.y + t.r * np.sin(th)])
-    c, s = math.cos(t.angle), math.sin(t.angle)
-    lx, ly = t.a * np.cos(th), t.b * np.sin(th)
-    return np.column_stack([t.x + c * lx - s * ly, t.y + s * lx + c * ly])
+@dataclass(frozen=True)
+class MissionItem:
+    """One MAVLink mission item: ``command``, ``frame``, ``params`` (param1-4), ``lat``/``lon`` (deg)
+    and ``alt`` (m, in ``frame``); commands without a position have zeros there."""
+
+    command: int
+    frame: int
+    params: tuple[float, float, float, float]
+    lat: float = 0.0
+    lon: float = 0.0
+    alt: float = 0.0
 
 
-def to_geojson(
-    path: npt.ArrayLike, origin: tuple[float, float, float], scenario: Scenario | None = None
-) -> dict:
-    """A FeatureCollection: the track as a LineString, each threat as a Polygon (lon, lat order)."""
+@dataclass(frozen=True)
+class Mission:
+    """A complete mission: ``items`` in order, ``home`` (lat, lon, alt_m AMSL), the altitude
+    ``frame`` of its positions, the flight ``altitude_m`` in that frame, ``cruise_speed_ms``, the
+    thinned ``waypoints_km`` and the geofence's exclusion ``fence_circles`` ((lat, lon), radius_m)
+    and ``fence_polygons`` ((K, 2) lat, lon), one per threat."""
 
-    def ring(points: FloatArray) -> list[list[float]]:
-        g = to_geodetic(points, origin)
-        return [[float(lon), float(lat)] for lat, lon in g]
+    items: tuple[MissionItem, ...]
+    home: tuple[float, float, float]
+    frame: int
+    altitude_m: float
+    cruise_speed_ms: float
+    waypoints_km: FloatArray
+    fence_circles: tuple[tuple[tuple[float, float], float], ...]
+    fence_polygons: tuple[FloatArray, ...]
 
-    features: list[dict[str, Any]] = [
-        {
-            "type": "Feature",
-            "properties": {"kind": "track"},
-            "geometry": {"type": "LineString", "coordinates": ring(points_array("path", path))},
-        }
+
+def mission(
+    path: npt.ArrayLike,
+    scenario: Scenario,
+    origin: object | None = None,
+    altitude_m: float | None = None,
+    finish: str = "land",
+    cruise_speed_ms: float | None = None,
+    margin_km: float | None = None,
+) -> Mission:
+    """The mission that flies ``path`` (km) in ``scenario``: ``MAV_CMD_NAV_TAKEOFF`` at the start,
+    ``MAV_CMD_DO_CHANGE_SPEED`` to the planned ground speed (``uav_speed``; firmware that ignores
+    ``cruiseSpeed`` needs it), one ``MAV_CMD_NAV_WAYPOINT`` per thinned waypoint after the start (see
+    :func:`waypoints`), then ``MAV_CMD_NAV_LAND`` at the goal or ``MAV_CMD_NAV_RETURN_TO_LAUNCH``
+    (``finish``, one of :data:`FINISHES`).
+
+    Altitude: on a terrain-cut scenario (``altitude_amsl_m`` set) every position is in
+    ``MAV_FRAME_GLOBAL`` at ``altitude_m`` above mean sea level, by default the cut altitude, never
+    below it (the threats hold only at or above it); otherwise in ``MAV_FRAME_GLOBAL_RELATIVE_ALT``,
+    ``altitude_m`` (default 100) above home. Home is the start at the origin's altitude."""
+    if not isinstance(scenario, Scenario):
+        raise TypeError(f"scenario = {scenario!r}: must be a Scenario")
+    if finish not in FINISHES:
+        raise InvalidConfigError(f"finish = {finish!r}: must be one of {', '.join(FINISHES)}")
+    frame_origin = _origin(origin, scenario)
+    if scenario.altitude_amsl_m is not None:
+        frame, mode_floor = MAV_FRAME_GLOBAL, scenario.altitude_amsl_m
+        alt = scenario.altitude_amsl_m if altitude_m is None else _altitude(altitude_m)
+        if alt < mode_floor:
+            raise InvalidConfigError(
+                f"altitude_m = {altitude_m!r}: below the altitude the terrain was cut at "
+                f"({mode_floor:g} m AMSL); the threats do not hold there"
+            )
+    else:
+        frame = MAV_FRAME_GLOBAL_RELATIVE_ALT
+        alt = DEFAULT_RELATIVE_ALTITUDE_M if altitude_m is None else _altitude(altitude_m)
+    speed = scenario.uav_speed * 1000.0 if cruise_speed_ms is None else float(cruise_speed_ms)
+    if not (math.isfinite(speed) and speed > 0):
+        raise InvalidConfigError(f"cruise_speed_ms = {cruise_speed_ms!r}: must be finite and > 0")
+    wp = waypoints(path, scenario, margin_km)
+    g = to_geodetic(wp, frame_origin)
+    home = (float(g[0, 0]), float(g[0, 1]), frame_origin[2])
+    items = [
+        MissionItem(MAV_CMD_NAV_TAKEOFF, frame, (0.0, 0.0, 0.0, math.nan), home[0], home[1], alt),
+        MissionItem(MAV_CMD_DO_CHANGE_SPEED, MAV_FRAME_MISSION, (1.0, speed, -1.0, 0.0)),
     ]
-    for i, t in enumerate(scenario.threats if scenario else ()):
-        features.append(
-            {
-                "type": "Feature",
-                "properties": {"kind": "threat", "index": i},
-                "geometry": {"type": "Polygon", "coordinates": [ring(_threat_polygon(t))]},
-            }
+    items += [
+        MissionItem(MAV_CMD_NAV_WAYPOINT, frame, (0.0, 0.0, 0.0, math.nan), float(lat), float(lon), alt)
+        for lat, lon in g[1:]
+    ]
+    if finish == "land":
+        goal = g[-1]
+        items.append(
+            MissionItem(
+                MAV_CMD_NAV_LAND, frame, (0.0, 0.0, 0.0, math.nan), float(goal[0]), float(goal[1]), 0.0
+            )
         )
-    return {"type": "FeatureCollection", "features": features}
+    else:
+        items.append(MissionItem(MAV_CMD_NAV_RETURN_TO_LAUNCH, MAV_FRAME_MISSION, (0.0, 0.0, 0.0, 0.0)))
+    circles, polygons = [], []
+    for t in scenario.threats:
+        if isinstance(t, CircleThreat):
+            ((lat, lon),) = to_geodetic([[t.x, t.y]], frame_origin)
+            circles.append(((float(lat), float(lon)), t.r * 1000.0))
+        else:  # polygons exactly, ellipses as their circumscribed outline
+            polygons.append(to_geodetic(t.outline(), frame_origin))
+    return Mission(tuple(items), home, frame, alt, speed, wp, tuple(circles), tuple(polygons))
+
+
+def _altitude(value: object) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
+        raise InvalidConfigError(f"altitude_m = {value!r}: must be a number")
+    v = float(value)
+    if not (math.isfinite(v) and v > 0):
+        raise InvalidConfigError(f"altitude_m = {value!r}: must be finite and > 0")
+    return v
+
+
+def _json_param(v: float) -> float | None:
+    return None if math.isnan(v) else v  # QGC writes an unset param as null
 
 
 def to_qgc_plan(
     path: npt.ArrayLike,
-    origin: tuple[float, float, float],
-    altitude_m: float = 100.0,
-    cruise_speed_ms: float = 25.0,
-    scenario: Scenario | None = None,
-) -> dict:
-    """A QGroundControl ``.plan`` (JSON): one ``SimpleItem`` ``MAV_CMD_NAV_WAYPOINT`` (16) per waypoint,
-    in ``MAV_FRAME_GLOBAL_RELATIVE_ALT`` (3) at ``altitude_m`` above home, home at the path's start."""
-    if not (math.isfinite(altitude_m) and altitude_m > 0):
-        raise InvalidConfigError(f"altitude_m = {altitude_m!r}: must be finite and > 0")
-    wp = waypoints(path, scenario)
-    g = to_geodetic(wp, origin)
-    home_alt = _origin(origin)[2]
+    scenario: Scenario,
+    origin: object | None = None,
+    altitude_m: float | None = None,
+    finish: str = "land",
+    cruise_speed_ms: float | None = None,
+    margin_km: float | None = None,
+) -> dict[str, Any]:
+    """A QGroundControl ``.plan`` (JSON) of :func:`mission`: ``SimpleItem``s, ``cruiseSpeed`` the
+    planned speed, the geofence's exclusion circles and polygons, home at the start."""
+    m = mission(path, scenario, origin, altitude_m, finish, cruise_speed_ms, margin_km)
+    mode = QGC_ALT_ABSOLUTE if m.frame == MAV_FRAME_GLOBAL else QGC_ALT_RELATIVE
     items = []
-    for k, (lat, lon) in enumerate(g):
-        items.append(
-            {
-                "AMSLAltAboveTerrain": None,
-                "Altitude": altitude_m,
-                "AltitudeMode": 1,
-                "autoContinue": True,
-                "command": MAV_CMD_NAV_WAYPOINT,
-                "doJumpId": k + 1,
-                "frame": MAV_FRAME_GLOBAL_RELATIVE_ALT,
-                "params": [0, 0, 0, None, float(lat), float(lon), altitude_m],
-                "type": "SimpleItem",
-            }
-        )
+    for k, it in enumerate(m.items, start=1):
+        item: dict[str, Any] = {
+            "autoContinue": True,
+            "command": it.command,
+            "doJumpId": k,
+            "frame": it.frame,
+            "params": [*(_json_param(v) for v in it.params), it.lat, it.lon, it.alt],
+            "type": "SimpleItem",
+        }
+        if it.frame != MAV_FRAME_MISSION:
+            item |= {"AMSLAltAboveTerrain": None, "Altitude": it.alt, "AltitudeMode": mode}
+        items.append(item)
     return {
         "fileType": "Plan",
         "version": 1,
         "groundStation": "QGroundControl",
-        "geoFence": {"circles": [], "polygons": [], "version": 2},
+        "geoFence": {
+            "circles": [
+                {"circle": {"center": [lat, lon], "radius": r}, "inclusion": False, "version": 1}
+                for (lat, lon), r in m.fence_circles
+            ],
+            "polygons": [
+                {"inclusion": False, "polygon": [[float(a), float(b)] for a, b in ring], "version": 1}
+                for ring in m.fence_polygons
+            ],
+            "version": 2,
+        },
         "rallyPoints": {"points": [], "version": 2},
         "mission": {
-            "cruiseSpeed": cruise_speed_ms,
+            "cruiseSpeed": m.cruise_speed_ms,
             "hoverSpeed": 5,
             "firmwareType": 12,
             "vehicleType": 1,
-            "globalPlanAltitudeMode": 1,
+            "globalPlanAltitudeMode": mode,
             "version": 2,
             "items": items,
-            "plannedHomePosition": [float(g[0, 0]), float(g[0, 1]), home_alt],
+            "plannedHomePosition": list(m.home),
         },
     }
 
 
 def to_wpl(
     path: npt.ArrayLike,
-    origin: tuple[float, float, float],
-    altitude_m: float = 100.0,
-    scenario: Scenario | None = None,
+    scenario: Scenario,
+    origin: object | None = None,
+    altitude_m: float | None = None,
+    finish: str = "land",
+    cruise_speed_ms: float | None = None,
+    margin_km: float | None = None,
 ) -> str:
-    """``QGC WPL 110`` text: item 0 is home (absolute altitude), then one waypoint per line,
-    ``INDEX CURRENT FRAME COMMAND P1 P2 P3 P4 LAT LON ALT AUTOCONTINUE``, tab-separated."""
-    wp = waypoints(path, scenario)
-    g = to_geodetic(wp, origin)
-    home_alt = _origin(origin)[2]
+    """``QGC WPL 110`` text of :func:`mission`: item 0 is home (absolute altitude), then one item per
+    line, ``INDEX CURRENT FRAME COMMAND P1 P2 P3 P4 LAT LON ALT AUTOCONTINUE``, tab-separated (the
+    format has no geofence: use ``.plan`` for one)."""
+    m = mission(path, scenario, origin, altitude_m, finish, cruise_speed_ms, margin_km)
+    rows = [(1, MAV_FRAME_GLOBAL, MAV_CMD_NAV_WAYPOINT, (0.0, 0.0, 0.0, 0.0), *m.home)]
+    rows += [(0, it.frame, it.command, it.params, it.lat, it.lon, it.alt) for it in m.items]
     lines = ["QGC WPL 110"]
-    lines.append(
-        "\t".join(
-            map(
-                str,
-                [
-                    0,
-                    1,
-                    MAV_FRAME_GLOBAL,
-                    MAV_CMD_NAV_WAYPOINT,
-                    0,
-                    0,
-                    0,
-                    0,
-                    f"{g[0, 0]:.8f}",
-                    f"{g[0, 1]:.8f}",
-                    f"{home_alt:.3f}",
-                    1,
-                ],
-            )
-        )
-    )
-    for k, (lat, lon) in enumerate(g, start=1):
+    for k, (current, frame, command, params, lat, lon, alt) in enumerate(rows):
+        p = [f"{0.0 if math.isnan(v) else v:.6g}" for v in params]
         lines.append(
             "\t".join(
-                map(
-                    str,
-                    [
-                        k,
-                        0,
-                        MAV_FRAME_GLOBAL_RELATIVE_ALT,
-                        MAV_CMD_NAV_WAYPOINT,
-                        0,
-                        0,
-                        0,
-                        0,
-                        f"{lat:.8f}",
-                        f"{lon:.8f}",
-                        f"{altitude_m:.3f}",
-                        1,
-                    ],
-                )
+                [
+                    str(k),
+                    str(current),
+                    str(frame),
+                    str(command),
+                    *p,
+                    f"{lat:.8f}",
+                    f"{lon:.8f}",
+                    f"{alt:.3f}",
+                    "1",
+                ]
             )
         )
     return "\n".join(lines) + "\n"
 
 
+def to_geojson(path: npt.ArrayLike, scenario: Scenario, origin: object | None = None) -> dict[str, Any]:
+    """The scenario (:meth:`Scenario.to_geojson`) with the track added as a ``LineString`` feature
+    (``role = "track"``), in longitude and latitude."""
+    frame_origin = _origin(origin, scenario)
+    doc = scenario.replace(origin=frame_origin, altitude_amsl_m=scenario.altitude_amsl_m).to_geojson()
+    doc["features"].insert(0, geojson.track_feature(points_array("path", path), frame_origin))
+    return doc
+
+
 def write(
     path: npt.ArrayLike,
     file: str | Path,
-    origin: tuple[float, float, float],
-    altitude_m: float = 100.0,
-    scenario: Scenario | None = None,
+    scenario: Scenario,
+    origin: object | None = None,
+    altitude_m: float | None = None,
+    finish: str = "land",
 ) -> Path:
     """Writes ``path`` in the format given by ``file``'s extension: ``.csv``, ``.geojson``, ``.plan``,
     ``.waypoints`` or ``.txt`` (QGC WPL 110)."""
     out = Path(file)
     suffix = out.suffix.lower()
-    out.parent.mkdir(parents=True, exist_ok=True)
-    if suffix == ".csv":
-        return to_csv(path, out, origin)
-    if suffix == ".geojson":
-        out.write_text(json.dumps(to_geojson(path, origin, scenario), indent=1))
-    elif suffix == ".plan":
-        out.write_text(json.dumps(to_qgc_plan(path, origin, altitude_m, scenario=scenario), indent=2))
-    elif suffix in (".waypoints", ".txt"):
-        out.write_text(to_wpl(path, origin, altitude_m, scenario))
-    else:
+    if suffix not in (".csv", ".geojson", ".plan", ".waypoints", ".txt"):
         raise InvalidConfigError(
             f"export = {str(out)!r}: extension must be .csv, .geojson, .plan, .waypoints or .txt"
         )
+    out.parent.mkdir(parents=True, exist_ok=True)
+    if suffix == ".csv":
+        csv_origin = origin if origin is not None else scenario.origin
+        return to_csv(path, out, csv_origin)
+    if suffix == ".geojson":
+        out.write_text(json.dumps(to_geojson(path, scenario, origin), indent=1, allow_nan=False))
+    elif suffix == ".plan":
+        plan = to_qgc_plan(path, scenario, origin, altitude_m, finish)
+        out.write_text(json.dumps(plan, indent=2, allow_nan=False))
+    else:
+        out.write_text(to_wpl(path, scenario, origin, altitude_m, finish))
     return out

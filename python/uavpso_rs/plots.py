@@ -345,10 +345,11 @@ def plot_terrain(
     plt = _pyplot()
     fig = plt.figure(figsize=(14, 6.2))
     ax = fig.add_subplot(1, 2, 1)
-    z = dem.elevation
-    dx, dy = dem.cell_size_km
-    x = (np.arange(z.shape[1]) + 0.5) * dx
-    y = (np.arange(z.shape[0]) + 0.5) * dy
+    z = np.ma.masked_invalid(dem.elevation)
+    rows, cols = np.mgrid[0 : z.shape[0], 0 : z.shape[1]] + 0.5
+    # Cell centres in the scenario's own frame (a georeferenced grid is not a uniform one there).
+    centres = dem.corner_map(scenario.origin if scenario else None)(rows.ravel(), cols.ravel())
+    x, y = centres[:, 0].reshape(z.shape), centres[:, 1].reshape(z.shape)
     ax.contour(x, y, z, levels=12, cmap="terrain", linewidths=0.6)
     ax.contour(x, y, z, levels=[altitude], colors="tab:red", linewidths=1.2)
     for t in threats:
@@ -370,15 +371,16 @@ def plot_terrain(
         ax.plot(*scenario.start, "o", color="tab:green")
         ax.plot(*scenario.goal, "*", color="tab:green", ms=12)
     ax.set_aspect("equal")
-    ax.set_xlim(0, z.shape[1] * dx)
-    ax.set_ylim(0, z.shape[0] * dy)
+    ax.set_xlim(float(x.min()), float(x.max()))
+    ax.set_ylim(float(y.min()), float(y.max()))
     ax.set_xlabel("x (km east)")
     ax.set_ylabel("y (km north)")
     ax.set_title(f"contours, danger above {altitude:.0f} m (red) and {len(threats)} fitted ellipses")
     ax3 = fig.add_subplot(1, 2, 2, projection="3d")
     step = max(1, z.shape[0] // 120)
-    gx, gy = np.meshgrid(x[::step], y[::step])
-    ax3.plot_surface(gx, gy, z[::step, ::step], cmap="terrain", linewidth=0, alpha=0.8)
+    ax3.plot_surface(
+        x[::step, ::step], y[::step, ::step], z[::step, ::step], cmap="terrain", linewidth=0, alpha=0.8
+    )
     if result is not None:
         ax3.plot(
             result.path[:, 0], result.path[:, 1], np.full(len(result.path), altitude), color="tab:blue", lw=2

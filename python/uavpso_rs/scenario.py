@@ -8,7 +8,7 @@ core's ``World`` once per scenario.
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass
 from functools import cached_property
 from typing import Any
@@ -16,35 +16,29 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-from . import _core
+from . import _core, geojson
 from .errors import InvalidScenarioError
+from .geodesy import Origin, check_origin, latlon_pair
+from .geodesy import to_geodetic as _to_geodetic
+from .geodesy import to_local as _to_local
+from .threats import THREAT_TYPES, CircleThreat, EllipseThreat, PolygonThreat, Threat, from_geo_interface
+from .validation import items, number, point, points_array
+
+__all__ = [
+    "THREAT_TYPES",
+    "CircleThreat",
+    "EllipseThreat",
+    "MovingObstacle",
+    "PolygonThreat",
+    "Scenario",
+    "SimulationSettings",
+    "Threat",
+    "arc_lengths",
+    "points_array",
+    "polyline_length",
+]
 
 FloatArray = npt.NDArray[np.float64]
-
-
-def _number(field_name: str, value: object) -> float:
-    """``value`` as a float, or an error naming ``field_name``. Range checks are the core's."""
-    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
-        raise InvalidScenarioError(f"{field_name} = {value!r}: must be a real number")
-    return float(value)
-
-
-def points_array(field_name: str, value: object, allow_empty: bool = True, finite: bool = True) -> FloatArray:
-    """``value`` as a float array of shape (K, 2), finite unless ``finite`` is off (then the core
-    checks the values, naming the field in full), or an error naming ``field_name``. Coordinate
-    ranges are the core's."""
-    try:
-        pts = np.array(value, dtype=np.float64)
-    except (TypeError, ValueError):
-        raise InvalidScenarioError(f"{field_name} = {value!r}: must be numbers of shape (K, 2)") from None
-    if pts.ndim != 2 or pts.shape[1] != 2 or (pts.shape[0] == 0 and not allow_empty):
-        least = "" if allow_empty else " with K >= 1"
-        raise InvalidScenarioError(f"{field_name}: shape {pts.shape}: must be (K, 2){least}")
-    bad = np.argwhere(~np.isfinite(pts)) if finite else ()
-    if len(bad):
-        k, d = bad[0]
-        raise InvalidScenarioError(f"{field_name}[{k}][{d}] = {pts[k, d]}: must be finite")
-    return pts
 
 
 def arc_lengths(points: npt.ArrayLike) -> FloatArray:
@@ -56,113 +50,6 @@ def arc_lengths(points: npt.ArrayLike) -> FloatArray:
 def polyline_length(points: npt.ArrayLike) -> float:
     """Length of the polyline ``points`` (K, 2), km."""
     return float(arc_lengths(points)[-1])
-
-
-def _items(field_name: str, value: object) -> tuple[Any, ...]:
-    """``value`` as a tuple of its items (a sequence is needed, not a single object or None)."""
-    if isinstance(value, (str, bytes)):
-        raise InvalidScenarioError(f"{field_name} = {value!r}: must be a sequence")
-    try:
-        return tuple(value)  # type: ignore[call-overload]
-    except TypeError:
-        raise InvalidScenarioError(f"{field_name} = {value!r}: must be a sequence") from None
-
-
-def _point(field_name: str, value: object) -> tuple[float, float]:
-    try:
-        x, y = value  # type: ignore[misc]
-    except (TypeError, ValueError):
-        raise InvalidScenarioError(f"{field_name} = {value!r}: must be a pair (x, y)") from None
-    return (_number(f"{field_name}[0]", x), _number(f"{field_name}[1]", y))
-
-
-def _check_in_core(row: list[float]) -> None:
-    """Validates one threat row by the core's rules (the one place they live), naming the field
-    ``threat.<name>``: a world of just that threat is built and dropped."""
-    try:
-        _core.World((-4e5, 4e5, -4e5, 4e5), np.array([row], dtype=np.float64), [])
-    except InvalidScenarioError as exc:
-        raise InvalidScenarioError(str(exc).replace("threats[0].", "threat.", 1)) from None
-
-
-@dataclass(frozen=True)
-class CircleThreat:
-    """A circular threat zone: centre ``(x, y)`` and radius ``r``, km. Refused here, naming the field
-    and value: non-finite or out-of-range coordinates, a radius that is not positive."""
-
-    x: float
-    y: float
-    r: float
-
-    def __post_init__(self) -> None:
-        for name in ("x", "y", "r"):
-            object.__setattr__(self, name, _number(f"threat.{name}", getattr(self, name)))
-        _check_in_core(self.row())
-
-    def row(self) -> list[float]:
-        """The core's row encoding ``[kind, x, y, p1, p2, p3]``."""
-        return [0.0, self.x, self.y, self.r, 0.0, 0.0]
-
-
-@dataclass(frozen=True)
-class EllipseThreat:
-    """An elliptical threat zone: centre, semi-axes ``a`` and ``b`` (km), ``angle`` (rad, CCW from +x,
-    within +-2 pi). Refused here, naming the field and value, like :class:`CircleThreat`."""
-
-    x: float
-    y: float
-    a: float
-    b: float
-    angle: float = 0.0
-
-    def __post_init__(self) -> None:
-        for name in ("x", "y", "a", "b", "angle"):
-            object.__setattr__(self, name, _number(f"threat.{name}", getattr(self, name)))
-        _check_in_core(self.row())
-
-    def row(self) -> list[float]:
-        """The core's row encoding ``[kind, x, y, p1, p2, p3]``."""
-        return [1.0, self.x, self.y, self.a, self.b, self.angle]
-
-
-@dataclass(frozen=True)
-class PolygonThreat:
-    """A polygonal threat zone (a no-fly zone, an airspace, a built-up area): a simple polygon,
-    convex or not, ``vertices`` (K, 2) km in either orientation. Kept counter-clockwise from its
-    lowest vertex (smallest x, then y) without repeated vertices (a closing vertex equal to the first
-    is dropped), so equal polygons compare equal. Refused here, naming the field
-    and value: fewer than 3 distinct vertices, values that are not finite numbers, crossing or
-    touching edges, zero area. A path that crosses an edge or enters the interior collides; one that
-    only touches the boundary does not."""
-
-    vertices: tuple[tuple[float, float], ...]
-
-    def __post_init__(self) -> None:
-        pts = points_array("threat.vertices", self.vertices, allow_empty=False)
-        checked = _core.check_polygon(np.ascontiguousarray(pts), "threat.vertices")
-        # Counter-clockwise from the lowest vertex: the same polygon is the same value.
-        first = min(range(len(checked)), key=lambda k: (checked[k][0], checked[k][1]))
-        ring = np.roll(checked, -first, axis=0)
-        object.__setattr__(self, "vertices", tuple((float(x), float(y)) for x, y in ring))
-
-    @property
-    def array(self) -> FloatArray:
-        """The vertices as a (K, 2) array (a copy)."""
-        return np.array(self.vertices, dtype=np.float64)
-
-    @property
-    def area(self) -> float:
-        """Area, km^2 (the shoelace formula)."""
-        v = self.array
-        return 0.5 * float(np.sum(v[:, 0] * np.roll(v[:, 1], -1) - np.roll(v[:, 0], -1) * v[:, 1]))
-
-    def row(self, ordinal: int) -> list[float]:
-        """The core's row encoding: kind 2 and this polygon's position in the world's polygon list."""
-        return [2.0, float(ordinal), 0.0, 0.0, 0.0, 0.0]
-
-
-Threat = CircleThreat | EllipseThreat | PolygonThreat
-THREAT_TYPES = (CircleThreat, EllipseThreat, PolygonThreat)
 
 
 @dataclass(frozen=True, eq=False)
@@ -185,9 +72,9 @@ class MovingObstacle:
         pos.setflags(write=False)
         object.__setattr__(self, "positions", pos)
         for name in ("radius", "t0", "dt"):
-            object.__setattr__(self, name, _number(f"moving.{name}", getattr(self, name)))
+            object.__setattr__(self, name, number(f"moving.{name}", getattr(self, name)))
         if self.detectable_from_s is not None:
-            v = _number("moving.detectable_from_s", self.detectable_from_s)
+            v = number("moving.detectable_from_s", self.detectable_from_s)
             if not math.isfinite(v):
                 raise InvalidScenarioError(f"moving.detectable_from_s = {v!r}: must be finite or None")
             object.__setattr__(self, "detectable_from_s", v)
@@ -274,15 +161,15 @@ class SimulationSettings:
             raise InvalidScenarioError(
                 f"simulation.predictor = {self.predictor!r}: must be one of {', '.join(PREDICTORS)}"
             )
-        rates = _items("simulation.imm_turn_rates_deg_s", self.imm_turn_rates_deg_s)
-        checked = tuple(_number(f"simulation.imm_turn_rates_deg_s[{i}]", w) for i, w in enumerate(rates))
+        rates = items("simulation.imm_turn_rates_deg_s", self.imm_turn_rates_deg_s)
+        checked = tuple(number(f"simulation.imm_turn_rates_deg_s[{i}]", w) for i, w in enumerate(rates))
         for i, w in enumerate(checked):
             if not (math.isfinite(w) and 0 < w <= 90):
                 raise InvalidScenarioError(
                     f"simulation.imm_turn_rates_deg_s[{i}] = {w!r}: must be in (0, 90]"
                 )
         object.__setattr__(self, "imm_turn_rates_deg_s", checked)
-        v = _number("simulation.confidence", self.confidence)
+        v = number("simulation.confidence", self.confidence)
         if not 0.5 <= v < 1:
             raise InvalidScenarioError(f"simulation.confidence = {v!r}: must be in [0.5, 1)")
         object.__setattr__(self, "confidence", v)
@@ -298,19 +185,19 @@ class SimulationSettings:
             "horizon_s",
             "replan_interval_s",
         ):
-            v = _number(f"simulation.{name}", getattr(self, name))
+            v = number(f"simulation.{name}", getattr(self, name))
             if not (math.isfinite(v) and v > 0):
                 raise InvalidScenarioError(f"simulation.{name} = {v!r}: must be finite and > 0")
             object.__setattr__(self, name, v)
         for name in ("sensor_noise_km", "safety_margin_km"):
-            v = _number(f"simulation.{name}", getattr(self, name))
+            v = number(f"simulation.{name}", getattr(self, name))
             if not (math.isfinite(v) and v >= 0):
                 raise InvalidScenarioError(f"simulation.{name} = {v!r}: must be finite and >= 0")
             object.__setattr__(self, name, v)
         if self.budget_fraction > 1:
             raise InvalidScenarioError(f"simulation.budget_fraction = {self.budget_fraction!r}: must be <= 1")
         if self.max_time_s is not None:
-            v = _number("simulation.max_time_s", self.max_time_s)
+            v = number("simulation.max_time_s", self.max_time_s)
             if not (math.isfinite(v) and v > 0):
                 raise InvalidScenarioError(f"simulation.max_time_s = {v!r}: must be finite and > 0")
         if self.max_evaluations is not None and (
@@ -328,7 +215,14 @@ class SimulationSettings:
 @dataclass(frozen=True, eq=False)
 class Scenario:
     """A planning problem: map ``bounds`` (xmin, xmax, ymin, ymax) in km, threats, moving obstacles,
-    ``start`` and ``goal`` (km), the UAV's ``uav_speed`` (km/s) and the time it is at the start."""
+    ``start`` and ``goal`` (km), the UAV's ``uav_speed`` (km/s) and the time it is at the start.
+
+    Geography: ``origin = (lat_deg, lon_deg, alt_m)`` is the WGS-84 point of the local (0, 0), km east
+    and north of it (None: a purely local map); ``altitude_amsl_m`` is the flight altitude above mean
+    sea level where the threats come from cutting terrain at that altitude (None: a local map, whose
+    missions fly relative to home). Start and goal may be shapely ``Point``s, and threats shapely
+    polygons (anything with a ``__geo_interface__``, in km: see
+    :func:`uavpso_rs.threats.from_geo_interface`)."""
 
     start: tuple[float, float]
     goal: tuple[float, float]
@@ -339,12 +233,14 @@ class Scenario:
     start_time: float = 0.0
     name: str = "custom"
     simulation: SimulationSettings = SimulationSettings()
+    origin: Origin | None = None
+    altitude_amsl_m: float | None = None
 
     def __post_init__(self) -> None:
         if not isinstance(self.simulation, SimulationSettings):
             raise InvalidScenarioError(f"simulation = {self.simulation!r}: must be SimulationSettings")
-        object.__setattr__(self, "start", _point("start", self.start))
-        object.__setattr__(self, "goal", _point("goal", self.goal))
+        object.__setattr__(self, "start", point("start", self.start))
+        object.__setattr__(self, "goal", point("goal", self.goal))
         try:
             bounds = tuple(self.bounds)
         except TypeError:
@@ -354,21 +250,38 @@ class Scenario:
         if len(bounds) != 4:
             raise InvalidScenarioError(f"bounds = {self.bounds!r}: must be (xmin, xmax, ymin, ymax)")
         names = ("xmin", "xmax", "ymin", "ymax")
-        checked = tuple(_number(f"bounds.{n}", v) for n, v in zip(names, bounds, strict=True))
+        checked = tuple(number(f"bounds.{n}", v) for n, v in zip(names, bounds, strict=True))
         object.__setattr__(self, "bounds", checked)
-        threats, moving = _items("threats", self.threats), _items("moving", self.moving)
-        for i, t in enumerate(threats):
-            if not isinstance(t, THREAT_TYPES):
+        threats: list[Threat] = []
+        for i, t in enumerate(items("threats", self.threats)):
+            if isinstance(t, THREAT_TYPES):
+                threats.append(t)
+            elif hasattr(t, "__geo_interface__"):
+                threats += from_geo_interface(t, field_name=f"threats[{i}]")
+            else:
                 raise InvalidScenarioError(
-                    f"threats[{i}] = {t!r}: must be a CircleThreat, EllipseThreat or PolygonThreat"
+                    f"threats[{i}] = {t!r}: must be a CircleThreat, EllipseThreat, PolygonThreat "
+                    "or a polygon geometry"
                 )
+        moving = items("moving", self.moving)
         for i, m in enumerate(moving):
             if not isinstance(m, MovingObstacle):
                 raise InvalidScenarioError(f"moving[{i}] = {m!r}: must be a MovingObstacle")
-        object.__setattr__(self, "threats", threats)
+        object.__setattr__(self, "threats", tuple(threats))
         object.__setattr__(self, "moving", moving)
-        object.__setattr__(self, "uav_speed", _number("uav_speed", self.uav_speed))
-        object.__setattr__(self, "start_time", _number("start_time", self.start_time))
+        if self.origin is not None:
+            object.__setattr__(self, "origin", check_origin(self.origin))
+        if self.altitude_amsl_m is not None:
+            alt = number("altitude_amsl_m", self.altitude_amsl_m)
+            if not math.isfinite(alt):
+                raise InvalidScenarioError(f"altitude_amsl_m = {alt!r}: must be finite or None")
+            if self.origin is None:
+                raise InvalidScenarioError(
+                    f"altitude_amsl_m = {alt!r}: a flight altitude needs the map's geodetic origin"
+                )
+            object.__setattr__(self, "altitude_amsl_m", alt)
+        object.__setattr__(self, "uav_speed", number("uav_speed", self.uav_speed))
+        object.__setattr__(self, "start_time", number("start_time", self.start_time))
         _core.check_problem(self.world, self.start, self.goal, self.start_time, self.uav_speed)
 
     def _key(self) -> tuple:
@@ -382,6 +295,8 @@ class Scenario:
             self.start_time,
             self.name,
             self.simulation,
+            self.origin,
+            self.altitude_amsl_m,
         )
 
     def __eq__(self, other: object) -> bool:
@@ -425,9 +340,110 @@ class Scenario:
             "start_time": self.start_time,
             "name": self.name,
             "simulation": self.simulation,
+            "origin": self.origin,
+            "altitude_amsl_m": self.altitude_amsl_m,
         }
         values.update(changes)
         return Scenario(**values)
+
+    def _geodetic_origin(self, what: str) -> Origin:
+        if self.origin is None:
+            raise InvalidScenarioError(f"origin = None: {what} needs the scenario's geodetic origin")
+        return self.origin
+
+    def to_geodetic(self, points_km: npt.ArrayLike) -> FloatArray:
+        """(N, 2) local km -> (N, 2) WGS-84 latitude and longitude, degrees (needs ``origin``)."""
+        return _to_geodetic(points_km, self._geodetic_origin("to_geodetic"))
+
+    def to_local(self, latlon: npt.ArrayLike) -> FloatArray:
+        """(N, 2) latitude and longitude, degrees -> (N, 2) local km (needs ``origin``)."""
+        return _to_local(latlon, self._geodetic_origin("to_local"))
+
+    @classmethod
+    def from_geojson(
+        cls,
+        source: object,
+        start: tuple[float, float] | None = None,
+        goal: tuple[float, float] | None = None,
+        origin: Origin | None = None,
+        bounds: tuple[float, float, float, float] | None = None,
+        margin_km: float = 2.0,
+        **fields: Any,
+    ) -> Scenario:
+        """A scenario from GeoJSON zones (a dict, a path or JSON text; format: :mod:`uavpso_rs.geojson`).
+
+        ``start`` and ``goal`` are (lat, lon) degrees (default: the ``role = "start"/"goal"`` points of
+        the data); ``origin`` (lat, lon, alt_m) defaults to the one :meth:`to_geojson` recorded, else
+        the centre of the data's latitude-longitude box at altitude 0; ``bounds`` (km) default to the
+        recorded ones, else the extent of the zones, start and goal plus ``margin_km`` on every side.
+        Other keyword arguments are :class:`Scenario` fields (``uav_speed``, ``name``, ...)."""
+        doc = geojson.read(source)
+        recorded = doc.get(geojson.SCENARIO_MEMBER) if doc.get("type") == "FeatureCollection" else None
+        recorded = recorded if isinstance(recorded, dict) else {}
+        ends = [latlon_pair(k, v) for k, v in (("start", start), ("goal", goal)) if v is not None]
+        if origin is None and recorded.get("origin") is not None:
+            origin = check_origin(recorded["origin"], "geojson.uavpso_rs.origin")
+        if origin is None:
+            lat, lon = geojson.centre(doc, ends)
+            origin = (lat, lon, 0.0)
+        origin = check_origin(origin)
+        threats, roles = geojson.threats_and_points(doc, origin)
+        points = {}
+        for key, given in (("start", start), ("goal", goal)):
+            if given is not None:
+                p = _to_local([latlon_pair(key, given)], origin)[0]
+                points[key] = (float(p[0]), float(p[1]))
+            elif key in roles:
+                points[key] = roles[key]
+            else:
+                raise InvalidScenarioError(f"{key}: missing (give (lat, lon) or a Point with role {key!r})")
+        if bounds is None and recorded.get("bounds_km") is not None:
+            bounds = tuple(recorded["bounds_km"])  # type: ignore[assignment]
+        if bounds is None:
+            margin = number("margin_km", margin_km)
+            if not (math.isfinite(margin) and margin >= 0):
+                raise InvalidScenarioError(f"margin_km = {margin!r}: must be finite and >= 0")
+            pts = np.vstack([t.outline(16) for t in threats] + [np.array([points["start"], points["goal"]])])
+            lo, hi = pts.min(axis=0) - margin, pts.max(axis=0) + margin
+            bounds = (float(lo[0]), float(hi[0]), float(lo[1]), float(hi[1]))
+        # A start or goal on the map's edge comes back from latitude and longitude a few nm off it.
+        xmin, xmax, ymin, ymax = (number(f"bounds[{k}]", v) for k, v in enumerate(bounds))
+        for key, (x, y) in points.items():
+            if abs(x - min(max(x, xmin), xmax)) < 1e-6 and abs(y - min(max(y, ymin), ymax)) < 1e-6:
+                points[key] = (min(max(x, xmin), xmax), min(max(y, ymin), ymax))
+        for key in ("uav_speed", "name", "altitude_amsl_m"):
+            if key in recorded and key not in fields and recorded[key] is not None:
+                fields[key] = recorded[key]
+        return cls(
+            start=points["start"],
+            goal=points["goal"],
+            threats=threats,
+            bounds=bounds,
+            origin=origin,
+            **fields,
+        )
+
+    def to_geojson(self) -> dict[str, Any]:
+        """The scenario as a GeoJSON FeatureCollection (longitude, latitude; needs ``origin``): every
+        threat, the start and the goal, and the local frame in a ``uavpso_rs`` member, so that
+        :meth:`from_geojson` reads it back. Moving obstacles and simulation settings are not written."""
+        origin = self._geodetic_origin("to_geojson")
+        feats = [geojson.threat_feature(t, origin, i) for i, t in enumerate(self.threats)]
+        feats += [
+            geojson.point_feature(self.start, origin, "start"),
+            geojson.point_feature(self.goal, origin, "goal"),
+        ]
+        return {
+            "type": "FeatureCollection",
+            "features": feats,
+            geojson.SCENARIO_MEMBER: {
+                "name": self.name,
+                "origin": list(origin),
+                "bounds_km": list(self.bounds),
+                "uav_speed": self.uav_speed,
+                "altitude_amsl_m": self.altitude_amsl_m,
+            },
+        }
 
     @classmethod
     def paper(cls) -> Scenario:
@@ -449,98 +465,3 @@ class Scenario:
         from .scenario_file import dump
 
         dump(self, path)
-
-    @classmethod
-    def named(cls, name: str) -> Scenario:
-        """A shipped scenario by name (see :func:`scenario_names`)."""
-        try:
-            factory = _NAMED[name]
-        except KeyError:
-            raise InvalidScenarioError(
-                f"scenario = {name!r}: unknown; choose one of {', '.join(sorted(_NAMED))}"
-            ) from None
-        return factory()
-
-
-def _paper_axis() -> Scenario:
-    return Scenario.paper().replace(name="paper-axis", start=(0.0, 50.0), goal=(100.0, 50.0))
-
-
-CASE_ANGLES_DEG = {1: 45.0, 2: 135.0, 3: 225.0, 4: 315.0}
-
-
-def paper_case(case: int, obstacle_speed: float = 0.05, radius: float = 3.0) -> Scenario:
-    """The paper's map with one moving obstacle meeting the UAV in encounter ``case`` (1-4): it moves
-    at ``CASE_ANGLES_DEG[case]`` from the UAV's heading and reaches the UAV's nominal route at the time
-    the UAV does. The meeting point is on a straight leg of the exact shortest route (its heading
-    turns less than 2 degrees over 15 km either side), between 20% and 80% of its length, as far as
-    possible from every static threat; timing uses the UAV's speed along that route."""
-    from .reference import shortest_path  # the reference imports this module
-
-    if case not in CASE_ANGLES_DEG:
-        raise InvalidScenarioError(f"case = {case!r}: must be 1, 2, 3 or 4")
-    base = Scenario.paper()
-    _, route = shortest_path(base)
-    arc = arc_lengths(route)
-    candidates = np.linspace(0.2, 0.8, 121) * arc[-1]
-
-    def at(s: float) -> np.ndarray:
-        return np.array([np.interp(s, arc, route[:, 0]), np.interp(s, arc, route[:, 1])])
-
-    def turn(s: float) -> float:
-        a, b = at(s) - at(s - 15.0), at(s + 15.0) - at(s)
-        return abs(math.atan2(a[0] * b[1] - a[1] * b[0], a @ b))
-
-    candidates = np.array([c for c in candidates if turn(c) < math.radians(2.0)])
-
-    def clearance(p: np.ndarray) -> float:
-        return min(
-            math.hypot(p[0] - t.x, p[1] - t.y) - t.r for t in base.threats if isinstance(t, CircleThreat)
-        )
-
-    s_meet = float(max(candidates, key=lambda s: clearance(at(s))))
-    meet = at(s_meet)
-    heading = at(s_meet + 1.0) - at(s_meet - 1.0)
-    heading /= np.linalg.norm(heading)
-    a = math.radians(CASE_ANGLES_DEG[case])
-    velocity = obstacle_speed * np.array(
-        [
-            heading[0] * math.cos(a) - heading[1] * math.sin(a),
-            heading[0] * math.sin(a) + heading[1] * math.cos(a),
-        ]
-    )
-    t_meet = s_meet / base.uav_speed
-    first = meet - velocity * t_meet
-    obstacle = MovingObstacle([first, first + velocity * 10.0], radius=radius, t0=0.0, dt=10.0)
-    # The paper's cases keep the paper's predictor (eq. 6-13); the default is the IMM.
-    settings = SimulationSettings(predictor="kalman")
-    return base.replace(name=f"paper-case{case}", moving=[obstacle], simulation=settings)
-
-
-def _jacksboro() -> Scenario:
-    from .terrain import jacksboro_scenario
-
-    return jacksboro_scenario()[0]
-
-
-_NAMED: dict[str, Callable[[], Scenario]] = {
-    "jacksboro": _jacksboro,
-    "paper": Scenario.paper,
-    "paper-axis": _paper_axis,
-    **{f"paper-case{c}": (lambda c=c: paper_case(c)) for c in CASE_ANGLES_DEG},
-}
-
-SCENARIO_DESCRIPTIONS: dict[str, str] = {
-    "jacksboro": "a real DEM (north-east Tennessee, 30 x 32 km) flown at 800 m: 54 elliptical threats",
-    "paper": "the paper's 100 x 100 km map with 8 circular threats, (0, 0) -> (100, 100)",
-    "paper-axis": "the paper's map crossed left to right, (0, 50) -> (100, 50)",
-    **{
-        f"paper-case{c}": f"the paper's map, a moving obstacle in encounter case {c} ({a:.0f} deg to heading)"
-        for c, a in CASE_ANGLES_DEG.items()
-    },
-}
-
-
-def scenario_names() -> list[str]:
-    """Names accepted by :meth:`Scenario.named`."""
-    return sorted(_NAMED)

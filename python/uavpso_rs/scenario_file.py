@@ -7,6 +7,8 @@ goal = [100.0, 100.0]
 bounds = [0.0, 100.0, 0.0, 100.0]
 uav_speed = 0.1               # km/s
 start_time = 0.0              # s
+origin = [47.3977, 8.5456, 488.0]   # optional: WGS-84 lat, lon (deg), alt (m) of the local (0, 0)
+altitude_amsl_m = 800.0       # optional (needs origin): flight altitude above mean sea level
 
 [[threats]]
 kind = "circle"               # x, y, r
@@ -72,7 +74,19 @@ from .scenario import (
 
 MAX_FILE_BYTES = 10_000_000
 MAX_POSITIONS = 200_000
-_TOP = {"name", "start", "goal", "bounds", "uav_speed", "start_time", "threats", "moving", "simulation"}
+_TOP = {
+    "name",
+    "start",
+    "goal",
+    "bounds",
+    "uav_speed",
+    "start_time",
+    "threats",
+    "moving",
+    "simulation",
+    "origin",
+    "altitude_amsl_m",
+}
 
 
 def _check_keys(where: str, table: object, allowed: set[str], required: set[str]) -> dict[str, Any]:
@@ -207,7 +221,18 @@ def from_dict(data: dict[str, Any], default_name: str = "file") -> Scenario:
         start_time=_num("start_time", data.get("start_time", 0.0)),
         name=name,
         simulation=SimulationSettings(**sim),
+        origin=_origin(data["origin"]) if "origin" in data else None,
+        altitude_amsl_m=_num("altitude_amsl_m", data["altitude_amsl_m"])
+        if "altitude_amsl_m" in data
+        else None,
     )
+
+
+def _origin(value: object) -> tuple[float, float, float]:
+    if not isinstance(value, list) or len(value) != 3:
+        raise InvalidScenarioError(f"origin = {value!r}: must be [lat_deg, lon_deg, alt_m]")
+    lat, lon, alt = (_num(f"origin[{k}]", v) for k, v in enumerate(value))
+    return lat, lon, alt
 
 
 def load(path: str | Path) -> Scenario:
@@ -262,6 +287,10 @@ def dump(scenario: Scenario, path: str | Path) -> Path:
         f"uav_speed = {_fmt(scenario.uav_speed)}",
         f"start_time = {_fmt(scenario.start_time)}",
     ]
+    if scenario.origin is not None:
+        lines.append(f"origin = {_fmt(scenario.origin)}")
+    if scenario.altitude_amsl_m is not None:
+        lines.append(f"altitude_amsl_m = {_fmt(scenario.altitude_amsl_m)}")
     for t in scenario.threats:
         lines.append("\n[[threats]]")
         if isinstance(t, CircleThreat):

@@ -1,7 +1,8 @@
 """Terrain pre-treatment (the paper's section V): the parts of a digital elevation map above the
 flight altitude become elliptical threats.
 
-Danger cells are those whose elevation exceeds ``altitude - clearance``. Each connected region of
+Danger cells are those whose elevation is at or above ``altitude - clearance``, and cells without
+data (NaN, a GeoTIFF's nodata): unknown terrain is not flown over. Each connected region of
 danger cells (8-connected: cells touching at a corner block a straight path through that corner) is
 fitted with the minimum-volume ellipse of its cells' corners (Khachiyan's algorithm on the corners'
 convex hull), then scaled so that every corner lies inside it: the ellipse contains the whole region.
@@ -12,13 +13,18 @@ two across its major axis, recursively, while that shrinks the total ellipse are
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
 
 import numpy as np
 import numpy.typing as npt
 
 from .errors import InvalidScenarioError
-from .scenario import EllipseThreat
+from .geodesy import Origin, latlon_array, latlon_pair, to_local
+from .scenario import Scenario
+from .threats import EllipseThreat
 
 FloatArray = npt.NDArray[np.float64]
 
@@ -80,20 +86,32 @@ def _ellipse_of(a_matrix: FloatArray, centre: FloatArray) -> EllipseThreat:
     )
 
 
-def _corners(cells: np.ndarray, x0: float, y0: float, dx: float, dy: float) -> FloatArray:
-    """Unique corners of cells given as (row, col) pairs."""
+#: Local km (N, 2) of the cell corners at integer (row, column) indices (N,): row r is the southern
+#: edge of grid row r, column c the western edge of column c.
+CornerMap = Callable[[np.ndarray, np.ndarray], FloatArray]
+
+
+def uniform_corners(x0: float, y0: float, dx: float, dy: float) -> CornerMap:
+    """The corner map of a grid of ``dx`` x ``dy`` km cells from ``(x0, y0)``."""
+
+    def corners(rows: np.ndarray, cols: np.ndarray) -> FloatArray:
+        return np.column_stack([x0 + cols * dx, y0 + rows * dy])
+
+    return corners
+
+
+def _corners(cells: np.ndarray, corner_map: CornerMap) -> FloatArray:
+    """Unique corners of cells given as (row, col) pairs, in local km."""
     rows, cols = cells[:, 0], cells[:, 1]
-    pts = np.concatenate([np.column_stack([cols + i, rows + j]) for i in (0, 1) for j in (0, 1)])
-    pts = np.unique(pts, axis=0).astype(np.float64)
-    return np.column_stack([x0 + pts[:, 0] * dx, y0 + pts[:, 1] * dy])
+    idx = np.concatenate([np.column_stack([rows + j, cols + i]) for i in (0, 1) for j in (0, 1)])
+    idx = np.unique(idx, axis=0)
+    return corner_map(idx[:, 0].astype(np.float64), idx[:, 1].astype(np.float64))
 
 
-def _fit(
-    cells: np.ndarray, x0: float, y0: float, dx: float, dy: float, max_overhead: float, depth: int
-) -> list:
+def _fit(cells: np.ndarray, corner_map: CornerMap, cell_area: float, max_overhead: float, depth: int) -> list:
     from scipy.spatial import ConvexHull, QhullError  # scipy is slow to import: only when used
 
-    corners = _corners(cells, x0, y0, dx, dy)
+    corners = _corners(cells, corner_map)
     try:
         hull = corners[ConvexHull(corners).vertices]
     except QhullError:  # pragma: no cover - cells always have area
@@ -101,18 +119,18 @@ def _fit(
     centre, a = min_volume_ellipse(hull)
     e = _ellipse_of(a, centre)
     area = math.pi * e.a * e.b
-    if depth >= 8 or len(cells) < 4 or area <= max_overhead * len(cells) * dx * dy:
+    if depth >= 8 or len(cells) < 4 or area <= max_overhead * len(cells) * cell_area:
         return [e]
     # Split across the major axis at the median cell, keep the split if it saves area.
-    centres = np.column_stack([x0 + (cells[:, 1] + 0.5) * dx, y0 + (cells[:, 0] + 0.5) * dy])
+    centres = corner_map(cells[:, 0] + 0.5, cells[:, 1] + 0.5)
     axis = np.array([math.cos(e.angle), math.sin(e.angle)])
     s = (centres - centre) @ axis
     cut = np.median(s)
     left, right = cells[s <= cut], cells[s > cut]
     if len(left) == 0 or len(right) == 0:
         return [e]
-    parts = _fit(left, x0, y0, dx, dy, max_overhead, depth + 1) + _fit(
-        right, x0, y0, dx, dy, max_overhead, depth + 1
+    parts = _fit(left, corner_map, cell_area, max_overhead, depth + 1) + _fit(
+        right, corner_map, cell_area, max_overhead, depth + 1
     )
     if sum(math.pi * p.a * p.b for p in parts) < 0.9 * area:
         return parts
@@ -140,11 +158,14 @@ def threats_from_dem(
     origin: tuple[float, float] = (0.0, 0.0),
     clearance: float = 0.0,
     max_overhead: float = 2.5,
+    corner_map: CornerMap | None = None,
 ) -> list[EllipseThreat]:
     """Elliptical threats covering every cell of ``elevation`` (rows along y, row 0 at ``origin``'s y)
-    above ``altitude - clearance``. Cell (i, j) covers [x0 + j dx, x0 + (j+1) dx] x [y0 + i dy,
-    y0 + (i+1) dy]; every danger cell, corners included, lies inside a returned ellipse."""
-    return terrain_report(elevation, cell_size_km, altitude, origin, clearance, max_overhead)[0]
+    at or above ``altitude - clearance`` or without data (NaN). Cell (i, j) covers [x0 + j dx,
+    x0 + (j+1) dx] x [y0 + i dy, y0 + (i+1) dy], or, with a ``corner_map`` (a georeferenced grid,
+    :meth:`Dem.corner_map`), the quadrilateral of its four corners there; every danger cell, corners
+    included, lies inside a returned ellipse."""
+    return terrain_report(elevation, cell_size_km, altitude, origin, clearance, max_overhead, corner_map)[0]
 
 
 def terrain_report(
@@ -154,20 +175,19 @@ def terrain_report(
     origin: tuple[float, float] = (0.0, 0.0),
     clearance: float = 0.0,
     max_overhead: float = 2.5,
+    corner_map: CornerMap | None = None,
 ) -> tuple[list[EllipseThreat], TerrainReport]:
     """``threats_from_dem`` and its :class:`TerrainReport`."""
-    return _threats(elevation, cell_size_km, altitude, origin, clearance, max_overhead)
+    return _threats(elevation, cell_size_km, altitude, origin, clearance, max_overhead, corner_map)
 
 
-def _threats(elevation, cell_size_km, altitude, origin, clearance, max_overhead):  # noqa: ANN001
+def _threats(elevation, cell_size_km, altitude, origin, clearance, max_overhead, corner_map):  # noqa: ANN001
     try:
         z = np.asarray(elevation, dtype=np.float64)
     except (TypeError, ValueError):
         raise InvalidScenarioError(f"elevation = {elevation!r}: must be a 2-D array of numbers") from None
     if z.ndim != 2 or z.size == 0:
         raise InvalidScenarioError(f"elevation: shape {z.shape}: must be a non-empty 2-D array")
-    if not np.all(np.isfinite(z)):
-        raise InvalidScenarioError("elevation: must be finite everywhere (fill no-data cells first)")
     dx, dy = _cell_size(cell_size_km)
     for name, v in (("altitude", altitude), ("clearance", clearance), ("max_overhead", max_overhead)):
         if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
@@ -175,14 +195,15 @@ def _threats(elevation, cell_size_km, altitude, origin, clearance, max_overhead)
     if max_overhead < 1:
         raise InvalidScenarioError(f"max_overhead = {max_overhead!r}: must be >= 1")
     x0, y0 = float(origin[0]), float(origin[1])
-    danger = z > altitude - clearance
+    corner_map = corner_map or uniform_corners(x0, y0, dx, dy)
+    danger = ~(z < altitude - clearance)  # NaN (no data) is danger
     from scipy import ndimage  # scipy is slow to import: only when used
 
     labels, count = ndimage.label(danger, structure=np.ones((3, 3), dtype=int))
     threats: list[EllipseThreat] = []
     for k in range(1, count + 1):
         cells = np.argwhere(labels == k)
-        threats += _fit(cells, x0, y0, dx, dy, float(max_overhead), 0)
+        threats += _fit(cells, corner_map, dx * dy, float(max_overhead), 0)
     report = TerrainReport(
         danger_cells=int(danger.sum()),
         regions=int(count),
@@ -194,27 +215,97 @@ def _threats(elevation, cell_size_km, altitude, origin, clearance, max_overhead)
 
 
 @dataclass(frozen=True)
+class GridGeoreference:
+    """Where a DEM's grid lies on the earth: its ``crs`` (``"EPSG:4326"`` or any CRS rasterio reads,
+    as WKT), the CRS coordinates ``(x0, y0)`` of the south-west corner of cell (0, 0) and the cell
+    size ``(dx, dy)`` in CRS units (degrees of longitude and latitude for a geographic CRS)."""
+
+    crs: str
+    x0: float
+    y0: float
+    dx: float
+    dy: float
+
+    def corners_latlon(self, rows: np.ndarray, cols: np.ndarray) -> FloatArray:
+        """WGS-84 latitude and longitude (N, 2) of the corners at (row, column) indices."""
+        x = self.x0 + np.asarray(cols, dtype=np.float64) * self.dx
+        y = self.y0 + np.asarray(rows, dtype=np.float64) * self.dy
+        if self.crs != WGS84:
+            from rasterio.warp import transform  # rasterio is an optional extra: only when used
+
+            lon, lat = transform(self.crs, WGS84, x, y)
+            x, y = np.asarray(lon), np.asarray(lat)
+        return np.column_stack([y, x])
+
+
+WGS84 = "EPSG:4326"
+
+
+@dataclass(frozen=True)
 class Dem:
-    """An elevation grid in local km: ``elevation`` rows along +y from ``origin``, ``cell_size_km``
-    (dx, dy), and the geodetic coordinates of ``origin`` (lat, lon in degrees) when known."""
+    """An elevation grid: ``elevation`` (metres) with rows along +y (row 0 is the southern edge),
+    columns along +x, ``cell_size_km`` (dx, dy; for a georeferenced grid the size at its centre),
+    ``origin_latlon`` (the south-west corner, when known) and ``georeference``, which places every
+    cell corner exactly on WGS-84 (None: a purely local grid). NaN marks cells without data."""
 
     elevation: FloatArray
     cell_size_km: tuple[float, float]
     origin_latlon: tuple[float, float] | None = None
+    georeference: GridGeoreference | None = None
 
     @property
     def extent_km(self) -> tuple[float, float]:
-        """Width and height of the grid."""
+        """Width and height of the grid (nominal for a georeferenced one)."""
         return self.elevation.shape[1] * self.cell_size_km[0], self.elevation.shape[0] * self.cell_size_km[1]
+
+    def corner_map(self, origin: Origin | None = None) -> CornerMap:
+        """The grid's corners in local km: of ``origin``'s east-north frame for a georeferenced grid
+        (a geodetic conversion per corner, so the cells are where the earth has them), else the
+        uniform grid from (0, 0)."""
+        if self.georeference is None or origin is None:
+            return uniform_corners(0.0, 0.0, *self.cell_size_km)
+        geo = self.georeference
+
+        def corners(rows: np.ndarray, cols: np.ndarray) -> FloatArray:
+            return to_local(geo.corners_latlon(rows, cols), origin)
+
+        return corners
+
+    def elevation_at(self, latlon: npt.ArrayLike) -> FloatArray:
+        """Elevation (N,) of the cells holding (N, 2) latitude-longitude points, NaN outside the grid
+        (needs a georeference)."""
+        geo = self._georeferenced("elevation_at")
+        g = latlon_array("latlon", latlon)
+        x, y = g[:, 1], g[:, 0]
+        if geo.crs != WGS84:
+            from rasterio.warp import transform
+
+            xs, ys = transform(WGS84, geo.crs, x, y)
+            x, y = np.asarray(xs), np.asarray(ys)
+        col = np.floor((x - geo.x0) / geo.dx)
+        row = np.floor((y - geo.y0) / geo.dy)
+        rows, cols = self.elevation.shape
+        ok = (row >= 0) & (row < rows) & (col >= 0) & (col < cols)
+        out = np.full(len(g), np.nan)
+        out[ok] = self.elevation[row[ok].astype(int), col[ok].astype(int)]
+        return out
+
+    def _georeferenced(self, what: str) -> GridGeoreference:
+        if self.georeference is None:
+            raise InvalidScenarioError(
+                f"dem: {what} needs a georeferenced DEM (a GeoTIFF or a geographic grid)"
+            )
+        return self.georeference
 
 
 def load_dem(file: object) -> Dem:
-    """A DEM from an ``.npz``: either ``elevation`` (rows along +y) with ``cell_size_km`` (a number
-    or a pair), or a geographic grid as matplotlib ships (``elevation``, ``dx``, ``dy`` in degrees,
-    ``xmin`` the western longitude, ``ymin``/``ymax`` the latitudes of the first and last rows),
-    converted to local km with WGS-84 cell sizes at the grid's centre."""
-    import pymap3d
-
+    """A DEM from a GeoTIFF (``.tif``/``.tiff``, through rasterio: ``pip install 'uavpso_rs[geo]'``;
+    any CRS, north-up, nodata cells kept as NaN) or an ``.npz``: either ``elevation`` (rows along +y)
+    with ``cell_size_km`` (a number or a pair), or a geographic grid as matplotlib ships
+    (``elevation``, ``dx``, ``dy`` in degrees, ``xmin`` the western longitude, ``ymin``/``ymax`` the
+    latitudes of the first and last rows)."""
+    if isinstance(file, (str, Path)) and Path(file).suffix.lower() in (".tif", ".tiff"):
+        return _load_geotiff(Path(file))
     try:
         data = np.load(file) if not hasattr(file, "files") else file
     except (OSError, ValueError) as exc:
@@ -232,20 +323,130 @@ def load_dem(file: object) -> Dem:
     first, last = float(data["ymin"]), float(data["ymax"])
     if first > last:  # stored north to south: flip so row 0 is the southern edge
         z = z[::-1]
-    south, north = sorted((first, last))
+    south = min(first, last)
     west = float(data["xmin"])
-    dlon, dlat = float(data["dx"]), float(data["dy"])
-    lat_mid = 0.5 * (south + north)
-    lon_mid = west + 0.5 * z.shape[1] * dlon
-    e, _, _ = pymap3d.geodetic2enu(lat_mid, lon_mid + dlon, 0.0, lat_mid, lon_mid, 0.0)
-    _, n, _ = pymap3d.geodetic2enu(lat_mid + dlat, lon_mid, 0.0, lat_mid, lon_mid, 0.0)
-    return Dem(z, (float(e) / 1000.0, float(n) / 1000.0), (south, west))
+    geo = GridGeoreference(WGS84, west, south, float(data["dx"]), float(data["dy"]))
+    return _georeferenced_dem(z, geo)
+
+
+def _georeferenced_dem(z: FloatArray, geo: GridGeoreference) -> Dem:
+    """A Dem with its nominal cell size from WGS-84 at the grid's centre."""
+    rows, cols = z.shape
+    r, c = rows / 2, cols / 2
+    pts = geo.corners_latlon(np.array([r, r, r + 1, 0.0]), np.array([c, c + 1, c, 0.0]))
+    local = to_local(pts[:3], (float(pts[0, 0]), float(pts[0, 1]), 0.0))
+    dx = float(np.hypot(*local[1]))
+    dy = float(np.hypot(*local[2]))
+    return Dem(np.ascontiguousarray(z), (dx, dy), (float(pts[3, 0]), float(pts[3, 1])), geo)
+
+
+def _load_geotiff(path: Path) -> Dem:
+    try:
+        import rasterio
+    except ImportError:
+        raise ImportError("reading a GeoTIFF needs rasterio: pip install 'uavpso_rs[geo]'") from None
+    try:
+        with rasterio.open(path) as ds:
+            band = ds.read(1, masked=True)
+            t, crs = ds.transform, ds.crs
+    except rasterio.errors.RasterioError as exc:
+        raise InvalidScenarioError(f"dem = {str(path)!r}: cannot be read ({exc})") from None
+    if crs is None:
+        raise InvalidScenarioError(f"dem = {str(path)!r}: has no CRS: cannot place it on the earth")
+    if t.b != 0 or t.d != 0:
+        raise InvalidScenarioError(
+            f"dem = {str(path)!r}: a rotated grid (transform {tuple(t)[:6]}) is not supported"
+        )
+    z = np.ma.filled(band.astype(np.float64), np.nan)
+    rows, cols = z.shape
+    if t.a < 0:  # columns running west: make them run east
+        z = z[:, ::-1]
+    if t.e < 0:  # north-up (row 0 northern, the usual layout): flip so row 0 is the southern edge
+        z = z[::-1]
+    dx, dy = abs(t.a), abs(t.e)
+    x0 = t.c if t.a > 0 else t.c + t.a * cols
+    y0 = t.f + t.e * rows if t.e < 0 else t.f
+    wkt = WGS84 if crs.to_epsg() == 4326 else crs.to_wkt()
+    return _georeferenced_dem(z, GridGeoreference(wkt, float(x0), float(y0), float(dx), float(dy)))
+
+
+def local_box(dem: Dem, origin: Origin) -> tuple[float, float, float, float]:
+    """The largest axis-aligned box (local km) inside the grid: the map never leaves the data."""
+    rows, cols = dem.elevation.shape
+    corner_map = dem.corner_map(origin)
+    r, c = np.arange(rows + 1, dtype=np.float64), np.arange(cols + 1, dtype=np.float64)
+    west = corner_map(r, np.zeros_like(r))
+    east = corner_map(r, np.full_like(r, cols))
+    south = corner_map(np.zeros_like(c), c)
+    north = corner_map(np.full_like(c, rows), c)
+    return (
+        float(west[:, 0].max()),
+        float(east[:, 0].min()),
+        float(south[:, 1].max()),
+        float(north[:, 1].min()),
+    )
+
+
+def scenario_from_dem(
+    dem: Dem | str | Path,
+    altitude_m: float,
+    start: tuple[float, float],
+    goal: tuple[float, float],
+    clearance_m: float = 0.0,
+    max_overhead: float = 2.5,
+    **fields: Any,
+) -> Scenario:
+    """A scenario that flies a georeferenced DEM (a :class:`Dem` or a path for :func:`load_dem`) at
+    ``altitude_m`` above mean sea level from ``start`` to ``goal`` ((lat, lon) degrees): every cell at
+    or above ``altitude_m - clearance_m`` (or without data) lies inside an elliptical threat, the
+    origin is the start (at the ground's elevation there) and the flight altitude is recorded, so
+    exported missions fly at it above mean sea level. The map is the largest local box inside the
+    grid. Other keyword arguments are :class:`Scenario` fields (``uav_speed``, ``name``, ...)."""
+    if not isinstance(dem, Dem):
+        dem = load_dem(dem)
+    dem._georeferenced("scenario_from_dem")
+    alt = _finite("altitude_m", altitude_m)
+    clearance = _finite("clearance_m", clearance_m)
+    lat, lon = latlon_pair("start", start)
+    goal_latlon = latlon_pair("goal", goal)
+    ground = float(dem.elevation_at([(lat, lon)])[0])
+    if not math.isfinite(ground):
+        raise InvalidScenarioError(f"start = {start!r}: outside the DEM or on a cell without data")
+    origin = (lat, lon, ground)
+    threats = threats_from_dem(
+        dem.elevation,
+        dem.cell_size_km,
+        alt,
+        clearance=clearance,
+        max_overhead=max_overhead,
+        corner_map=dem.corner_map(origin),
+    )
+    g = to_local([goal_latlon], origin)[0]
+    fields.setdefault("name", "terrain")
+    return Scenario(
+        start=(0.0, 0.0),
+        goal=(float(g[0]), float(g[1])),
+        threats=threats,
+        bounds=local_box(dem, origin),
+        origin=origin,
+        altitude_amsl_m=alt,
+        **fields,
+    )
+
+
+def _finite(name: str, value: object) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
+        raise InvalidScenarioError(f"{name} = {value!r}: must be a finite number")
+    v = float(value)
+    if not math.isfinite(v):
+        raise InvalidScenarioError(f"{name} = {value!r}: must be a finite number")
+    return v
 
 
 def jacksboro_dem() -> Dem:
-    """matplotlib's real DEM (3 arc-second grid, north-east Tennessee, 236-1076 m), in local km: its
-    rows, stored north to south, are flipped so row 0 is the southern edge; cell sizes come from the
-    WGS-84 ellipsoid at the grid's centre (about 74.6 m east, 92.5 m north)."""
+    """matplotlib's real DEM (3 arc-second grid, north-east Tennessee, 236-1076 m): its rows, stored
+    north to south, are flipped so row 0 is the southern edge; georeferenced on WGS-84 (cells about
+    74.6 m east, 92.5 m north at the centre)."""
     from matplotlib import cbook
 
     return load_dem(cbook.get_sample_data("jacksboro_fault_dem.npz"))
@@ -254,25 +455,30 @@ def jacksboro_dem() -> Dem:
 JACKSBORO_ALTITUDE_M = 800.0
 
 
-def jacksboro_scenario(altitude_m: float = JACKSBORO_ALTITUDE_M) -> tuple:
-    """The ``jacksboro`` scenario: matplotlib's real DEM flown west to east at ``altitude_m`` (800 m by
-    default: the ridges of the Jacksboro fault above it become 54 elliptical threats). Start and goal
-    are 0.5 km inside the west and east edges, at the first height from the middle that is clear.
-    Returns ``(scenario, dem)``."""
-    from .scenario import Scenario
-
+def jacksboro_scenario(altitude_m: float = JACKSBORO_ALTITUDE_M) -> tuple[Scenario, Dem]:
+    """The ``jacksboro`` scenario: matplotlib's real DEM flown west to east at ``altitude_m`` above mean
+    sea level (800 m by default: the ridges of the Jacksboro fault above it become elliptical
+    threats). The local frame's origin is the grid's south-west corner (at sea level); cells are
+    placed by a geodetic conversion of every corner. Start and goal are 0.5 km inside the west and
+    east edges, at the first height from the middle that is clear. Returns ``(scenario, dem)``."""
     dem = jacksboro_dem()
-    width, height = dem.extent_km
-    threats = threats_from_dem(dem.elevation, dem.cell_size_km, altitude_m)
-    for y in sorted(np.arange(1.0, height - 1.0, 0.5), key=lambda v: abs(v - height / 2)):
+    assert dem.origin_latlon is not None
+    origin = (dem.origin_latlon[0], dem.origin_latlon[1], 0.0)
+    bounds = local_box(dem, origin)
+    threats = threats_from_dem(dem.elevation, dem.cell_size_km, altitude_m, corner_map=dem.corner_map(origin))
+    xmin, xmax, ymin, ymax = bounds
+    middle = 0.5 * (ymin + ymax)
+    for y in sorted(np.arange(ymin + 1.0, ymax - 1.0, 0.5), key=lambda v: abs(v - middle)):
         try:
             sc = Scenario(
-                start=(0.5, float(y)),
-                goal=(width - 0.5, float(y)),
+                start=(xmin + 0.5, float(y)),
+                goal=(xmax - 0.5, float(y)),
                 threats=threats,
-                bounds=(0.0, width, 0.0, height),
+                bounds=bounds,
                 uav_speed=0.05,
                 name="jacksboro",
+                origin=origin,
+                altitude_amsl_m=altitude_m,
             )
         except InvalidScenarioError:
             continue

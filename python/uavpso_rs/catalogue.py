@@ -1,0 +1,108 @@
+"""The shipped scenarios, by name: the paper's map, its encounter cases and a real DEM.
+
+It sits above the scenario model, the reference planner and the terrain pre-treatment, which it uses
+to build them, so none of those needs to know the catalogue.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+
+import numpy as np
+
+from .errors import InvalidScenarioError
+from .reference import shortest_path
+from .scenario import CircleThreat, MovingObstacle, Scenario, SimulationSettings, arc_lengths
+from .terrain import jacksboro_scenario
+
+
+def named_scenario(name: str) -> Scenario:
+    """A shipped scenario by name (see :func:`scenario_names`)."""
+    try:
+        factory = _NAMED[name]
+    except KeyError:
+        raise InvalidScenarioError(
+            f"scenario = {name!r}: unknown; choose one of {', '.join(sorted(_NAMED))}"
+        ) from None
+    return factory()
+
+
+def _paper_axis() -> Scenario:
+    return Scenario.paper().replace(name="paper-axis", start=(0.0, 50.0), goal=(100.0, 50.0))
+
+
+CASE_ANGLES_DEG = {1: 45.0, 2: 135.0, 3: 225.0, 4: 315.0}
+
+
+def paper_case(case: int, obstacle_speed: float = 0.05, radius: float = 3.0) -> Scenario:
+    """The paper's map with one moving obstacle meeting the UAV in encounter ``case`` (1-4): it moves
+    at ``CASE_ANGLES_DEG[case]`` from the UAV's heading and reaches the UAV's nominal route at the time
+    the UAV does. The meeting point is on a straight leg of the exact shortest route (its heading
+    turns less than 2 degrees over 15 km either side), between 20% and 80% of its length, as far as
+    possible from every static threat; timing uses the UAV's speed along that route."""
+    if case not in CASE_ANGLES_DEG:
+        raise InvalidScenarioError(f"case = {case!r}: must be 1, 2, 3 or 4")
+    base = Scenario.paper()
+    _, route = shortest_path(base)
+    arc = arc_lengths(route)
+    candidates = np.linspace(0.2, 0.8, 121) * arc[-1]
+
+    def at(s: float) -> np.ndarray:
+        return np.array([np.interp(s, arc, route[:, 0]), np.interp(s, arc, route[:, 1])])
+
+    def turn(s: float) -> float:
+        a, b = at(s) - at(s - 15.0), at(s + 15.0) - at(s)
+        return abs(math.atan2(a[0] * b[1] - a[1] * b[0], a @ b))
+
+    candidates = np.array([c for c in candidates if turn(c) < math.radians(2.0)])
+
+    def clearance(p: np.ndarray) -> float:
+        return min(
+            math.hypot(p[0] - t.x, p[1] - t.y) - t.r for t in base.threats if isinstance(t, CircleThreat)
+        )
+
+    s_meet = float(max(candidates, key=lambda s: clearance(at(s))))
+    meet = at(s_meet)
+    heading = at(s_meet + 1.0) - at(s_meet - 1.0)
+    heading /= np.linalg.norm(heading)
+    a = math.radians(CASE_ANGLES_DEG[case])
+    velocity = obstacle_speed * np.array(
+        [
+            heading[0] * math.cos(a) - heading[1] * math.sin(a),
+            heading[0] * math.sin(a) + heading[1] * math.cos(a),
+        ]
+    )
+    t_meet = s_meet / base.uav_speed
+    first = meet - velocity * t_meet
+    obstacle = MovingObstacle([first, first + velocity * 10.0], radius=radius, t0=0.0, dt=10.0)
+    # The paper's cases keep the paper's predictor (eq. 6-13); the default is the IMM.
+    settings = SimulationSettings(predictor="kalman")
+    return base.replace(name=f"paper-case{case}", moving=[obstacle], simulation=settings)
+
+
+def _jacksboro() -> Scenario:
+    return jacksboro_scenario()[0]
+
+
+_NAMED: dict[str, Callable[[], Scenario]] = {
+    "jacksboro": _jacksboro,
+    "paper": Scenario.paper,
+    "paper-axis": _paper_axis,
+    **{f"paper-case{c}": (lambda c=c: paper_case(c)) for c in CASE_ANGLES_DEG},
+}
+
+SCENARIO_DESCRIPTIONS: dict[str, str] = {
+    "jacksboro": "a real DEM (north-east Tennessee, 30 x 32 km) flown at 800 m: 54 elliptical threats",
+    "paper": "the paper's 100 x 100 km map with 8 circular threats, (0, 0) -> (100, 100)",
+    "paper-axis": "the paper's map crossed left to right, (0, 50) -> (100, 50)",
+    **{
+        f"paper-case{c}": f"the paper's map, a moving obstacle in encounter case {c} ({a:.0f} deg to heading)"
+        for c, a in CASE_ANGLES_DEG.items()
+    },
+}
+
+
+def scenario_names() -> list[str]:
+    """Names accepted by :meth:`Scenario.named`."""
+    return sorted(_NAMED)
