@@ -173,6 +173,12 @@ def threats_and_points(
     return threats, roles
 
 
+def zones(source: object, origin: Origin) -> list[Threat]:
+    """The threats (km of ``origin``'s frame) of GeoJSON zones from a dict, a path or JSON text: to
+    add no-fly zones to a scenario that has its origin already, e.g. one cut from a DEM."""
+    return threats_and_points(read(source), origin)[0]
+
+
 def _ellipse(where: str, props: dict[str, Any], origin: Origin) -> EllipseThreat:
     try:
         lon, lat = props["center"]

@@ -341,6 +341,7 @@ def plot_terrain(
     """Left: the DEM's contours, the danger contour at ``altitude`` and the fitted ellipses (with the
     planned track, if any). Right: the terrain in 3-D with the track at flight altitude."""
     from matplotlib.patches import Ellipse
+    from matplotlib.patches import Polygon as MplPolygon
 
     plt = _pyplot()
     fig = plt.figure(figsize=(14, 6.2))
@@ -353,18 +354,14 @@ def plot_terrain(
     ax.contour(x, y, z, levels=12, cmap="terrain", linewidths=0.6)
     ax.contour(x, y, z, levels=[altitude], colors="tab:red", linewidths=1.2)
     for t in threats:
-        ax.add_patch(
-            Ellipse(
-                (t.x, t.y),
-                2 * t.a,
-                2 * t.b,
-                angle=math.degrees(t.angle),
-                fill=False,
-                color="tab:red",
-                lw=0.9,
-                ls="--",
-            )
+        if isinstance(t, EllipseThreat):
+            patch = Ellipse((t.x, t.y), 2 * t.a, 2 * t.b, angle=math.degrees(t.angle))
+        else:  # no-fly zones added to the terrain's ellipses
+            patch = MplPolygon(t.outline(), closed=True)
+        patch.set(
+            fill=False, color="tab:red" if isinstance(t, EllipseThreat) else "tab:purple", lw=0.9, ls="--"
         )
+        ax.add_patch(patch)
     if result is not None:
         ax.plot(result.path[:, 0], result.path[:, 1], color="tab:blue", lw=2, label="planned track")
     if scenario is not None:
@@ -375,7 +372,9 @@ def plot_terrain(
     ax.set_ylim(float(y.min()), float(y.max()))
     ax.set_xlabel("x (km east)")
     ax.set_ylabel("y (km north)")
-    ax.set_title(f"contours, danger above {altitude:.0f} m (red) and {len(threats)} fitted ellipses")
+    zones = sum(not isinstance(t, EllipseThreat) for t in threats)
+    extra = f", {zones} no-fly zones (purple)" if zones else ""
+    ax.set_title(f"danger above {altitude:.0f} m (red), {len(threats) - zones} fitted ellipses{extra}")
     ax3 = fig.add_subplot(1, 2, 2, projection="3d")
     step = max(1, z.shape[0] // 120)
     ax3.plot_surface(
