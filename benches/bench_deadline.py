@@ -3,7 +3,7 @@
     .venv/bin/python benches/bench_deadline.py [--plans 200]
 
 Workloads whose plans take far longer than their deadline without one: the jacksboro terrain map
-(54 ellipses) and 3,000 scattered threats, planned with ``deadline_ms`` of 10, 20 and 50; and the
+(56 ellipses) and 3,000 scattered threats, planned with ``deadline_ms`` of 10, 20 and 50; and the
 real-time loop's re-plans over the paper's four encounter cases (budget 50 ms). Overrun is the
 wall time of the whole ``plan()`` call (or re-plan) beyond its deadline. The load is one busy
 process per core (pure Python spinning, started before and stopped after each workload).
@@ -67,7 +67,8 @@ def main() -> None:
     parser.add_argument("--plans", type=int, default=200)
     parser.add_argument("--flights", type=int, default=5)
     args = parser.parse_args()
-    maps = {"jacksboro (54 ellipses)": up.named_scenario("jacksboro"), "3,000 threats": scattered(3000, 0)}
+    jacksboro = up.named_scenario("jacksboro")
+    maps = {f"jacksboro ({len(jacksboro.threats)} ellipses)": jacksboro, "3,000 threats": scattered(3000, 0)}
     print(f"{os.cpu_count()} cores; load = {os.cpu_count()} spinning processes")
     columns = "workload, deadline ms, load, plans, p50 ms, p99 ms, p99 overrun ms, max overrun ms, overruns"
     print("| " + " | ".join(columns.split(", ")) + " |")
