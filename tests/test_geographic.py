@@ -7,6 +7,7 @@ import itertools
 import json
 import math
 import pickle
+from pathlib import Path
 
 import numpy as np
 import pyproj
@@ -20,58 +21,10 @@ from rasterio.warp import transform as warp_transform
 import uavpso_rs as up
 from uavpso_rs import reference, terrain
 
-# No-fly zones around Zurich in longitude, latitude: an L-shaped airspace, a MultiPolygon of two
-# restricted areas, a zone with a hole (an island the planner must treat as closed) and a circle.
-ZONES = {
-    "type": "FeatureCollection",
-    "features": [
-        {
-            "type": "Feature",
-            "properties": {"name": "L"},
-            "geometry": {
-                "type": "Polygon",
-                "coordinates": [
-                    [
-                        [8.60, 47.30],
-                        [8.75, 47.30],
-                        [8.75, 47.36],
-                        [8.66, 47.36],
-                        [8.66, 47.45],
-                        [8.60, 47.45],
-                        [8.60, 47.30],
-                    ]
-                ],
-            },
-        },
-        {
-            "type": "Feature",
-            "properties": {"name": "pair"},
-            "geometry": {
-                "type": "MultiPolygon",
-                "coordinates": [
-                    [[[8.80, 47.40], [8.88, 47.40], [8.84, 47.48], [8.80, 47.40]]],
-                    [[[8.45, 47.36], [8.52, 47.36], [8.52, 47.42], [8.45, 47.42], [8.45, 47.36]]],
-                ],
-            },
-        },
-        {
-            "type": "Feature",
-            "properties": {"name": "ring"},
-            "geometry": {
-                "type": "Polygon",
-                "coordinates": [
-                    [[8.70, 47.50], [8.82, 47.50], [8.82, 47.56], [8.70, 47.56], [8.70, 47.50]],
-                    [[8.74, 47.52], [8.78, 47.52], [8.78, 47.54], [8.74, 47.54], [8.74, 47.52]],
-                ],
-            },
-        },
-        {
-            "type": "Feature",
-            "properties": {"radius_m": 3000},
-            "geometry": {"type": "Point", "coordinates": [8.95, 47.47]},
-        },
-    ],
-}
+# No-fly zones around Zurich in longitude, latitude (scenarios/zurich_zones.geojson): an L-shaped
+# airspace, a MultiPolygon of two restricted areas, a zone with a hole (an island the planner must
+# treat as closed) and a 3 km circle.
+ZONES = json.loads((Path(__file__).parent.parent / "scenarios" / "zurich_zones.geojson").read_text())
 START, GOAL = (47.33, 8.40), (47.52, 9.02)  # (lat, lon)
 UTM = pyproj.Transformer.from_crs("EPSG:4326", "EPSG:32632", always_xy=True)
 

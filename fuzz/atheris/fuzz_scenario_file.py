@@ -13,13 +13,18 @@ import numpy as np
 
 # The editable install imports through maturin's loader; instrument what it loads directly.
 with atheris.instrument_imports(enable_loader_override=False):
-    from uavpso_rs import scenario_file
+    from uavpso_rs import Scenario, scenario_file
     from uavpso_rs.errors import InvalidScenarioError
 
 
 def one_input(data: bytes) -> None:
-    """One fuzz case: the bytes as text, loaded."""
+    """One fuzz case: the bytes as text, loaded as TOML and as GeoJSON (whose start and goal are
+    the text's own role points, or refused)."""
     text = data.decode("utf-8", errors="replace")
+    try:
+        Scenario.from_geojson("{" + text if not text.lstrip().startswith("{") else text)
+    except InvalidScenarioError:
+        pass
     try:
         sc = scenario_file.loads(text, source="fuzz")
     except InvalidScenarioError:
