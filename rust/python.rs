@@ -287,6 +287,36 @@ impl World {
         guarded(py, || crate::visibility::TangentGraph::build(&self.inner, inflation, s, g).start_distance())
     }
 
+    /// The shortest route itself (`None` when there is none): straight tangent segments and arcs
+    /// along the inflated discs, sampled on them at most `max_step` rad apart (tangent points
+    /// included), so three consecutive samples of an arc measure its radius.
+    fn shortest_route<'py>(
+        &self,
+        py: Python<'py>,
+        start: (f64, f64),
+        goal: (f64, f64),
+        inflation: f64,
+        max_step: f64,
+    ) -> PyResult<Option<Bound<'py, PyArray2<f64>>>> {
+        check_margin(py, "inflation", inflation)?;
+        if !(max_step.is_finite() && max_step > 0.0 && max_step <= 1.0) {
+            return Err(to_py(py, PlanError::config("max_step", max_step, "must be in (0, 1] rad")));
+        }
+        let (s, g) = (Point::new(start.0, start.1), Point::new(goal.0, goal.1));
+        for (name, p) in [("start", s), ("goal", g)] {
+            if !self.inner.bounds.contains(&p) {
+                return Err(to_py(
+                    py,
+                    PlanError::input(name, format!("({}, {})", p.x, p.y), "lies outside the map bounds"),
+                ));
+            }
+        }
+        let route = guarded(py, || {
+            crate::visibility::TangentGraph::build(&self.inner, inflation, s, g).route_on_discs(max_step)
+        })?;
+        route.map(|r| points_to(py, &r)).transpose()
+    }
+
     /// Values of the obstacle-aware distance-to-goal field at `points`, and the field's guide route
     /// from `start` (`None` when the goal cannot be reached).
     #[allow(clippy::type_complexity)]

@@ -398,6 +398,18 @@ impl<'w> TangentGraph<'w> {
     /// The shortest route from the start to the goal as a polyline; arcs become chords of a circle
     /// `arc_slack` beyond the disc (at most `max_step` rad apart), so the chords never cut the disc.
     pub fn route(&self, max_step: f64) -> Option<Vec<Point>> {
+        self.sampled_route(max_step, false)
+    }
+
+    /// The shortest route with its arcs sampled on the discs themselves (at most `max_step` rad
+    /// apart, the tangent points included): every three consecutive samples of an arc lie on its
+    /// circle, so they measure its radius exactly, and where a straight leg meets an arc they measure
+    /// more. The chords cut inside a disc of radius r by r (1 - cos(step / 2)).
+    pub fn route_on_discs(&self, max_step: f64) -> Option<Vec<Point>> {
+        self.sampled_route(max_step, true)
+    }
+
+    fn sampled_route(&self, max_step: f64, on_discs: bool) -> Option<Vec<Point>> {
         if !self.distance[START].is_finite() {
             return None;
         }
@@ -410,10 +422,17 @@ impl<'w> TangentGraph<'w> {
                 let steps = ((sweep.abs() / max_step).ceil() as usize).max(1);
                 let h = sweep / steps as f64;
                 // Vertices midway between chord ends, on the circle whose chords are tangent to the disc.
-                let r_out = d.r / (0.5 * h).cos();
-                for s in 0..steps {
-                    let a = from + h * (s as f64 + 0.5);
-                    out.push(d.c + Point::new(a.cos(), a.sin()) * r_out);
+                if on_discs {
+                    for s in 1..steps {
+                        let a = from + h * s as f64;
+                        out.push(d.c + Point::new(a.cos(), a.sin()) * d.r);
+                    }
+                } else {
+                    let r_out = d.r / (0.5 * h).cos();
+                    for s in 0..steps {
+                        let a = from + h * (s as f64 + 0.5);
+                        out.push(d.c + Point::new(a.cos(), a.sin()) * r_out);
+                    }
                 }
             }
             out.push(self.nodes[next]);

@@ -31,6 +31,9 @@ class World:
     def shortest_distance(
         self, start: tuple[float, float], goal: tuple[float, float], inflation: float
     ) -> float: ...
+    def shortest_route(
+        self, start: tuple[float, float], goal: tuple[float, float], inflation: float, max_step: float
+    ) -> _F64 | None: ...
     def distance_field(
         self, goal: tuple[float, float], margin: float, cells: int, points: _F64, start: tuple[float, float]
     ) -> tuple[_F64, _F64 | None]: ...

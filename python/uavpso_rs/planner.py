@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -10,8 +11,12 @@ import numpy.typing as npt
 
 from . import _core
 from .config import PlannerConfig
+from .flyable import Flyable, check, flyable_from, min_turn_radius, rounded_route
 from .scenario import Scenario, points_array, polyline_length
 from .spline import smooth_checked
+
+#: ``PlanResult.status`` when a turn radius is set and no track within it keeps the margin.
+TURN_RADIUS_INFEASIBLE = "turn_radius_infeasible"
 
 #: The share of ``deadline_ms`` the core's search may use; the rest is for smoothing and its check.
 SEARCH_SHARE = 0.8
@@ -38,6 +43,14 @@ class PlanResult:
     route graph's limit (200 discs) that means none exists; past it the field's grid looked first and
     the exact graph was then built within the deadline, so False means none exists or the deadline
     ran out first.
+
+    ``min_turn_radius_km`` is the track's smallest radius of curvature, measured from ``path`` as
+    :func:`uavpso_rs.flyable.min_turn_radius` does (``inf`` for a straight track);
+    ``turn_radius_limit_km`` the scenario's limit. With a limit, the track is the shortest of the
+    candidates that keep the margin and turn no tighter, checked exactly (``smoothing`` is then
+    ``fillet``: the planned track's corners replaced by arcs of the radius, or ``rounded route``: the
+    exact route around the threats rounded to the radius); when none does, ``feasible`` is False,
+    ``status`` is ``"turn_radius_infeasible"`` and ``path`` is the unflyable track, for inspection.
     """
 
     control_points: FloatArray
@@ -61,6 +74,8 @@ class PlanResult:
     source: str
     guide: FloatArray | None
     search_status: str
+    min_turn_radius_km: float = float("inf")
+    turn_radius_limit_km: float | None = None
 
     @property
     def route_known(self) -> bool:
@@ -88,6 +103,8 @@ class PlanResult:
             "status": self.status,
             "source": self.source,
             "route_known": self.route_known,
+            "min_turn_radius_km": self.min_turn_radius_km,
+            "turn_radius_limit_km": self.turn_radius_limit_km,
             "evaluations": self.evaluations,
             "iterations": self.iterations,
             "elapsed_ms": self.elapsed_ms,
@@ -125,6 +142,8 @@ def plan(
         raise TypeError(f"scenario: expected Scenario, got {type(scenario).__name__}")
     if config is not None and not isinstance(config, PlannerConfig):
         raise TypeError(f"config: expected PlannerConfig or None, got {type(config).__name__}")
+    radius = scenario.min_turn_radius_km
+    margin = (config or PlannerConfig()).safety_margin
     return plan_in_world(
         scenario.world,
         scenario.start,
@@ -134,6 +153,9 @@ def plan(
         config,
         restrictions,
         smooth,
+        turn_radius_km=radius,
+        start_heading_rad=scenario.start_heading_rad,
+        route_around=None if radius is None else (lambda: rounded_route(scenario, radius, margin)),
     )
 
 
@@ -146,10 +168,15 @@ def plan_in_world(
     config: PlannerConfig | None = None,
     restrictions: list[tuple[int, str, float]] | None = None,
     smooth: bool = True,
+    turn_radius_km: float | None = None,
+    start_heading_rad: float | None = None,
+    route_around: Callable[[], FloatArray | None] | None = None,
 ) -> PlanResult:
     """:func:`plan` in a core world that is already built and validated: the real-time loop adds
     its predicted obstacles to the static world (``World.with_moving``) instead of building a new
-    scenario per re-plan."""
+    scenario per re-plan. With ``turn_radius_km`` the track turns no tighter and leaves the start on
+    ``start_heading_rad`` when given; ``route_around`` (optional) gives one more candidate track,
+    e.g. the rounded route (:func:`uavpso_rs.flyable.rounded_route`)."""
     config = config or PlannerConfig()
     began = time.perf_counter()
     deadline = None if config.deadline_ms is None else began + config.deadline_ms / 1e3
@@ -174,8 +201,27 @@ def plan_in_world(
         )
     else:
         path, smoothing, clearance = points.copy(), "polyline", float(out["min_clearance"])
+    status = "guide_fallback" if out["source"] == "guide_fallback" else str(out["status"])
+    if turn_radius_km is not None:
+        tracks = [path, points] if smooth else [points]
+        fly = _flyable(
+            world,
+            tracks,
+            start_time,
+            speed,
+            config.safety_margin,
+            turn_radius_km,
+            start_heading_rad,
+            route_around,
+            deadline,
+        )
+        if fly is None:
+            status = TURN_RADIUS_INFEASIBLE
+        else:
+            path, smoothing, clearance = fly.path, fly.how, fly.clearance
     path.setflags(write=False)
     bounds_margin = float(world.bounds_margin(path))
+    feasible = clearance >= config.safety_margin and bounds_margin >= 0.0 and status != TURN_RADIUS_INFEASIBLE
     return PlanResult(
         control_points=points,
         path=path,
@@ -183,7 +229,7 @@ def plan_in_world(
         length_km=polyline_length(path),
         min_clearance_km=clearance,
         bounds_margin_km=bounds_margin,
-        feasible=clearance >= config.safety_margin and bounds_margin >= 0.0,
+        feasible=feasible,
         cost=float(out["cost"]),
         exposure_km=float(out["exposure"]),
         turn_rad=float(out["turn"]),
@@ -191,14 +237,41 @@ def plan_in_world(
         iterations=int(out["iterations"]),
         elapsed_ms=float(out["elapsed_ms"]),
         convergence=out["convergence"],
-        status="guide_fallback" if out["source"] == "guide_fallback" else str(out["status"]),
+        status=status,
         search_status=str(out["status"]),
         source=str(out["source"]),
         guide=out["guide"],
         block_status=tuple(out["block_status"]),
         seed=int(out["seed"]),
         safety_margin_km=config.safety_margin,
+        min_turn_radius_km=min_turn_radius(path),
+        turn_radius_limit_km=turn_radius_km,
     )
+
+
+def _flyable(
+    world: _core.World,
+    tracks: list[FloatArray],
+    start_time: float,
+    speed: float,
+    margin: float,
+    radius: float,
+    heading: float | None,
+    route_around: Callable[[], FloatArray | None] | None,
+    deadline: float | None,
+) -> Flyable | None:
+    """The shortest checked track within ``radius``: fillets of ``tracks``, and the route around.
+    Past the deadline nothing more is tried (and nothing unchecked is returned)."""
+    found = []
+    if deadline is None or time.perf_counter() < deadline:
+        found.append(flyable_from(world, tracks, start_time, speed, margin, radius, heading))
+    if route_around is not None and (deadline is None or time.perf_counter() < deadline):
+        route = route_around()
+        ok = None if route is None else check(world, route, start_time, speed, margin, radius)
+        if ok is not None:
+            found.append(Flyable(route, ok[0], ok[1], "rounded route"))
+    found = [f for f in found if f is not None]
+    return min(found, key=lambda f: polyline_length(f.path), default=None)
 
 
 def path_cost(

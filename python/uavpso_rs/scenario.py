@@ -220,7 +220,15 @@ class Scenario:
     Geography: ``origin = (lat_deg, lon_deg, alt_m)`` is the WGS-84 point of the local (0, 0), km east
     and north of it (None: a purely local map); ``altitude_amsl_m`` is the flight altitude above mean
     sea level where the threats come from cutting terrain at that altitude (None: a local map, whose
-    missions fly relative to home). Start and goal may be shapely ``Point``s, and threats shapely
+    missions fly relative to home).
+
+    The vehicle: ``min_turn_radius_km`` is the tightest radius it can turn on (None: no limit;
+    :func:`uavpso_rs.flyable.turn_radius_km` gives it from speed and bank angle): every track
+    planned and flown then turns no tighter (:mod:`uavpso_rs.flyable`). ``start_heading_rad`` (rad,
+    counter-clockwise from +x, i.e. east) is the heading the vehicle has at the start, which the track
+    then leaves along (None: any).
+
+    Start and goal may be shapely ``Point``s, and threats shapely
     polygons (anything with a ``__geo_interface__``, in km: see
     :func:`uavpso_rs.threats.from_geo_interface`)."""
 
@@ -235,6 +243,8 @@ class Scenario:
     simulation: SimulationSettings = SimulationSettings()
     origin: Origin | None = None
     altitude_amsl_m: float | None = None
+    min_turn_radius_km: float | None = None
+    start_heading_rad: float | None = None
 
     def __post_init__(self) -> None:
         if not isinstance(self.simulation, SimulationSettings):
@@ -280,6 +290,16 @@ class Scenario:
                     f"altitude_amsl_m = {alt!r}: a flight altitude needs the map's geodetic origin"
                 )
             object.__setattr__(self, "altitude_amsl_m", alt)
+        if self.min_turn_radius_km is not None:
+            r = number("min_turn_radius_km", self.min_turn_radius_km)
+            if not (math.isfinite(r) and r > 0):
+                raise InvalidScenarioError(f"min_turn_radius_km = {r!r}: must be finite and > 0, or None")
+            object.__setattr__(self, "min_turn_radius_km", r)
+        if self.start_heading_rad is not None:
+            h = number("start_heading_rad", self.start_heading_rad)
+            if not (math.isfinite(h) and abs(h) <= 2 * math.pi):
+                raise InvalidScenarioError(f"start_heading_rad = {h!r}: must be within +-2 pi, or None")
+            object.__setattr__(self, "start_heading_rad", h)
         object.__setattr__(self, "uav_speed", number("uav_speed", self.uav_speed))
         object.__setattr__(self, "start_time", number("start_time", self.start_time))
         _core.check_problem(self.world, self.start, self.goal, self.start_time, self.uav_speed)
@@ -297,6 +317,8 @@ class Scenario:
             self.simulation,
             self.origin,
             self.altitude_amsl_m,
+            self.min_turn_radius_km,
+            self.start_heading_rad,
         )
 
     def __eq__(self, other: object) -> bool:
@@ -342,6 +364,8 @@ class Scenario:
             "simulation": self.simulation,
             "origin": self.origin,
             "altitude_amsl_m": self.altitude_amsl_m,
+            "min_turn_radius_km": self.min_turn_radius_km,
+            "start_heading_rad": self.start_heading_rad,
         }
         values.update(changes)
         return Scenario(**values)

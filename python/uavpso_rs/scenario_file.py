@@ -9,6 +9,8 @@ uav_speed = 0.1               # km/s
 start_time = 0.0              # s
 origin = [47.3977, 8.5456, 488.0]   # optional: WGS-84 lat, lon (deg), alt (m) of the local (0, 0)
 altitude_amsl_m = 800.0       # optional (needs origin): flight altitude above mean sea level
+min_turn_radius_km = 1.8      # optional: the vehicle's tightest turn (100 m/s at 30 deg of bank)
+start_heading_rad = 0.785     # optional: the heading at the start (counter-clockwise from east)
 
 [[threats]]
 kind = "circle"               # x, y, r
@@ -86,6 +88,8 @@ _TOP = {
     "simulation",
     "origin",
     "altitude_amsl_m",
+    "min_turn_radius_km",
+    "start_heading_rad",
 }
 
 
@@ -222,10 +226,14 @@ def from_dict(data: dict[str, Any], default_name: str = "file") -> Scenario:
         name=name,
         simulation=SimulationSettings(**sim),
         origin=_origin(data["origin"]) if "origin" in data else None,
-        altitude_amsl_m=_num("altitude_amsl_m", data["altitude_amsl_m"])
-        if "altitude_amsl_m" in data
-        else None,
+        altitude_amsl_m=_optional(data, "altitude_amsl_m"),
+        min_turn_radius_km=_optional(data, "min_turn_radius_km"),
+        start_heading_rad=_optional(data, "start_heading_rad"),
     )
+
+
+def _optional(data: dict[str, Any], key: str) -> float | None:
+    return _num(key, data[key]) if key in data else None
 
 
 def _origin(value: object) -> tuple[float, float, float]:
@@ -289,8 +297,9 @@ def dump(scenario: Scenario, path: str | Path) -> Path:
     ]
     if scenario.origin is not None:
         lines.append(f"origin = {_fmt(scenario.origin)}")
-    if scenario.altitude_amsl_m is not None:
-        lines.append(f"altitude_amsl_m = {_fmt(scenario.altitude_amsl_m)}")
+    for key in ("altitude_amsl_m", "min_turn_radius_km", "start_heading_rad"):
+        if getattr(scenario, key) is not None:
+            lines.append(f"{key} = {_fmt(getattr(scenario, key))}")
     for t in scenario.threats:
         lines.append("\n[[threats]]")
         if isinstance(t, CircleThreat):
