@@ -22,7 +22,7 @@ from .scenario import EllipseThreat, Scenario
 
 
 def _plan_command(args: argparse.Namespace) -> int:
-    scenario = _load_scenario(args.scenario, args)
+    scenario = _vehicle(_load_scenario(args.scenario, args), args)
     make = PlannerConfig.paper if args.mode == "paper" else PlannerConfig
     overrides = {
         k: v
@@ -85,6 +85,7 @@ def _plan_command(args: argparse.Namespace) -> int:
             reference_text = "no exact reference for elliptical threats"
         print(f"length       {result.length_km:.3f} km ({reference_text})")
         print(f"clearance    {result.min_clearance_km:.3f} km (safety margin {config.safety_margin:g} km)")
+        print(f"turn radius  {_radius_text(result.min_turn_radius_km, result.turn_radius_limit_km)}")
         print(f"feasible     {'yes' if result.feasible else 'NO'}")
         print(f"status       {result.status}")
         print(f"time         {result.elapsed_ms:.2f} ms, {result.evaluations} evaluations")
@@ -233,8 +234,23 @@ def strict_json(value: object, **kw: object) -> str:
     return json.dumps(_finite_or_none(value), allow_nan=False, **kw)  # type: ignore[arg-type]
 
 
+def _vehicle(scenario: Scenario, args: argparse.Namespace) -> Scenario:
+    """The scenario with the command line's turn radius and start heading, where given."""
+    changes: dict[str, float] = {}
+    if args.turn_radius_km is not None:
+        changes["min_turn_radius_km"] = args.turn_radius_km
+    if args.start_heading_deg is not None:
+        changes["start_heading_rad"] = math.radians(args.start_heading_deg)
+    return scenario.replace(**changes) if changes else scenario
+
+
+def _radius_text(measured: float, limit: float | None) -> str:
+    shown = "straight" if not math.isfinite(measured) else f"{measured:.3f} km"
+    return f"{shown} ({'no limit' if limit is None else f'limit {limit:g} km'})"
+
+
 def _simulate_command(args: argparse.Namespace) -> int:
-    scenario = _load_scenario(args.scenario)
+    scenario = _vehicle(_load_scenario(args.scenario), args)
     if args.no_avoidance:
         scenario = scenario.replace(simulation=dataclasses.replace(scenario.simulation, avoidance=False))
     result = simulate(scenario, PlannerConfig(), seed=args.seed, clock=args.clock)
@@ -274,9 +290,12 @@ def _simulate_command(args: argparse.Namespace) -> int:
         print(f"clearance    {result.min_static_clearance_km:.3f} km from static threats")
         reached = "reached" if result.reached_goal else "NOT reached"
         print(f"flown        {result.flown_length_km:.3f} km, goal {reached}")
+        print(f"turn radius  {_radius_text(result.min_turn_radius_km, scenario.min_turn_radius_km)}")
         if args.out:
             print(f"wrote        {args.out}/fig6_tracking.png, fig7_map.png, fig8_3d.png, flight.gif")
     safe = result.reached_goal and result.min_separation_km >= 0 and result.min_static_clearance_km >= 0
+    if scenario.min_turn_radius_km is not None:
+        safe = safe and result.min_turn_radius_km >= scenario.min_turn_radius_km
     return 0 if safe else 3
 
 
@@ -376,6 +395,7 @@ def build_parser() -> argparse.ArgumentParser:
         "level on a terrain-cut one (default and least: the cut altitude); for a GeoTIFF scenario, "
         "the flight altitude (AMSL) the terrain is cut at",
     )
+    _vehicle_arguments(p)
     p.set_defaults(func=_plan_command)
     m = sub.add_parser("simulate", help="fly a scenario with real-time re-planning")
     m.add_argument("--scenario", default="paper-case4", help="scenario name or a .toml file")
@@ -389,6 +409,7 @@ def build_parser() -> argparse.ArgumentParser:
         default="simulated",
         help="bound re-plans by the evaluations their budget buys (reproducible) or by real deadlines",
     )
+    _vehicle_arguments(m)
     m.set_defaults(func=_simulate_command)
     c = sub.add_parser("compare", help="Monte Carlo comparison of the algorithms, with statistics")
     c.add_argument("--scenario", default="paper", help="scenario name or a .toml file")
@@ -419,6 +440,17 @@ def build_parser() -> argparse.ArgumentParser:
     s = sub.add_parser("scenarios", help="list the shipped scenarios")
     s.set_defaults(func=_scenarios_command)
     return parser
+
+
+def _vehicle_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "--turn-radius-km",
+        type=float,
+        help="the vehicle's tightest turn (km): every track turns no tighter (100 m/s at 30 deg: 1.77)",
+    )
+    p.add_argument(
+        "--start-heading-deg", type=float, help="heading at the start, degrees counter-clockwise from east"
+    )
 
 
 def main(argv: Sequence[str] | None = None) -> int:

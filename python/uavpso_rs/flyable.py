@@ -47,7 +47,7 @@ ARC_STEP_RAD = 0.02
 SPACING_KM = 0.2
 #: Tracks are built on a radius this much (relative) above the limit, so that rounding never
 #: measures one under it.
-RADIUS_SLACK = 1e-9
+RADIUS_SLACK = 1e-7
 #: A vertex turning by less than this (rad) is on a straight stretch (see :func:`curvature_radii`).
 STRAIGHT_RAD = 1e-9
 #: Sides of the polygon an ellipse enters :func:`rounded_route` as (circumscribed).

@@ -30,6 +30,7 @@ from . import _core
 from .avoidance import Encounter, detect, segment_approaches, separation_profile
 from .config import PlannerConfig, check_seed
 from .errors import InvalidConfigError, InvalidScenarioError
+from .flyable import RADIUS_SLACK, fillet, min_turn_radius, rounded_route
 from .kalman import KalmanPredictor
 from .planner import PlanResult, plan_in_world
 from .scenario import Scenario, SimulationSettings, arc_lengths, polyline_length
@@ -189,6 +190,12 @@ class SimulationResult:
         return min(self.separation_per_obstacle_km, default=math.inf)
 
     @property
+    def min_turn_radius_km(self) -> float:
+        """The flown trajectory's smallest radius of curvature (:func:`uavpso_rs.flyable.min_turn_radius`,
+        re-plan junctions included; ``inf`` when it flew straight)."""
+        return min_turn_radius(self.uav_trajectory[:, 1:])
+
+    @property
     def flown_length_km(self) -> float:
         """Length of the flown trajectory."""
         return polyline_length(self.uav_trajectory[:, 1:])
@@ -215,6 +222,8 @@ class SimulationResult:
             "min_separation_km": self.min_separation_km,
             "separation_per_obstacle_km": self.separation_per_obstacle_km,
             "min_static_clearance_km": self.min_static_clearance_km,
+            "min_turn_radius_km": self.min_turn_radius_km,
+            "turn_radius_limit_km": self.scenario.min_turn_radius_km,
             **self.latency_summary(),
             "adopted_replans": sum(r.adopted for r in self.replans),
             "escapes": sum(r.flown == "escape" for r in self.replans),
@@ -395,6 +404,8 @@ class RealtimePlanner:
         self.config = (config or PlannerConfig()).replace(safety_margin=self.settings.safety_margin_km)
         # The static world, built once: every re-plan adds its predicted obstacles to it.
         self.static_world = scenario.world.with_moving([])
+        radius = scenario.min_turn_radius_km
+        margin = self.config.safety_margin
         self.initial = plan_in_world(
             self.static_world,
             scenario.start,
@@ -402,6 +413,9 @@ class RealtimePlanner:
             scenario.start_time,
             scenario.uav_speed,
             self.config.replace(seed=self._plan_seed()),
+            turn_radius_km=radius,
+            start_heading_rad=scenario.start_heading_rad,
+            route_around=None if radius is None else (lambda: rounded_route(scenario, radius, margin)),
         )
         self.track = _Track(self.initial.path, scenario.start_time, scenario.uav_speed)
         self.t = scenario.start_time
@@ -518,21 +532,24 @@ class RealtimePlanner:
     def _escapes(self, stacked: tuple[FloatArray, FloatArray, FloatArray]) -> list[_Candidate]:
         heading = self.track.heading(self.t)
         hold = self.scenario.uav_speed * self.settings.horizon_s
-        return [
-            self._assess(
-                "escape",
-                escape_path(
-                    self.position,
-                    heading,
-                    turn,
-                    self.settings.escape_turn_radius_km,
-                    hold,
-                    self.scenario.goal,
-                ),
-                stacked,
-            )
-            for turn in ESCAPE_TURNS_DEG
-        ]
+        limit = self.scenario.min_turn_radius_km
+        radius = (
+            self.settings.escape_turn_radius_km
+            if limit is None
+            else max(limit, self.settings.escape_turn_radius_km)
+        )
+        out = []
+        for turn in ESCAPE_TURNS_DEG:
+            path = escape_path(self.position, heading, turn, radius, hold, self.scenario.goal)
+            if limit is not None:
+                # The turn back to the goal after the hold is a corner: round it to the vehicle's radius.
+                path = fillet(
+                    path[[0, -2, -1]], limit * (1 + RADIUS_SLACK), math.atan2(heading[1], heading[0])
+                )
+                if path is None:
+                    continue
+            out.append(self._assess("escape", path, stacked))
+        return out
 
     def replan_problem(
         self, predictions: list[Prediction], encounters: list[Encounter]
@@ -573,6 +590,7 @@ class RealtimePlanner:
             strategy = strategies.pop(0) if strategies else "unrestricted"
             config = self.config.replace(seed=self._plan_seed(), **budget.limits())
             try:
+                heading = self.track.heading(self.t)
                 result = plan_in_world(
                     world,
                     start,
@@ -581,6 +599,8 @@ class RealtimePlanner:
                     self.scenario.uav_speed,
                     config,
                     restricted if strategy == "restricted" else [],
+                    turn_radius_km=self.scenario.min_turn_radius_km,
+                    start_heading_rad=math.atan2(heading[1], heading[0]),
                 )
             except (InvalidScenarioError, InvalidConfigError):
                 break  # no plan from here (the UAV is inside a margin): the escapes remain
