@@ -25,7 +25,7 @@ $(TOOLS): pyproject.toml
 	$(BIN)/pip install --quiet "maturin>=1.9.4,<2" "numpy>=1.24" "scipy>=1.10" "matplotlib>=3.7" \
 		"pytest>=8" "ruff>=0.6" "hypothesis>=6" "pymap3d>=3.0" "mypy>=1.10" \
 		"dask[distributed]>=2024.1" "atheris>=2.3" "filterpy>=1.4.5" "shapely>=2.0" \
-		"rasterio>=1.4" "pyproj>=3.6" "pymavlink>=2.4" "mavsdk>=4.1"
+		"rasterio>=1.4" "pyproj>=3.6" "pymavlink>=2.4" "mavsdk>=4.1" "jsbsim>=1.2"
 	touch $@
 
 # Builds the Rust extension (release) and installs the package in editable mode, with the test-only

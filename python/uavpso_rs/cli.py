@@ -437,9 +437,56 @@ def build_parser() -> argparse.ArgumentParser:
     t.add_argument("--clearance", type=float, default=0.0, help="vertical clearance above the terrain")
     t.add_argument("--out", help="folder for threats.toml and terrain.png (default: terrain/)")
     t.set_defaults(func=_terrain_command)
+    f = sub.add_parser("fly", help="plan, then fly the track through JSBSim (needs uavpso_rs[flight])")
+    f.add_argument("--scenario", default="paper", help="scenario name or a .toml file")
+    f.add_argument("--seed", type=int)
+    f.add_argument("--safety-margin", type=float)
+    f.add_argument(
+        "--aircraft", default="c172x", help="a JSBSim aircraft (default c172x, with its autopilot)"
+    )
+    f.add_argument("--speed-kts", type=float, default=100.0, help="flown true airspeed (the track is scaled)")
+    f.add_argument("--json", action="store_true", help="print one JSON object")
+    f.add_argument("--out", help="folder for flight.png, flown.csv and summary.json")
+    _vehicle_arguments(f)
+    f.set_defaults(func=_fly_command)
     s = sub.add_parser("scenarios", help="list the shipped scenarios")
     s.set_defaults(func=_scenarios_command)
     return parser
+
+
+def _fly_command(args: argparse.Namespace) -> int:
+    from .flight import fly
+
+    scenario = _vehicle(_load_scenario(args.scenario, args), args)
+    config = PlannerConfig(
+        **{k: v for k, v in {"seed": args.seed, "safety_margin": args.safety_margin}.items() if v is not None}
+    )
+    result = plan(scenario, config)
+    check = fly(result.path, scenario, aircraft=args.aircraft, speed_kts=args.speed_kts)
+    summary = {"scenario": scenario.name, "plan": result.summary(), "flight": check.summary()}
+    if args.out:
+        from .plots import plot_flight, save
+
+        out = Path(args.out)
+        out.mkdir(parents=True, exist_ok=True)
+        save(plot_flight(scenario, check), out / "flight.png")
+        np.savetxt(out / "flown.csv", check.flown_km, delimiter=",", header="t_s,x_km,y_km", comments="")
+        (out / "summary.json").write_text(strict_json(summary, indent=2) + "\n")
+    s = check.summary()
+    if args.json:
+        print(strict_json(summary))
+    else:
+        print(f"scenario     {scenario.name} (plan {result.length_km:.3f} km, feasible {result.feasible})")
+        print(f"flown        {s['note']}")
+        print(
+            f"cross-track  max {s['max_cross_track_m']:.2f} m, rms {s['rms_cross_track_m']:.2f} m "
+            f"(planned frame: max {s['max_cross_track_planned_m']:.1f} m)"
+        )
+        print(f"bank         max {s['max_bank_deg']:.1f} deg")
+        print(f"clearance    {s['min_flown_clearance_km']:.3f} km flown from the threats")
+        if args.out:
+            print(f"wrote        {Path(args.out) / 'flight.png'}, flown.csv, summary.json")
+    return 0 if check.reached_goal and check.min_clearance_km >= 0 else 3
 
 
 def _vehicle_arguments(p: argparse.ArgumentParser) -> None:

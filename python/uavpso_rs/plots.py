@@ -15,6 +15,7 @@ if TYPE_CHECKING:
     from matplotlib.axes import Axes
     from matplotlib.figure import Figure
 
+    from .flight import FlightCheck
     from .planner import PlanResult
     from .realtime import SimulationResult
     from .terrain import Dem
@@ -389,5 +390,38 @@ def plot_terrain(
     ax3.set_zlabel("elevation (m)")
     ax3.view_init(elev=45, azim=-110)
     ax3.set_title(f"terrain with the track at {altitude:.0f} m")
+    fig.tight_layout()
+    return fig
+
+
+def plot_flight(scenario: Scenario, check: FlightCheck) -> Figure:
+    """Left: the planned track and the track flown by the flight-dynamics model on the map. Right:
+    the cross-track error (flown frame) and the bank angle along the flight."""
+    plt = _pyplot()
+    fig, (ax, ax2) = plt.subplots(1, 2, figsize=(14, 6.2), gridspec_kw={"width_ratios": [1.1, 1]})
+    draw_scenario(ax, scenario)
+    ax.plot(check.planned_km[:, 0], check.planned_km[:, 1], color="tab:blue", lw=2.5, label="planned")
+    ax.plot(
+        check.flown_km[:, 1],
+        check.flown_km[:, 2],
+        color="k",
+        lw=1.0,
+        ls="--",
+        label=f"flown ({check.aircraft})",
+    )
+    ax.legend(loc="upper left")
+    s = check.summary()
+    ax.set_title(
+        f"planned vs flown: max cross-track {s['max_cross_track_m']:.1f} m (flown frame), "
+        f"clearance {s['min_flown_clearance_km']:.3f} km"
+    )
+    t = check.flown_km[:, 0]
+    ax2.plot(t, check.cross_track_m, color="tab:blue", label="cross-track error (m, flown frame)")
+    ax2.set_xlabel("flight time (s)")
+    ax2.set_ylabel("cross-track error (m)")
+    twin = ax2.twinx()
+    twin.plot(t, check.bank_deg, color="tab:orange", lw=0.8, label="bank (deg)")
+    twin.set_ylabel("bank angle (deg)")
+    ax2.set_title(f"{check.aircraft} at {check.speed_ms:.1f} m/s, track scaled by {check.scale:.3f}")
     fig.tight_layout()
     return fig
