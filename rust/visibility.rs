@@ -542,6 +542,28 @@ mod tests {
     }
 
     #[test]
+    fn route_on_discs_samples_the_arc_itself() {
+        let threats = vec![Threat::circle(0, 50.0, 50.0, 15.0).unwrap()];
+        let w = world(threats);
+        let g = TangentGraph::build(&w, 1.0, Point::new(10.0, 50.0), Point::new(90.0, 50.0));
+        let route = g.route_on_discs(0.02).unwrap();
+        let centre = Point::new(50.0, 50.0);
+        // Interior samples of the arc lie on the inflated circle (r = 16), and every three of them
+        // measure its radius (the circumradius of points on a circle is its radius).
+        let on: Vec<Point> = route[1..route.len() - 1].to_vec();
+        assert!(on.iter().all(|p| ((p - centre).norm() - 16.0).abs() < 1e-9));
+        for t in on.windows(3) {
+            let (a, b, c) = ((t[1] - t[0]).norm(), (t[2] - t[1]).norm(), (t[0] - t[2]).norm());
+            let u = t[1] - t[0];
+            let v = t[2] - t[0];
+            let cross = (u.x * v.y - u.y * v.x).abs();
+            assert!((a * b * c / (2.0 * cross) - 16.0).abs() < 1e-6);
+        }
+        let length: f64 = route.windows(2).map(|w| (w[1] - w[0]).norm()).sum();
+        assert!((length - g.start_distance()).abs() < 1e-3 * length);
+    }
+
+    #[test]
     fn overlapping_discs_block_their_lens() {
         let threats = vec![Threat::circle(0, 50.0, 42.0, 10.0).unwrap(), Threat::circle(1, 50.0, 58.0, 10.0).unwrap()];
         let w = world(threats.clone());
