@@ -17,16 +17,18 @@ use crate::swarm::{Algorithm, BoundaryPolicy};
 use crate::termination::Status;
 use crate::world::{Bounds, MovingObstacle, Threat};
 
-/// Raises the `uavpso_rs.errors` class for `err` (plain `ValueError` if that module is missing).
-fn to_py(py: Python<'_>, err: PlanError) -> PyErr {
-    let class = match err {
-        PlanError::InvalidInput { .. } => "InvalidScenarioError",
-        PlanError::InvalidConfig { .. } => "InvalidConfigError",
-    };
+// The package's exception classes, defined once in Python (`uavpso_rs/errors.py`, where users
+// catch them) and imported here by pyo3 rather than looked up by name at each raise.
+pyo3::import_exception!(uavpso_rs.errors, InvalidScenarioError);
+pyo3::import_exception!(uavpso_rs.errors, InvalidConfigError);
+pyo3::import_exception!(uavpso_rs.errors, InternalError);
+
+/// The `uavpso_rs.errors` exception for `err`.
+fn to_py(_py: Python<'_>, err: PlanError) -> PyErr {
     let message = err.to_string();
-    match py.import("uavpso_rs.errors").and_then(|m| m.getattr(class)).and_then(|c| c.call1((message.clone(),))) {
-        Ok(exc) => PyErr::from_value(exc),
-        Err(_) => PyValueError::new_err(message),
+    match err {
+        PlanError::InvalidInput { .. } => InvalidScenarioError::new_err(message),
+        PlanError::InvalidConfig { .. } => InvalidConfigError::new_err(message),
     }
 }
 
@@ -39,16 +41,8 @@ fn panic_message(payload: &(dyn std::any::Any + Send)) -> String {
         .unwrap_or_else(|| "unknown panic".to_string())
 }
 
-fn internal_error(py: Python<'_>, message: String) -> PyErr {
-    let message = format!("internal error (please report): {message}");
-    match py
-        .import("uavpso_rs.errors")
-        .and_then(|m| m.getattr("InternalError"))
-        .and_then(|c| c.call1((message.clone(),)))
-    {
-        Ok(exc) => PyErr::from_value(exc),
-        Err(_) => pyo3::exceptions::PyRuntimeError::new_err(message),
-    }
+fn internal_error(_py: Python<'_>, message: String) -> PyErr {
+    InternalError::new_err(format!("internal error (please report): {message}"))
 }
 
 /// Runs `f` with the GIL released and turns a panic into the package's `InternalError`: a pyo3

@@ -170,7 +170,7 @@ def test_core_queries_refuse_non_finite_values(paper):
 
 
 def test_other_entry_points_name_the_field(tmp_path):
-    from uavpso_rs import export, scenario_file, terrain
+    from uavpso_rs import export, terrain
 
     with pytest.raises(up.InvalidScenarioError, match=r"points_km\[0\]\[0\] = nan"):
         export.to_geodetic([[math.nan, 0.0]], (10.0, 0.0, 0.0))
@@ -179,8 +179,8 @@ def test_other_entry_points_name_the_field(tmp_path):
     with pytest.raises(up.InvalidConfigError, match="seed = -1"):
         up.simulate(up.named_scenario("paper-case1"), seed=-1)
     with pytest.raises(up.InvalidScenarioError, match="file"):
-        scenario_file.load(tmp_path)  # a directory
+        up.Scenario.from_file(tmp_path)  # a directory
     deep = tmp_path / "deep.toml"
     deep.write_text("x = " + "[" * 50_000 + "]" * 50_000 + "\n")
     with pytest.raises(up.InvalidScenarioError, match="not valid TOML"):
-        scenario_file.load(deep)
+        up.Scenario.from_file(deep)

@@ -8,7 +8,7 @@ from hypothesis import strategies as st
 from independent_cost import path_clearance
 
 import uavpso_rs as up
-from uavpso_rs import _core, scenario_file
+from uavpso_rs import _core
 
 
 def test_a_rust_panic_becomes_the_package_exception():
@@ -109,8 +109,8 @@ def test_scenario_files_round_trip(tmp_path_factory, scenario):
     if scenario is None:
         return
     path = tmp_path_factory.mktemp("round") / "s.toml"
-    scenario_file.dump(scenario, path)
-    back = scenario_file.load(path)
+    scenario.to_file(path)
+    back = up.Scenario.from_file(path)
     assert (back.start, back.goal, back.threats, back.bounds) == (
         scenario.start,
         scenario.goal,
@@ -123,6 +123,6 @@ def test_scenario_files_round_trip(tmp_path_factory, scenario):
 @given(st.text(max_size=200))
 def test_any_text_loads_or_raises_the_documented_error(text):
     try:
-        scenario_file.loads(text)
+        up.Scenario.from_text(text)
     except up.InvalidScenarioError:
         pass

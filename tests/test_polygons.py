@@ -181,7 +181,7 @@ def test_polygon_scenarios_round_trip_through_files_and_export(tmp_path):
     assert 'kind = "polygon"' in text
     bad = text.replace("[40.0, 20.0]", "[50.0, 90.0]")  # an edge now crosses another
     with pytest.raises(up.InvalidScenarioError, match=r"threats\[0\].vertices"):
-        up.scenario_file.loads(bad)
+        up.Scenario.from_text(bad)
     gj = up.export.to_geojson(np.array([sc.start, sc.goal]), sc, origin=(47.0, 8.0, 400.0))
     rings = [f["geometry"]["coordinates"][0] for f in gj["features"] if f["geometry"]["type"] == "Polygon"]
     assert len(rings[0]) == len(U) + 1  # the polygon itself, closed

@@ -13,7 +13,7 @@ import numpy as np
 
 # The editable install imports through maturin's loader; instrument what it loads directly.
 with atheris.instrument_imports(enable_loader_override=False):
-    from uavpso_rs import Scenario, scenario_file
+    from uavpso_rs import Scenario
     from uavpso_rs.errors import InvalidScenarioError
 
 
@@ -26,7 +26,7 @@ def one_input(data: bytes) -> None:
     except InvalidScenarioError:
         pass
     try:
-        sc = scenario_file.loads(text, source="fuzz")
+        sc = Scenario.from_text(text, source="fuzz")
     except InvalidScenarioError:
         return
     # A loaded scenario is valid: its world builds and its start is clear of every static threat

@@ -106,7 +106,6 @@ def _parse_origin(text: str) -> tuple[float, float, float]:
 
 def _terrain_command(args: argparse.Namespace) -> int:
     from .plots import plot_terrain, save
-    from .scenario_file import dump
     from .terrain import load_dem, local_box, scenario_from_dem, terrain_report
 
     dem = load_dem(args.dem)
@@ -160,7 +159,7 @@ def _terrain_command(args: argparse.Namespace) -> int:
         except InvalidScenarioError as exc:
             raise InvalidScenarioError(f"{exc} (the placeholder corners: give --start and --goal)") from None
         edit = " (edit start and goal)"
-    dump(scenario, out / "threats.toml")
+    scenario.to_file(out / "threats.toml")
     save(plot_terrain(dem, threats, args.altitude, scenario if not edit else None), out / "terrain.png")
     rows, cols = dem.elevation.shape
     dx, dy = (1000 * v for v in dem.cell_size_km)

@@ -35,6 +35,7 @@ import numpy.typing as npt
 
 from . import _core
 from .errors import InvalidScenarioError
+from .scenario import Scenario
 from .threats import CircleThreat, EllipseThreat, PolygonThreat, Threat
 
 FloatArray = npt.NDArray[np.float64]
@@ -371,15 +372,14 @@ def rounded_threats(threats: tuple[Threat, ...], radius: float, margin: float) -
     return out
 
 
-def rounded_route(scenario: object, radius: float, margin: float) -> FloatArray | None:
+def rounded_route(scenario: Scenario, radius: float, margin: float) -> FloatArray | None:
     """The exact shortest route of ``scenario`` (its start, goal, bounds and static threats) around its
     threats rounded to ``radius`` keeping ``margin``, leaving the start on ``scenario.start_heading_rad``
     when set; None when the rounded threats leave no route. Its arcs are sampled on their circles;
     the route keeps a little more than ``margin`` (the sampled chords' sagitta at the largest circle)
     so that the chords keep ``margin`` too."""
-    from .scenario import Scenario  # only for its type: the scenario module does not import this one
-
-    assert isinstance(scenario, Scenario)
+    if not isinstance(scenario, Scenario):
+        raise TypeError(f"scenario = {scenario!r}: must be a Scenario")
     half = 0.5 * ARC_STEP_RAD
     largest = max([radius, *(t.r for t in scenario.threats if isinstance(t, CircleThreat))]) + margin
     inflation = margin + largest * (1 - math.cos(half)) / math.cos(half)

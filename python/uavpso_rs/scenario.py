@@ -11,20 +11,24 @@ import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 from functools import cached_property
+from pathlib import Path
 from typing import Any
 
 import numpy as np
 import numpy.typing as npt
 
-from . import _core, geojson
+from . import _core, geojson, scenario_file
 from .errors import InvalidScenarioError
 from .geodesy import Origin, check_origin, latlon_pair
 from .geodesy import to_geodetic as _to_geodetic
 from .geodesy import to_local as _to_local
+from .moving import MovingObstacle
+from .settings import PREDICTORS, SimulationSettings
 from .threats import THREAT_TYPES, CircleThreat, EllipseThreat, PolygonThreat, Threat, from_geo_interface
 from .validation import items, number, point, points_array
 
 __all__ = [
+    "PREDICTORS",
     "THREAT_TYPES",
     "CircleThreat",
     "EllipseThreat",
@@ -50,166 +54,6 @@ def arc_lengths(points: npt.ArrayLike) -> FloatArray:
 def polyline_length(points: npt.ArrayLike) -> float:
     """Length of the polyline ``points`` (K, 2), km."""
     return float(arc_lengths(points)[-1])
-
-
-@dataclass(frozen=True, eq=False)
-class MovingObstacle:
-    """An obstacle at ``positions[k]`` at time ``t0 + k * dt`` (s), with a threat ``radius`` (km).
-
-    Between samples it moves in a straight line; after the last one it keeps its last velocity; before
-    the first it waits at the first position. ``detectable_from_s``: a pop-up, which the real-time
-    loop's sensor cannot see before that time (None: always visible in range).
-    """
-
-    positions: FloatArray
-    radius: float
-    t0: float = 0.0
-    dt: float = 1.0
-    detectable_from_s: float | None = None
-
-    def __post_init__(self) -> None:
-        pos = points_array("moving.positions", self.positions, allow_empty=False, finite=False)
-        pos.setflags(write=False)
-        object.__setattr__(self, "positions", pos)
-        for name in ("radius", "t0", "dt"):
-            object.__setattr__(self, name, number(f"moving.{name}", getattr(self, name)))
-        if self.detectable_from_s is not None:
-            v = number("moving.detectable_from_s", self.detectable_from_s)
-            if not math.isfinite(v):
-                raise InvalidScenarioError(f"moving.detectable_from_s = {v!r}: must be finite or None")
-            object.__setattr__(self, "detectable_from_s", v)
-
-    def _key(self) -> tuple:
-        return (
-            self.positions.shape,
-            self.positions.tobytes(),
-            self.radius,
-            self.t0,
-            self.dt,
-            self.detectable_from_s,
-        )
-
-    def __eq__(self, other: object) -> bool:
-        return isinstance(other, MovingObstacle) and self._key() == other._key()
-
-    def __hash__(self) -> int:
-        return hash(self._key())
-
-    def position_at(self, t: float) -> FloatArray:
-        """Centre at time ``t`` (the same motion model as the core)."""
-        s = (t - self.t0) / self.dt
-        k = len(self.positions)
-        if s <= 0 or k == 1:
-            return self.positions[0].copy()
-        if s >= k - 1:
-            v = (self.positions[-1] - self.positions[-2]) / self.dt
-            return self.positions[-1] + v * (s - (k - 1)) * self.dt
-        i = math.floor(s)
-        f = s - i
-        return self.positions[i] * (1 - f) + self.positions[i + 1] * f
-
-
-#: The real-time loop's predictors: the interacting multiple model and the paper's Kalman filter.
-PREDICTORS = ("imm", "kalman")
-
-
-@dataclass(frozen=True)
-class SimulationSettings:
-    """How the real-time loop runs a scenario.
-
-    ``period_s``: the sampling period T (s); ``budget_fraction``: the re-plan deadline as a fraction of
-    T; ``sensor_range_km`` and ``sensor_noise_km`` (standard deviation of each measured coordinate);
-    ``horizon_s``: how far ahead predicted conflicts count; ``safety_margin_km``: the clearance re-plans
-    keep from predicted obstacles (which are also inflated by two standard deviations of the estimate);
-    ``replan_interval_s``: the least time between two re-plans; ``avoidance``: use the four-case
-    strategy to restrict the search; ``max_time_s``: give up after this long (default: three times the
-    straight flight time); ``max_evaluations``: an evaluation budget for each re-plan (None: deadline
-    only); ``kalman_q`` and ``kalman_p0``: the predictor's process-noise and initial covariance
-    scales of the paper's filter (its Q = 0.01 I is in its own, unstated units: in km and s it would
-    mean a random acceleration of some 0.1 km/s^2, so the loop defaults to 1e-6, about 1 m/s^2).
-
-    Tracking and prediction (docs/avoidance.md): ``predictor`` is ``"imm"`` (the default: an
-    interacting multiple model of constant velocity and coordinated turns at ``imm_turn_rates_deg_s``,
-    white acceleration density ``imm_q`` km^2/s^3) or ``"kalman"`` (the paper's filter, eq. 6-13);
-    ``confidence`` is the probability that the inflated region (radius plus the predicted position's
-    confidence circle at the time of closest approach) holds the obstacle; ``track_timeout_s`` drops a
-    track not measured for that long; ``escape_turn_radius_km`` is the turn radius of the emergency
-    escape manoeuvres (100 m/s at 30 degrees of bank turns on 1.77 km).
-    """
-
-    period_s: float = 1.0
-    budget_fraction: float = 0.05
-    sensor_range_km: float = 25.0
-    sensor_noise_km: float = 0.05
-    horizon_s: float = 300.0
-    safety_margin_km: float = 0.5
-    replan_interval_s: float = 5.0
-    avoidance: bool = True
-    max_time_s: float | None = None
-    max_evaluations: int | None = None
-    kalman_q: float = 1e-6
-    kalman_p0: float = 0.1
-    predictor: str = "imm"
-    imm_q: float = 1e-5
-    imm_turn_rates_deg_s: tuple[float, ...] = (1.5, 3.0, 6.0)
-    confidence: float = 0.95
-    track_timeout_s: float = 10.0
-    escape_turn_radius_km: float = 1.8
-
-    def __post_init__(self) -> None:
-        if self.predictor not in PREDICTORS:
-            raise InvalidScenarioError(
-                f"simulation.predictor = {self.predictor!r}: must be one of {', '.join(PREDICTORS)}"
-            )
-        rates = items("simulation.imm_turn_rates_deg_s", self.imm_turn_rates_deg_s)
-        checked = tuple(number(f"simulation.imm_turn_rates_deg_s[{i}]", w) for i, w in enumerate(rates))
-        for i, w in enumerate(checked):
-            if not (math.isfinite(w) and 0 < w <= 90):
-                raise InvalidScenarioError(
-                    f"simulation.imm_turn_rates_deg_s[{i}] = {w!r}: must be in (0, 90]"
-                )
-        object.__setattr__(self, "imm_turn_rates_deg_s", checked)
-        v = number("simulation.confidence", self.confidence)
-        if not 0.5 <= v < 1:
-            raise InvalidScenarioError(f"simulation.confidence = {v!r}: must be in [0.5, 1)")
-        object.__setattr__(self, "confidence", v)
-        for name in (
-            "kalman_q",
-            "kalman_p0",
-            "imm_q",
-            "track_timeout_s",
-            "escape_turn_radius_km",
-            "period_s",
-            "budget_fraction",
-            "sensor_range_km",
-            "horizon_s",
-            "replan_interval_s",
-        ):
-            v = number(f"simulation.{name}", getattr(self, name))
-            if not (math.isfinite(v) and v > 0):
-                raise InvalidScenarioError(f"simulation.{name} = {v!r}: must be finite and > 0")
-            object.__setattr__(self, name, v)
-        for name in ("sensor_noise_km", "safety_margin_km"):
-            v = number(f"simulation.{name}", getattr(self, name))
-            if not (math.isfinite(v) and v >= 0):
-                raise InvalidScenarioError(f"simulation.{name} = {v!r}: must be finite and >= 0")
-            object.__setattr__(self, name, v)
-        if self.budget_fraction > 1:
-            raise InvalidScenarioError(f"simulation.budget_fraction = {self.budget_fraction!r}: must be <= 1")
-        if self.max_time_s is not None:
-            v = number("simulation.max_time_s", self.max_time_s)
-            if not (math.isfinite(v) and v > 0):
-                raise InvalidScenarioError(f"simulation.max_time_s = {v!r}: must be finite and > 0")
-        if self.max_evaluations is not None and (
-            isinstance(self.max_evaluations, bool)
-            or not isinstance(self.max_evaluations, int)
-            or self.max_evaluations < 1
-        ):
-            raise InvalidScenarioError(
-                f"simulation.max_evaluations = {self.max_evaluations!r}: must be an integer >= 1"
-            )
-        if not isinstance(self.avoidance, bool):
-            raise InvalidScenarioError(f"simulation.avoidance = {self.avoidance!r}: must be true or false")
 
 
 @dataclass(frozen=True, eq=False)
@@ -240,7 +84,7 @@ class Scenario:
     moving: Sequence[MovingObstacle] = ()
     start_time: float = 0.0
     name: str = "custom"
-    simulation: SimulationSettings = SimulationSettings()
+    simulation: SimulationSettings = SimulationSettings()  # noqa: RUF009 (frozen: a value, safe to share)
     origin: Origin | None = None
     altitude_amsl_m: float | None = None
     min_turn_radius_km: float | None = None
@@ -478,14 +322,19 @@ class Scenario:
         return cls(start=(0.0, 0.0), goal=(100.0, 100.0), threats=threats, name="paper")
 
     @classmethod
-    def from_file(cls, path: str) -> Scenario:
+    def from_file(cls, path: str | Path) -> Scenario:
         """Reads a TOML scenario file (format: :mod:`uavpso_rs.scenario_file`)."""
-        from .scenario_file import load
+        return cls(**scenario_file.read(path))
 
-        return load(path)
+    @classmethod
+    def from_text(cls, text: str, name: str = "file", source: str = "<text>") -> Scenario:
+        """A scenario from TOML text; ``name`` is its default name, ``source`` names it in errors."""
+        return cls(**scenario_file.parse(text, name, source))
 
-    def to_file(self, path: str) -> None:
-        """Writes this scenario as a TOML file that :meth:`from_file` reads back."""
-        from .scenario_file import dump
+    def to_file(self, path: str | Path) -> Path:
+        """Writes this scenario as a TOML file that :meth:`from_file` reads back to an equal one."""
+        return scenario_file.write(self, path)
 
-        dump(self, path)
+    def to_text(self) -> str:
+        """This scenario as TOML text (:meth:`from_text` reads it back)."""
+        return scenario_file.text_of(self)

@@ -59,20 +59,17 @@ import json
 import math
 import tomllib
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from .errors import InvalidScenarioError
-from .scenario import (
-    CircleThreat,
-    EllipseThreat,
-    MovingObstacle,
-    PolygonThreat,
-    Scenario,
-    SimulationSettings,
-    Threat,
-)
+from .moving import MovingObstacle
+from .settings import SimulationSettings
+from .threats import CircleThreat, EllipseThreat, PolygonThreat, Threat
+
+if TYPE_CHECKING:  # for annotations only: the scenario model reads files through this module
+    from .scenario import Scenario
 
 MAX_FILE_BYTES = 10_000_000
 MAX_POSITIONS = 200_000
@@ -197,8 +194,9 @@ def _moving(i: int, m: object) -> MovingObstacle:
     )
 
 
-def from_dict(data: dict[str, Any], default_name: str = "file") -> Scenario:
-    """A scenario from parsed TOML data."""
+def from_dict(data: dict[str, Any], default_name: str = "file") -> dict[str, Any]:
+    """The :class:`~uavpso_rs.scenario.Scenario` fields of parsed TOML data (each checked here,
+    naming its key; the scenario's own rules when it is made from them)."""
     data = _check_keys("scenario", data, _TOP, {"start", "goal"})
     threats = data.get("threats", [])
     moving = data.get("moving", [])
@@ -215,7 +213,7 @@ def from_dict(data: dict[str, Any], default_name: str = "file") -> Scenario:
     name = data.get("name", default_name)
     if not isinstance(name, str):
         raise InvalidScenarioError(f"name = {name!r}: must be a string")
-    return Scenario(
+    return dict(
         start=_pair("start", data["start"]),
         goal=_pair("goal", data["goal"]),
         threats=[_threat(i, t) for i, t in enumerate(threats)],
@@ -243,8 +241,8 @@ def _origin(value: object) -> tuple[float, float, float]:
     return lat, lon, alt
 
 
-def load(path: str | Path) -> Scenario:
-    """Reads a scenario file (see the module docstring for the format)."""
+def read(path: str | Path) -> dict[str, Any]:
+    """The scenario fields of a file (see the module docstring for the format)."""
     p = Path(path)
     try:
         size = p.stat().st_size
@@ -258,11 +256,11 @@ def load(path: str | Path) -> Scenario:
         raise InvalidScenarioError(f"file = {str(p)!r}: {exc.strerror or exc}") from None
     except UnicodeDecodeError as exc:
         raise InvalidScenarioError(f"file = {str(p)!r}: not UTF-8 text ({exc})") from None
-    return loads(text, name=p.stem, source=str(p))
+    return parse(text, name=p.stem, source=str(p))
 
 
-def loads(text: str, name: str = "file", source: str = "<text>") -> Scenario:
-    """A scenario from TOML text; ``name`` is its default name, ``source`` names it in errors."""
+def parse(text: str, name: str = "file", source: str = "<text>") -> dict[str, Any]:
+    """The scenario fields of TOML text; ``name`` is the default name, ``source`` names it in errors."""
     if not isinstance(text, str):
         raise InvalidScenarioError(f"text = {type(text).__name__}: must be a str")
     if len(text) > MAX_FILE_BYTES:
@@ -285,8 +283,8 @@ def _fmt(v: object) -> str:
     return repr(float(v))
 
 
-def dump(scenario: Scenario, path: str | Path) -> Path:
-    """Writes ``scenario`` as a file that :func:`load` reads back to an equal scenario."""
+def text_of(scenario: Scenario) -> str:
+    """``scenario`` as TOML text that :func:`parse` reads back to the same fields."""
     lines = [
         f"name = {_fmt(scenario.name)}",
         f"start = {_fmt(scenario.start)}",
@@ -331,7 +329,12 @@ def dump(scenario: Scenario, path: str | Path) -> Path:
         if value is not None:
             plain_int = isinstance(value, int) and not isinstance(value, bool)
             lines.append(f"{f.name} = {value if plain_int else _fmt(value)}")
+    return "\n".join(lines) + "\n"
+
+
+def write(scenario: Scenario, path: str | Path) -> Path:
+    """Writes ``scenario`` as a file that :func:`read` reads back to the same fields."""
     out = Path(path)
     out.parent.mkdir(parents=True, exist_ok=True)
-    out.write_text("\n".join(lines) + "\n", encoding="utf-8")
+    out.write_text(text_of(scenario), encoding="utf-8")
     return out
