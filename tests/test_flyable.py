@@ -122,7 +122,8 @@ def test_a_start_heading_is_kept_and_an_impossible_turn_is_reported():
         (1.0, 50.0), (90.0, 50.0), bounds=(0, 100, 0, 100), min_turn_radius_km=R, start_heading_rad=math.pi
     )
     r = up.plan(blocked, up.PlannerConfig(seed=0))
-    assert not r.feasible and r.status == "turn_radius_infeasible"
+    assert not r.feasible and r.status == up.PlannerStatus.INFEASIBLE
+    assert r.reason.endswith("turn_radius_infeasible")
 
 
 @pytest.mark.parametrize("case", [1, 2, 3, 4])

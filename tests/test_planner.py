@@ -92,7 +92,9 @@ def test_greedy_straight_line_cost_to_go_walks_into_the_cup_and_the_field_does_n
 
 def test_evaluation_budget_returns_best_so_far_with_its_status(paper):
     r = up.plan(paper, up.PlannerConfig(seed=1, max_evaluations=200))
-    assert r.search_status == "evaluation_budget"
+    assert r.reason.startswith("evaluation_budget")
+    assert r.status in (up.PlannerStatus.EXACT_SOLUTION, up.PlannerStatus.TIMEOUT)
+    assert (r.status == up.PlannerStatus.EXACT_SOLUTION) == r.feasible
     assert r.evaluations <= 200
     # Honest either way: the flag agrees with an independent exact check.
     independent = paper.world.path_clearance(r.path, 0.0, paper.uav_speed) >= 0.0
@@ -101,20 +103,21 @@ def test_evaluation_budget_returns_best_so_far_with_its_status(paper):
 
 def test_zero_deadline_still_returns_a_checked_path(paper):
     r = up.plan(paper, up.PlannerConfig(seed=1, deadline_ms=0.0))
-    assert r.search_status == "deadline"
+    assert r.reason.startswith("deadline")
     assert r.feasible == (paper.world.path_clearance(r.path, 0.0, paper.uav_speed) >= 0.0)
     # Without the guide, the swarm's best after one evaluation per block is what comes back.
     bare = up.plan(
         paper, up.PlannerConfig(seed=1, deadline_ms=0.0, encoding="straight", cost_to_go="straight")
     )
-    assert bare.status == "deadline" and bare.source == "swarm"
+    assert bare.reason == "deadline" and bare.source == "swarm"
+    assert bare.status == (up.PlannerStatus.EXACT_SOLUTION if bare.feasible else up.PlannerStatus.TIMEOUT)
     assert bare.control_points.shape == (22, 2)
     assert bare.feasible == (paper.world.path_clearance(bare.path, 0.0, paper.uav_speed) >= 0.0)
 
 
 def test_target_cost_stops_early(paper):
     r = up.plan(paper, up.PlannerConfig(seed=1, target_cost=1e9))
-    assert r.status == "target_cost"
+    assert r.reason == "target_cost"
     assert r.iterations == 0
 
 
@@ -169,8 +172,8 @@ def test_safety_net_returns_the_guide_when_the_swarm_cannot_succeed():
     # Four evaluations in all: each block scores one random particle and nothing else.
     cfg = up.PlannerConfig(seed=0, max_evaluations=4, seed_guess=False)
     r = up.plan(sc, cfg)
-    assert r.search_status == "evaluation_budget"
-    assert r.status == "guide_fallback" and r.source == "guide_fallback"
+    assert r.reason == "evaluation_budget, guide_fallback" and r.source == "guide_fallback"
+    assert r.status == up.PlannerStatus.EXACT_SOLUTION
     assert r.feasible
     assert sc.world.path_clearance(r.path, 0.0, sc.uav_speed) >= 0.0
     assert sc.world.bounds_margin(r.path) >= 0.0

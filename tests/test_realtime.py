@@ -54,7 +54,7 @@ def test_deadline_handling_with_an_evaluation_budget():
     assert r.replans
     for p in r.replans:
         assert p.evaluations <= 60  # the budget covers every attempt of a re-plan
-    assert {p.status for p in r.replans} <= {"evaluation_budget", "guide_fallback"}
+    assert {p.status for p in r.replans} <= {"evaluation_budget", "evaluation_budget, guide_fallback"}
     assert r.min_separation_km > 0 and r.reached_goal
 
 

@@ -68,7 +68,7 @@ def test_a_spent_deadline_returns_the_checked_control_polygon(paper):
     # deadline_ms = 0: no time to smooth, so the track is the control polygon with the core's
     # exact clearance, and feasibility is what an independent check of that polygon says.
     r = up.plan(paper, up.PlannerConfig(seed=1, deadline_ms=0.0))
-    assert r.smoothing == "polyline (deadline)" and r.search_status == "deadline"
+    assert r.smoothing == "polyline (deadline)" and r.reason.startswith("deadline")
     assert np.array_equal(r.path, r.control_points)
     exact = paper.world.path_clearance(r.path, 0.0, paper.uav_speed)
     assert r.min_clearance_km == exact and r.feasible == (exact >= 0.0 and r.bounds_margin_km >= 0.0)

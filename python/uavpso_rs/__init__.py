@@ -11,7 +11,7 @@ from .catalogue import named_scenario, paper_case, scenario_names
 from .config import PlannerConfig
 from .errors import InternalError, InvalidConfigError, InvalidScenarioError, UavPsoError
 from .kalman import KalmanPredictor
-from .planner import PlanResult, path_cost, plan
+from .planner import PlannerStatus, PlanResult, path_cost, plan
 from .realtime import RealtimePlanner, Replan, SimulationResult, simulate
 from .scenario import (
     CircleThreat,
@@ -34,6 +34,7 @@ __all__ = [
     "MovingObstacle",
     "PlanResult",
     "PlannerConfig",
+    "PlannerStatus",
     "PolygonThreat",
     "RealtimePlanner",
     "Replan",

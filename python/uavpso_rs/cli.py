@@ -87,7 +87,7 @@ def _plan_command(args: argparse.Namespace) -> int:
         print(f"clearance    {result.min_clearance_km:.3f} km (safety margin {config.safety_margin:g} km)")
         print(f"turn radius  {_radius_text(result.min_turn_radius_km, result.turn_radius_limit_km)}")
         print(f"feasible     {'yes' if result.feasible else 'NO'}")
-        print(f"status       {result.status}")
+        print(f"status       {result.status} ({result.reason})")
         print(f"time         {result.elapsed_ms:.2f} ms, {result.evaluations} evaluations")
         if args.out:
             print(f"wrote        {Path(args.out) / 'plan.png'}, {Path(args.out) / 'path.csv'}")

@@ -28,6 +28,7 @@ from __future__ import annotations
 
 import itertools
 import math
+import time
 from dataclasses import dataclass
 
 import numpy as np
@@ -308,14 +309,18 @@ def flyable_from(
     margin: float,
     radius: float,
     start_heading: float | None = None,
+    deadline: float | None = None,
 ) -> Flyable | None:
     """The shortest checked fillet of any of ``tracks`` thinned at the tolerances in
-    :data:`_THIN_TOLERANCES_KM` (the vertices kept are the tracks' own), or None."""
+    :data:`_THIN_TOLERANCES_KM` (the vertices kept are the tracks' own), or None; past ``deadline``
+    (a ``time.perf_counter()`` instant) nothing more is tried."""
     best: Flyable | None = None
     tried: set[bytes] = set()
     for track in tracks:
         t = _distinct(track)
         for tol in _THIN_TOLERANCES_KM:
+            if deadline is not None and time.perf_counter() >= deadline:
+                return best
             thin = t[douglas_peucker(t, tol)]
             key = thin.tobytes()
             if key in tried:

@@ -5,6 +5,7 @@ from __future__ import annotations
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
+from enum import StrEnum
 
 import numpy as np
 import numpy.typing as npt
@@ -15,8 +16,28 @@ from .flyable import Flyable, check, flyable_from, min_turn_radius, rounded_rout
 from .scenario import Scenario, points_array, polyline_length
 from .spline import smooth_checked
 
-#: ``PlanResult.status`` when a turn radius is set and no track within it keeps the margin.
+
+class PlannerStatus(StrEnum):
+    """What a plan achieved, in the style of OMPL's ``PlannerStatus``; ``PlanResult.reason`` says why.
+
+    ``EXACT_SOLUTION``: the track meets every constraint (margin, map, turn radius), checked exactly.
+    ``APPROXIMATE_SOLUTION``: a track that does not, though a route clear of the static threats is
+    known (the search ended in a pocket, or moving obstacles block every track it found).
+    ``TIMEOUT``: the deadline or the evaluation budget ran out before a track met the constraints.
+    ``INFEASIBLE``: no track can: no route clear of the static threats exists (or none was found
+    within the deadline past the route graph's limit), or none turns within the vehicle's radius.
+    """
+
+    EXACT_SOLUTION = "exact_solution"
+    APPROXIMATE_SOLUTION = "approximate_solution"
+    TIMEOUT = "timeout"
+    INFEASIBLE = "infeasible"
+
+
+#: ``PlanResult.reason`` when a turn radius is set and no track within it keeps the margin.
 TURN_RADIUS_INFEASIBLE = "turn_radius_infeasible"
+#: The core's stop reasons that mean a budget ran out.
+_BUDGET_STOPS = ("deadline", "evaluation_budget")
 
 #: The share of ``deadline_ms`` the core's search may use; the rest is for smoothing and its check.
 SEARCH_SHARE = 0.8
@@ -34,11 +55,13 @@ class PlanResult:
     ``bspline+repair`` or ``polyline``). ``length_km``, ``min_clearance_km`` and ``feasible`` are of
     that track: ``min_clearance_km`` is the smallest exact distance from it to any threat boundary or
     moving obstacle (negative inside one); ``feasible`` means it stays in the map and never comes
-    closer than the safety margin to anything, checked exactly. ``status`` says
-    why the search stopped: ``max_iterations``, ``stalled``, ``target_cost``, ``evaluation_budget`` or
-    ``deadline`` (the last two return the best path found so far); or ``guide_fallback`` when the
-    swarm's path was infeasible and the guide route (the exact route graph's, or the distance
-    field's), feasible, is returned instead (``search_status`` keeps the swarm's reason).
+    closer than the safety margin to anything, checked exactly (and, with a turn radius, turns no
+    tighter). ``status`` (:class:`PlannerStatus`) says what the plan achieved and ``reason`` why:
+    the search's stop (``max_iterations``, ``stalled``, ``target_cost``, ``evaluation_budget`` or
+    ``deadline``; the last two return the best path found so far), followed by ``guide_fallback``
+    when the swarm's path was infeasible and the guide route (the exact route graph's, or the
+    distance field's), feasible, is returned instead (``source`` says which path came back:
+    ``swarm``, ``guide`` or ``guide_fallback``), or ``turn_radius_infeasible``.
     ``route_known`` is False when no guide route clear of the static threats was found: up to the
     route graph's limit (200 discs) that means none exists; past it the field's grid looked first and
     the exact graph was then built within the deadline, so False means none exists or the deadline
@@ -50,7 +73,8 @@ class PlanResult:
     candidates that keep the margin and turn no tighter, checked exactly (``smoothing`` is then
     ``fillet``: the planned track's corners replaced by arcs of the radius, or ``rounded route``: the
     exact route around the threats rounded to the radius); when none does, ``feasible`` is False,
-    ``status`` is ``"turn_radius_infeasible"`` and ``path`` is the unflyable track, for inspection.
+    ``status`` is ``INFEASIBLE``, ``reason`` ends in ``turn_radius_infeasible`` and ``path`` is the
+    unflyable track, for inspection.
     """
 
     control_points: FloatArray
@@ -67,13 +91,13 @@ class PlanResult:
     iterations: int
     elapsed_ms: float
     convergence: FloatArray
-    status: str
+    status: PlannerStatus
     block_status: tuple[str, ...]
     seed: int
     safety_margin_km: float
     source: str
     guide: FloatArray | None
-    search_status: str
+    reason: str
     min_turn_radius_km: float = float("inf")
     turn_radius_limit_km: float | None = None
 
@@ -85,7 +109,8 @@ class PlanResult:
     def __repr__(self) -> str:
         return (
             f"PlanResult(length_km={self.length_km:.3f}, feasible={self.feasible}, "
-            f"min_clearance_km={self.min_clearance_km:.3f}, status={self.status!r}, source={self.source!r}, "
+            f"min_clearance_km={self.min_clearance_km:.3f}, status={self.status.value!r}, "
+            f"reason={self.reason!r}, source={self.source!r}, "
             f"evaluations={self.evaluations}, elapsed_ms={self.elapsed_ms:.2f}, seed={self.seed})"
         )
 
@@ -100,7 +125,8 @@ class PlanResult:
             "min_clearance_km": self.min_clearance_km,
             "feasible": self.feasible,
             "cost": self.cost,
-            "status": self.status,
+            "status": self.status.value,
+            "reason": self.reason,
             "source": self.source,
             "route_known": self.route_known,
             "min_turn_radius_km": self.min_turn_radius_km,
@@ -201,7 +227,9 @@ def plan_in_world(
         )
     else:
         path, smoothing, clearance = points.copy(), "polyline", float(out["min_clearance"])
-    status = "guide_fallback" if out["source"] == "guide_fallback" else str(out["status"])
+    reasons = [str(out["status"])]
+    if out["source"] == "guide_fallback":
+        reasons.append("guide_fallback")
     if turn_radius_km is not None:
         tracks = [path, points] if smooth else [points]
         fly = _flyable(
@@ -216,12 +244,21 @@ def plan_in_world(
             deadline,
         )
         if fly is None:
-            status = TURN_RADIUS_INFEASIBLE
+            reasons.append(TURN_RADIUS_INFEASIBLE)
         else:
             path, smoothing, clearance = fly.path, fly.how, fly.clearance
     path.setflags(write=False)
     bounds_margin = float(world.bounds_margin(path))
-    feasible = clearance >= config.safety_margin and bounds_margin >= 0.0 and status != TURN_RADIUS_INFEASIBLE
+    flyable = TURN_RADIUS_INFEASIBLE not in reasons
+    feasible = clearance >= config.safety_margin and bounds_margin >= 0.0 and flyable
+    if feasible:
+        status = PlannerStatus.EXACT_SOLUTION
+    elif not flyable or (out["guide"] is None and _looks_for_routes(config)):
+        status = PlannerStatus.INFEASIBLE
+    elif out["status"] in _BUDGET_STOPS:
+        status = PlannerStatus.TIMEOUT
+    else:
+        status = PlannerStatus.APPROXIMATE_SOLUTION
     return PlanResult(
         control_points=points,
         path=path,
@@ -238,7 +275,7 @@ def plan_in_world(
         elapsed_ms=float(out["elapsed_ms"]),
         convergence=out["convergence"],
         status=status,
-        search_status=str(out["status"]),
+        reason=", ".join(reasons),
         source=str(out["source"]),
         guide=out["guide"],
         block_status=tuple(out["block_status"]),
@@ -247,6 +284,12 @@ def plan_in_world(
         min_turn_radius_km=min_turn_radius(path),
         turn_radius_limit_km=turn_radius_km,
     )
+
+
+def _looks_for_routes(config: PlannerConfig) -> bool:
+    """Whether the core searched for a route (the paper's mode, straight axis and straight-line
+    cost-to-go, does not: its missing guide says nothing about the map)."""
+    return not (config.cost_to_go == "straight" and config.encoding == "straight")
 
 
 def _flyable(
@@ -264,7 +307,7 @@ def _flyable(
     Past the deadline nothing more is tried (and nothing unchecked is returned)."""
     found = []
     if deadline is None or time.perf_counter() < deadline:
-        found.append(flyable_from(world, tracks, start_time, speed, margin, radius, heading))
+        found.append(flyable_from(world, tracks, start_time, speed, margin, radius, heading, deadline))
     if route_around is not None and (deadline is None or time.perf_counter() < deadline):
         route = route_around()
         ok = None if route is None else check(world, route, start_time, speed, margin, radius)

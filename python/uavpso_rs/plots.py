@@ -82,7 +82,7 @@ def plot_plan(
     conv.set_ylabel("best estimate of path cost (log)")
     # Infeasible estimates sit above the penalty floor, orders of magnitude up: a log axis shows both.
     conv.set_yscale("log")
-    conv.set_title(f"convergence ({result.status}, {result.evaluations} evaluations)")
+    conv.set_title(f"convergence ({result.reason}, {result.evaluations} evaluations)")
     conv.grid(alpha=0.3)
     fig.tight_layout()
     return fig

@@ -125,6 +125,7 @@ class Replan:
     """One re-plan: when, how long it took against its budget, why the planner stopped, the encounters
     that triggered it, and what was flown afterwards.
 
+    ``status``: why the best plan's search stopped (its ``PlanResult.reason``), or ``no_plan``.
     ``flown``: ``"plan"`` (a new plan), ``"current"`` (the track already flown was kept) or
     ``"escape"`` (an emergency escape manoeuvre); ``reason`` says why; ``predicted_separation_km``
     is the flown choice's smallest predicted separation from the inflated obstacles. ``path`` is the
@@ -640,7 +641,7 @@ class RealtimePlanner:
                 start,
                 (time.perf_counter() - began) * 1e3,
                 budget_ms,
-                result.status if result else "no_plan",
+                result.reason if result else "no_plan",
                 bool(result and result.feasible),
                 chosen.kind == "plan",
                 sum(r.evaluations for _, r in results),
