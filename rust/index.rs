@@ -10,7 +10,6 @@
 use std::ops::ControlFlow;
 
 use crate::geometry::{Point, point_segment_distance};
-use crate::world::Threat;
 
 const LEAF_SIZE: usize = 4;
 
@@ -99,7 +98,8 @@ struct Node {
     count: u32,
 }
 
-/// A bounding-volume hierarchy of threat bounding discs.
+/// A bounding-volume hierarchy of bounding discs (one per threat, in the threats' order). It knows
+/// discs only, not threats: the world builds it from its threats' bounding discs.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct ThreatIndex {
     nodes: Vec<Node>,
@@ -107,11 +107,11 @@ pub struct ThreatIndex {
 }
 
 impl ThreatIndex {
-    pub fn build(threats: &[Threat]) -> Self {
-        let boxes: Vec<Aabb> = threats.iter().map(|t| Aabb::of_disc(t.center(), t.bounding_radius())).collect();
-        let mut order: Vec<u32> = (0..threats.len() as u32).collect();
-        let mut nodes = Vec::with_capacity(2 * threats.len() / LEAF_SIZE + 1);
-        if !threats.is_empty() {
+    pub fn build(discs: &[(Point, f64)]) -> Self {
+        let boxes: Vec<Aabb> = discs.iter().map(|(c, r)| Aabb::of_disc(*c, *r)).collect();
+        let mut order: Vec<u32> = (0..discs.len() as u32).collect();
+        let mut nodes = Vec::with_capacity(2 * discs.len() / LEAF_SIZE + 1);
+        if !discs.is_empty() {
             split(&boxes, &mut order, 0, &mut nodes, 0);
         }
         Self { nodes, order }
@@ -258,16 +258,21 @@ mod tests {
     use super::*;
 
     use crate::testing::{mixed_threats, uniform};
+    use crate::world::Threat;
 
     fn threats(count: usize, seed: u64) -> Vec<Threat> {
         mixed_threats(count, seed, 0.2, 8.2)
+    }
+
+    fn index_of(threats: &[Threat]) -> ThreatIndex {
+        ThreatIndex::build(&threats.iter().map(|t| (t.center(), t.bounding_radius())).collect::<Vec<_>>())
     }
 
     #[test]
     fn segment_queries_match_brute_force() {
         for (count, seed) in [(1, 1), (5, 2), (37, 3), (600, 4)] {
             let ts = threats(count, seed);
-            let index = ThreatIndex::build(&ts);
+            let index = index_of(&ts);
             let mut u = uniform(seed + 100);
             for _ in 0..300 {
                 let a = Point::new(120.0 * u() - 10.0, 120.0 * u() - 10.0);
@@ -295,7 +300,7 @@ mod tests {
     #[test]
     fn point_queries_match_brute_force() {
         let ts = threats(400, 9);
-        let index = ThreatIndex::build(&ts);
+        let index = index_of(&ts);
         let mut u = uniform(10);
         for _ in 0..2000 {
             let p = Point::new(110.0 * u() - 5.0, 110.0 * u() - 5.0);
@@ -316,7 +321,7 @@ mod tests {
     #[test]
     fn a_break_stops_the_walk_and_an_empty_index_visits_nothing() {
         let ts = threats(50, 5);
-        let index = ThreatIndex::build(&ts);
+        let index = index_of(&ts);
         let (a, b) = (Point::new(-10.0, -10.0), Point::new(110.0, 110.0));
         let mut visits = 0;
         let flow = index.near_segment(&a, &b, 1e9, |i| {

@@ -302,7 +302,8 @@ pub struct World {
 
 impl World {
     pub fn new(bounds: Bounds, threats: Vec<Threat>, moving: Vec<MovingObstacle>) -> Self {
-        let index = Arc::new(ThreatIndex::build(&threats));
+        let discs: Vec<(Point, f64)> = threats.iter().map(|t| (t.center(), t.bounding_radius())).collect();
+        let index = Arc::new(ThreatIndex::build(&discs));
         Self { bounds, threats: threats.into(), index, moving }
     }
 
