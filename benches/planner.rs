@@ -8,7 +8,7 @@ use criterion::{Criterion, criterion_group, criterion_main};
 use rand::SeedableRng;
 use rand::rngs::Xoshiro256PlusPlus;
 use uavpso_rs::field::DistanceField;
-use uavpso_rs::swarm::BlockSearch;
+use uavpso_rs::swarm::{BlockSearch, NoOperator};
 use uavpso_rs::termination::BlockBudget;
 use uavpso_rs::world::CorridorThreats;
 use uavpso_rs::{CostToGo, Encoding, Evaluator, Frame, PlannerConfig, Point, plan};
@@ -55,7 +55,7 @@ fn benches(c: &mut Criterion) {
     c.bench_function("search/one block (N = 5)", |b| {
         b.iter(|| {
             let search = BlockSearch {
-                algorithm: config.algorithm,
+                schedule: config.algorithm.schedule(),
                 params: &config.pso,
                 termination: &config.termination,
                 lower: &frame.lower[..5],
@@ -72,7 +72,7 @@ fn benches(c: &mut Criterion) {
                 let end = pts[pts.len() - 1];
                 evaluator.total(&evaluator.terms(&pts, 0.0, None), field.value(&end))
             };
-            search.run(&mut objective, &mut rng, &mut Vec::new())
+            search.run(&mut objective, &mut rng, &mut Vec::new(), &mut NoOperator)
         })
     });
     c.bench_function("plan/paper scenario, default config", |b| {

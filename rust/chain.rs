@@ -18,12 +18,13 @@ use rand::SeedableRng;
 use rand::rngs::Xoshiro256PlusPlus;
 use std::time::{Duration, Instant};
 
+use crate::algorithm::Algorithm;
 use crate::cost::{CostTerms, Evaluator, Problem};
 use crate::encoding::Frame;
 use crate::error::{MAX_COORDINATE, PlanError, Result};
 use crate::field::DistanceField;
 use crate::geometry::Point;
-use crate::swarm::{Algorithm, BlockSearch, PsoParams};
+use crate::swarm::{BlockSearch, PsoParams};
 use crate::termination::{BlockBudget, Status, Termination};
 use crate::visibility::TangentGraph;
 use crate::world::CorridorThreats;
@@ -109,6 +110,7 @@ impl Default for PlannerConfig {
 impl PlannerConfig {
     pub fn validate(&self) -> Result<()> {
         self.pso.validate()?;
+        self.algorithm.validate()?;
         if !(1..=MAX_CONTROL_POINTS).contains(&self.control_points) {
             return Err(PlanError::config(
                 "control_points",
@@ -463,7 +465,7 @@ fn search(
             seeds.push(guess);
         }
         let search = BlockSearch {
-            algorithm: config.algorithm,
+            schedule: config.algorithm.schedule(),
             params: &config.pso,
             termination: &config.termination,
             lower: &frame.lower[lo..hi],
@@ -497,7 +499,7 @@ fn search(
             };
             evaluator.total(&terms, to_go)
         };
-        let out = search.run(&mut objective, &mut rng, &mut convergence);
+        let out = search.run(&mut objective, &mut rng, &mut convergence, config.algorithm.operator().as_mut());
         evaluations += out.evaluations;
         iterations += out.iterations;
         block_status.push(out.status);

@@ -17,7 +17,7 @@
 use rand::RngExt;
 use rand::rngs::Xoshiro256PlusPlus;
 
-use crate::swarm::Swarm;
+use crate::swarm::{BlockSearch, Swarm, SwarmOperator};
 use crate::termination::{BlockBudget, Status};
 
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -51,18 +51,45 @@ impl ImmuneMemory {
     }
 }
 
+/// The immune operators as a `SwarmOperator`: its memory lives as long as one block's search.
+pub struct ImmuneOperator {
+    params: ImmuneParams,
+    memory: ImmuneMemory,
+}
+
+impl ImmuneOperator {
+    pub fn new(params: ImmuneParams) -> Self {
+        Self { params, memory: ImmuneMemory::default() }
+    }
+}
+
+impl SwarmOperator for ImmuneOperator {
+    fn after_iteration(
+        &mut self,
+        search: &BlockSearch<'_>,
+        swarm: &mut Swarm,
+        objective: &mut dyn FnMut(&[f64]) -> f64,
+        rng: &mut Xoshiro256PlusPlus,
+        evaluations: &mut u64,
+    ) -> Option<Status> {
+        let step =
+            ImmuneStep { params: &self.params, lower: search.lower, upper: search.upper, budget: &search.budget };
+        step.apply(swarm, &mut self.memory, objective, rng, evaluations)
+    }
+}
+
 /// Everything one application of the operators needs.
-pub struct ImmuneStep<'a> {
-    pub params: &'a ImmuneParams,
-    pub lower: &'a [f64],
-    pub upper: &'a [f64],
-    pub budget: &'a BlockBudget,
+struct ImmuneStep<'a> {
+    params: &'a ImmuneParams,
+    lower: &'a [f64],
+    upper: &'a [f64],
+    budget: &'a BlockBudget,
 }
 
 impl ImmuneStep<'_> {
     /// Applies vaccination, new antibodies and selection to `swarm`; returns the budget status if a
     /// budget ran out midway (the swarm is then consistent, just not fully updated).
-    pub fn apply(
+    fn apply(
         &self,
         swarm: &mut Swarm,
         memory: &mut ImmuneMemory,
@@ -223,8 +250,8 @@ mod tests {
         // Found by fuzzing: with no memory, newcomers "near a remembered antibody" sampled an empty
         // range. Memory 0 keeps it empty for the whole run.
         let problem = crate::scenarios::paper_problem().unwrap();
-        let mut config = crate::PlannerConfig { algorithm: crate::Algorithm::Immune, ..Default::default() };
-        config.pso.immune.memory = 0;
+        let params = ImmuneParams { memory: 0, ..ImmuneParams::default() };
+        let mut config = crate::PlannerConfig { algorithm: crate::Algorithm::Immune(params), ..Default::default() };
         config.pso.particles = 3;
         config.termination.iterations = 3;
         let out = crate::plan(&problem, &config, Some(1)).unwrap();

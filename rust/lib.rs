@@ -5,6 +5,7 @@
 //!
 //! The crate is plain Rust; the Python binding lives in `python` behind the `python` feature.
 
+pub mod algorithm;
 pub mod chain;
 pub mod chaos;
 pub mod cost;
@@ -26,6 +27,7 @@ pub mod world;
 #[cfg(feature = "python")]
 mod python;
 
+pub use algorithm::Algorithm;
 pub use chain::{
     CostToGo, Encoding, Outcome, PlannerConfig, Side, SideRestriction, Source, plan, plan_in_frame, plan_restricted,
 };
@@ -33,6 +35,6 @@ pub use cost::{CostTerms, CostWeights, Evaluator, Problem};
 pub use encoding::Frame;
 pub use error::{PlanError, Result};
 pub use geometry::Point;
-pub use swarm::{Algorithm, BoundaryPolicy, PsoParams};
+pub use swarm::{BoundaryPolicy, PsoParams};
 pub use termination::{Status, Termination};
 pub use world::{Bounds, MovingObstacle, Threat, World};

@@ -8,12 +8,13 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use std::time::{Duration, Instant};
 
+use crate::algorithm::Algorithm;
 use crate::chain::{CostToGo, Encoding, MAX_DEADLINE, PlannerConfig, Side, SideRestriction, Source};
 use crate::cost::{CostWeights, Evaluator, Problem};
 use crate::error::{PlanError, coordinate, number};
 use crate::field::DistanceField;
 use crate::geometry::Point;
-use crate::swarm::{Algorithm, BoundaryPolicy};
+use crate::swarm::BoundaryPolicy;
 use crate::termination::Status;
 use crate::world::{Bounds, MovingObstacle, Threat};
 

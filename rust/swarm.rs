@@ -1,45 +1,54 @@
 //! Particle swarm state and its update rules: velocity and position (paper eq. 1-2), the inertia and
-//! learning-factor schedules (eq. 3-4) and the per-algorithm choice among them.
+//! learning-factor schedules (eq. 3-4), and the hook (`SwarmOperator`) through which a variant
+//! operates on the swarm after each iteration. Which schedule and operator an algorithm uses is
+//! `algorithm`'s business.
 
 use rand::RngExt;
 use rand::rngs::Xoshiro256PlusPlus;
 
 use crate::chaos::LogisticMap;
 use crate::error::{PlanError, Result};
-use crate::immune::{ImmuneMemory, ImmuneParams, ImmuneStep};
 use crate::termination::{BlockBudget, Status, Termination};
 
-/// Which PSO the planner runs.
+/// How inertia and learning factors change over a block's iterations.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-pub enum Algorithm {
-    /// Constant inertia `inertia`, c1 = c2 = `c_standard`: the paper's baseline.
-    Standard,
-    /// Inertia falling linearly from `w_max` to `w_min` (the paper's ref. [2]), c1 = c2 = `c_standard`.
+pub enum Schedule {
+    /// Constant inertia `inertia`, c1 = c2 = `c_standard`.
+    Constant,
+    /// Inertia falling linearly from `w_max` to `w_min`, c1 = c2 = `c_standard`.
     Linear,
-    /// The paper's improved PSO: eq. 3 inertia, eq. 4 learning factors, eq. 5 chaos; each switchable.
-    Improved,
-    /// Linear inertia plus immune memory, vaccination and concentration-based selection (`immune`).
-    Immune,
+    /// The paper's eq. 3 inertia, eq. 4 learning factors and eq. 5 chaos, each switchable.
+    Adaptive,
 }
 
-impl Algorithm {
-    pub fn parse(name: &str) -> Result<Self> {
-        match name {
-            "standard" => Ok(Self::Standard),
-            "linear" => Ok(Self::Linear),
-            "improved" => Ok(Self::Improved),
-            "immune" => Ok(Self::Immune),
-            other => Err(PlanError::config("algorithm", other, "must be one of standard, linear, improved, immune")),
-        }
-    }
+/// An operator applied to the whole swarm after each iteration, on top of the velocity update (the
+/// immune algorithm's vaccination and selection): it may evaluate, within the block's budget.
+pub trait SwarmOperator {
+    /// Applies the operator (the search gives the box and the budget); returns the budget's status
+    /// if a budget ran out midway.
+    fn after_iteration(
+        &mut self,
+        search: &BlockSearch<'_>,
+        swarm: &mut Swarm,
+        objective: &mut dyn FnMut(&[f64]) -> f64,
+        rng: &mut Xoshiro256PlusPlus,
+        evaluations: &mut u64,
+    ) -> Option<Status>;
+}
 
-    pub fn as_str(&self) -> &'static str {
-        match self {
-            Self::Standard => "standard",
-            Self::Linear => "linear",
-            Self::Improved => "improved",
-            Self::Immune => "immune",
-        }
+/// No operator: plain PSO.
+pub struct NoOperator;
+
+impl SwarmOperator for NoOperator {
+    fn after_iteration(
+        &mut self,
+        _search: &BlockSearch<'_>,
+        _swarm: &mut Swarm,
+        _objective: &mut dyn FnMut(&[f64]) -> f64,
+        _rng: &mut Xoshiro256PlusPlus,
+        _evaluations: &mut u64,
+    ) -> Option<Status> {
+        None
     }
 }
 
@@ -103,8 +112,6 @@ pub struct PsoParams {
     /// the whole box), within `init_spread` of each dimension's range.
     pub local_fraction: f64,
     pub init_spread: f64,
-    /// Operators of the `immune` algorithm.
-    pub immune: ImmuneParams,
 }
 
 impl Default for PsoParams {
@@ -130,7 +137,6 @@ impl Default for PsoParams {
             mu: 4.0,
             local_fraction: 0.5,
             init_spread: 0.05,
-            immune: ImmuneParams::default(),
         }
     }
 }
@@ -139,26 +145,15 @@ impl PsoParams {
     pub fn validate(&self) -> Result<()> {
         // Upper limits keep every allocation and loop of a plan bounded: an absurd count is an error,
         // not an out-of-memory abort or a hang.
-        for (name, v, max) in [
-            ("particles", self.particles, MAX_PARTICLES),
-            ("chaos_candidates", self.chaos_candidates, MAX_PARTICLES),
-            ("immune.memory", self.immune.memory, MAX_PARTICLES),
-        ] {
+        for (name, v, max) in
+            [("particles", self.particles, MAX_PARTICLES), ("chaos_candidates", self.chaos_candidates, MAX_PARTICLES)]
+        {
             if v > max {
                 return Err(PlanError::config(name, v, format!("must be <= {max}")));
             }
         }
         if self.particles == 0 {
             return Err(PlanError::config("particles", self.particles, "must be >= 1"));
-        }
-        for (name, v) in [
-            ("immune.vaccination", self.immune.vaccination),
-            ("immune.new_fraction", self.immune.new_fraction),
-            ("immune.alpha", self.immune.alpha),
-        ] {
-            if !(0.0..=1.0).contains(&v) {
-                return Err(PlanError::config(name, v, "must be in [0, 1]"));
-            }
         }
         for (name, v) in [
             ("inertia", self.inertia),
@@ -214,14 +209,12 @@ pub fn adaptive_learning(p: &PsoParams, t: f64, t_max: f64) -> (f64, f64) {
     ((p.c1_min - p.c1_max) * x + p.c1_max, (p.c2_max - p.c2_min) * x + p.c2_min)
 }
 
-/// (w, c1, c2, chaos on?) for `algorithm` at iteration `t` of `t_max`.
-pub fn coefficients(algorithm: Algorithm, p: &PsoParams, t: f64, t_max: f64) -> (f64, f64, f64, bool) {
-    match algorithm {
-        Algorithm::Standard => (p.inertia, p.c_standard, p.c_standard, false),
-        Algorithm::Linear | Algorithm::Immune => {
-            (linear_inertia(p.w_min, p.w_max, t, t_max), p.c_standard, p.c_standard, false)
-        }
-        Algorithm::Improved => {
+/// (w, c1, c2, chaos on?) for `schedule` at iteration `t` of `t_max`.
+pub fn coefficients(schedule: Schedule, p: &PsoParams, t: f64, t_max: f64) -> (f64, f64, f64, bool) {
+    match schedule {
+        Schedule::Constant => (p.inertia, p.c_standard, p.c_standard, false),
+        Schedule::Linear => (linear_inertia(p.w_min, p.w_max, t, t_max), p.c_standard, p.c_standard, false),
+        Schedule::Adaptive => {
             let w = if p.adaptive_inertia {
                 adaptive_inertia(p.w_min, p.w_max, p.lambda, t, t_max)
             } else {
@@ -275,7 +268,7 @@ pub struct BlockOutcome {
 
 /// Everything a block search needs besides the objective.
 pub struct BlockSearch<'a> {
-    pub algorithm: Algorithm,
+    pub schedule: Schedule,
     pub params: &'a PsoParams,
     pub termination: &'a Termination,
     pub lower: &'a [f64],
@@ -286,12 +279,14 @@ pub struct BlockSearch<'a> {
 }
 
 impl BlockSearch<'_> {
-    /// Minimises `objective` over the box; appends the best cost after each iteration to `convergence`.
+    /// Minimises `objective` over the box, applying `operator` after each iteration; appends the
+    /// best cost after each iteration to `convergence`.
     pub fn run(
         &self,
         objective: &mut dyn FnMut(&[f64]) -> f64,
         rng: &mut Xoshiro256PlusPlus,
         convergence: &mut Vec<f64>,
+        operator: &mut dyn SwarmOperator,
     ) -> BlockOutcome {
         let dim = self.lower.len();
         let m = self.params.particles;
@@ -363,7 +358,6 @@ impl BlockSearch<'_> {
         let t_max = self.termination.iterations as f64;
         let mut chaos = LogisticMap::new(dim, self.params.mu, || rng.random::<f64>());
         let mut candidate = vec![0.0; dim];
-        let mut memory = ImmuneMemory::default();
         let mut stall = 0usize;
         let mut iterations = 0usize;
         let mut status = Status::MaxIterations;
@@ -375,7 +369,7 @@ impl BlockSearch<'_> {
                 break;
             }
             let before = swarm.global_cost;
-            let (w, c1, c2, use_chaos) = coefficients(self.algorithm, self.params, t as f64, t_max);
+            let (w, c1, c2, use_chaos) = coefficients(self.schedule, self.params, t as f64, t_max);
             for i in 0..m {
                 if let Some(s) = self.budget.expired(evaluations) {
                     status = s;
@@ -436,17 +430,9 @@ impl BlockSearch<'_> {
                     }
                 }
             }
-            if self.algorithm == Algorithm::Immune {
-                let step = ImmuneStep {
-                    params: &self.params.immune,
-                    lower: self.lower,
-                    upper: self.upper,
-                    budget: &self.budget,
-                };
-                if let Some(s) = step.apply(&mut swarm, &mut memory, objective, rng, &mut evaluations) {
-                    status = s;
-                    break 'outer;
-                }
+            if let Some(s) = operator.after_iteration(self, &mut swarm, objective, rng, &mut evaluations) {
+                status = s;
+                break 'outer;
             }
             iterations = t + 1;
             convergence.push(swarm.global_cost);
@@ -496,21 +482,21 @@ mod tests {
     #[test]
     fn variants_pick_their_coefficients() {
         let p = params();
-        assert_eq!(coefficients(Algorithm::Standard, &p, 10.0, 100.0), (1.0, 2.0, 2.0, false));
-        let (w, ..) = coefficients(Algorithm::Linear, &p, 50.0, 100.0);
+        assert_eq!(coefficients(Schedule::Constant, &p, 10.0, 100.0), (1.0, 2.0, 2.0, false));
+        let (w, ..) = coefficients(Schedule::Linear, &p, 50.0, 100.0);
         assert!((w - 0.65).abs() < 1e-15);
         let ablated = PsoParams { adaptive_inertia: false, adaptive_learning: false, chaos: false, ..p };
-        let (w, c1, c2, chaos) = coefficients(Algorithm::Improved, &ablated, 50.0, 100.0);
+        let (w, c1, c2, chaos) = coefficients(Schedule::Adaptive, &ablated, 50.0, 100.0);
         assert!((w - 0.65).abs() < 1e-15 && c1 == 2.0 && c2 == 2.0 && !chaos);
     }
 
-    fn sphere_search(algorithm: Algorithm, seed: u64) -> BlockOutcome {
+    fn sphere_search(schedule: Schedule, seed: u64) -> BlockOutcome {
         let p = params();
         let term = Termination { iterations: 200, stall_iterations: None, ..Termination::default() };
         let lower = vec![-5.0; 4];
         let upper = vec![5.0; 4];
         let search = BlockSearch {
-            algorithm,
+            schedule,
             params: &p,
             termination: &term,
             lower: &lower,
@@ -521,15 +507,15 @@ mod tests {
         let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
         let mut conv = Vec::new();
         let mut f = |x: &[f64]| x.iter().map(|v| (v - 1.0) * (v - 1.0)).sum::<f64>();
-        search.run(&mut f, &mut rng, &mut conv)
+        search.run(&mut f, &mut rng, &mut conv, &mut NoOperator)
     }
 
     #[test]
     fn improved_pso_finds_the_sphere_minimum_and_is_deterministic() {
-        let a = sphere_search(Algorithm::Improved, 7);
+        let a = sphere_search(Schedule::Adaptive, 7);
         assert!(a.cost < 1e-6, "{}", a.cost);
         assert!(a.best.iter().all(|x| (x - 1.0).abs() < 1e-3));
-        let b = sphere_search(Algorithm::Improved, 7);
+        let b = sphere_search(Schedule::Adaptive, 7);
         assert_eq!(a.best, b.best);
         // Initial swarm, then per iteration one update per particle plus the chaos candidates.
         let p = params();
@@ -543,7 +529,7 @@ mod tests {
         let lower = vec![-1.0; 2];
         let upper = vec![1.0; 2];
         let search = BlockSearch {
-            algorithm: Algorithm::Improved,
+            schedule: Schedule::Adaptive,
             params: &p,
             termination: &term,
             lower: &lower,
@@ -553,7 +539,7 @@ mod tests {
         };
         let mut rng = Xoshiro256PlusPlus::seed_from_u64(1);
         let mut f = |x: &[f64]| x[0] * x[0] + x[1] * x[1];
-        let out = search.run(&mut f, &mut rng, &mut Vec::new());
+        let out = search.run(&mut f, &mut rng, &mut Vec::new(), &mut NoOperator);
         assert_eq!(out.status, Status::EvaluationBudget);
         assert_eq!(out.evaluations, 45);
     }

@@ -16,7 +16,8 @@ fuzz_target!(|data: &[u8]| {
     let Ok(problem) = Problem::new(world, start, goal, 0.0, 0.1, margin, CostWeights::default()) else { return };
     let mut config = PlannerConfig::default();
     config.algorithm =
-        [Algorithm::Standard, Algorithm::Linear, Algorithm::Improved, Algorithm::Immune][usize::from(b.byte()) % 4];
+        [Algorithm::Standard, Algorithm::Linear, Algorithm::Improved, Algorithm::Immune(Default::default())]
+            [usize::from(b.byte()) % 4];
     config.pso.particles = 1 + b.count(7);
     config.control_points = 1 + b.count(11);
     config.block_size = 1 + b.count(config.control_points - 1);
