@@ -350,9 +350,55 @@ fn get<'py, T: for<'a> FromPyObject<'a, 'py>>(dict: &Bound<'py, PyDict>, key: &s
     }
 }
 
+/// The planner settings that cross from Python as plain values, each named once: `config_from`
+/// reads them, `default_config` writes them, and any other key is refused.
+macro_rules! plain_keys {
+    ($m:ident) => {
+        $m!(
+            "particles" => pso.particles, "inertia" => pso.inertia, "w_max" => pso.w_max, "w_min" => pso.w_min,
+            "lambda" => pso.lambda, "c1_max" => pso.c1_max, "c1_min" => pso.c1_min, "c2_max" => pso.c2_max,
+            "c2_min" => pso.c2_min, "c_standard" => pso.c_standard, "velocity_fraction" => pso.velocity_fraction,
+            "adaptive_inertia" => pso.adaptive_inertia, "adaptive_learning" => pso.adaptive_learning,
+            "chaos" => pso.chaos, "chaos_candidates" => pso.chaos_candidates, "chaos_radius" => pso.chaos_radius,
+            "mu" => pso.mu, "control_points" => control_points, "block_size" => block_size, "chain" => chain,
+            "iterations" => termination.iterations, "stall_tolerance" => termination.stall_tolerance,
+            "seed_guess" => seed_guess,
+        )
+    };
+}
+
+/// The settings with a representation of their own (names, optional limits, variants with data).
+const SPECIAL_KEYS: [&str; 10] = [
+    "algorithm",
+    "boundary",
+    "stall_iterations",
+    "target_cost",
+    "max_evaluations",
+    "deadline_ms",
+    "cost_to_go",
+    "field_cells",
+    "encoding",
+    "corridor",
+];
+const COST_TO_GO_NAMES: [&str; 2] = ["field", "straight"];
+const ENCODING_NAMES: [&str; 2] = ["guide", "straight"];
+const DEFAULT_FIELD_CELLS: usize = 64;
+const DEFAULT_CORRIDOR_KM: f64 = 15.0;
+
 fn config_from(py: Python<'_>, d: &Bound<'_, PyDict>) -> PyResult<PlannerConfig> {
     let mut c = PlannerConfig::default();
     let err = |e: PlanError| to_py(py, e);
+    macro_rules! names {
+        ($($key:literal => $($field:ident).+),* $(,)?) => { [$($key),*] };
+    }
+    let plain = plain_keys!(names);
+    for key in d.keys() {
+        let name: String = key.extract().unwrap_or_default();
+        if !plain.contains(&name.as_str()) && !SPECIAL_KEYS.contains(&name.as_str()) {
+            let shown = key.repr().map_or_else(|_| "?".into(), |r| r.to_string());
+            return Err(err(PlanError::config("config", shown, "is not a planner setting")));
+        }
+    }
     if let Some(a) = get::<String>(d, "algorithm")? {
         c.algorithm = Algorithm::parse(&a).map_err(err)?;
     }
@@ -360,18 +406,9 @@ fn config_from(py: Python<'_>, d: &Bound<'_, PyDict>) -> PyResult<PlannerConfig>
         c.pso.boundary = BoundaryPolicy::parse(&b).map_err(err)?;
     }
     macro_rules! set {
-        ($($key:literal => $place:expr),* $(,)?) => { $( if let Some(v) = get(d, $key)? { $place = v; } )* };
+        ($($key:literal => $($field:ident).+),* $(,)?) => { $( if let Some(v) = get(d, $key)? { c.$($field).+ = v; } )* };
     }
-    set!(
-        "particles" => c.pso.particles, "inertia" => c.pso.inertia, "w_max" => c.pso.w_max, "w_min" => c.pso.w_min,
-        "lambda" => c.pso.lambda, "c1_max" => c.pso.c1_max, "c1_min" => c.pso.c1_min, "c2_max" => c.pso.c2_max,
-        "c2_min" => c.pso.c2_min, "c_standard" => c.pso.c_standard, "velocity_fraction" => c.pso.velocity_fraction,
-        "adaptive_inertia" => c.pso.adaptive_inertia, "adaptive_learning" => c.pso.adaptive_learning,
-        "chaos" => c.pso.chaos, "chaos_candidates" => c.pso.chaos_candidates, "chaos_radius" => c.pso.chaos_radius,
-        "mu" => c.pso.mu, "control_points" => c.control_points, "block_size" => c.block_size, "chain" => c.chain,
-        "iterations" => c.termination.iterations, "stall_tolerance" => c.termination.stall_tolerance,
-        "seed_guess" => c.seed_guess,
-    );
+    plain_keys!(set);
     // Keys that may be explicitly None mean "no limit".
     c.termination.stall_iterations = get(d, "stall_iterations")?;
     c.termination.target_cost = get(d, "target_cost")?;
@@ -380,54 +417,76 @@ fn config_from(py: Python<'_>, d: &Bound<'_, PyDict>) -> PyResult<PlannerConfig>
         c.termination.deadline = Some(milliseconds("deadline_ms", ms).map_err(err)?);
     }
     match get::<String>(d, "cost_to_go")?.as_deref() {
-        None | Some("field") => c.cost_to_go = CostToGo::Field { cells: get(d, "field_cells")?.unwrap_or(64) },
+        None | Some("field") => {
+            c.cost_to_go = CostToGo::Field { cells: get(d, "field_cells")?.unwrap_or(DEFAULT_FIELD_CELLS) }
+        }
         Some("straight") => c.cost_to_go = CostToGo::StraightLine,
         Some(other) => {
-            return Err(err(PlanError::config("cost_to_go", other, "must be field or straight")));
+            let allowed = format!("must be one of {}", COST_TO_GO_NAMES.join(", "));
+            return Err(err(PlanError::config("cost_to_go", other, allowed)));
         }
     }
     match get::<String>(d, "encoding")?.as_deref() {
-        None | Some("guide") => c.encoding = Encoding::Guide { corridor: get(d, "corridor")?.unwrap_or(15.0) },
+        None | Some("guide") => {
+            c.encoding = Encoding::Guide { corridor: get(d, "corridor")?.unwrap_or(DEFAULT_CORRIDOR_KM) }
+        }
         Some("straight") => c.encoding = Encoding::Straight,
-        Some(other) => return Err(err(PlanError::config("encoding", other, "must be guide or straight"))),
+        Some(other) => {
+            let allowed = format!("must be one of {}", ENCODING_NAMES.join(", "));
+            return Err(err(PlanError::config("encoding", other, allowed)));
+        }
     }
     c.validate().map_err(err)?;
     Ok(c)
 }
 
-/// The core's defaults, so the Python layer shows them without keeping its own copy.
+/// The core's defaults, every setting `config_from` reads (so the Python layer keeps no copy).
 #[pyfunction]
 fn default_config(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
     let c = PlannerConfig::default();
     let w = CostWeights::default();
     let d = PyDict::new(py);
+    macro_rules! put {
+        ($($key:literal => $($field:ident).+),* $(,)?) => { $( d.set_item($key, c.$($field).+)?; )* };
+    }
+    plain_keys!(put);
     d.set_item("algorithm", c.algorithm.as_str())?;
-    d.set_item("particles", c.pso.particles)?;
-    d.set_item("iterations", c.termination.iterations)?;
-    d.set_item("control_points", c.control_points)?;
-    d.set_item("block_size", c.block_size)?;
+    d.set_item("boundary", c.pso.boundary.as_str())?;
     d.set_item("stall_iterations", c.termination.stall_iterations)?;
-    d.set_item("stall_tolerance", c.termination.stall_tolerance)?;
-    d.set_item("inertia", c.pso.inertia)?;
-    d.set_item("w_max", c.pso.w_max)?;
-    d.set_item("w_min", c.pso.w_min)?;
-    d.set_item("lambda", c.pso.lambda)?;
-    d.set_item("c1_max", c.pso.c1_max)?;
-    d.set_item("c1_min", c.pso.c1_min)?;
-    d.set_item("c2_max", c.pso.c2_max)?;
-    d.set_item("c2_min", c.pso.c2_min)?;
-    d.set_item("c_standard", c.pso.c_standard)?;
-    d.set_item("velocity_fraction", c.pso.velocity_fraction)?;
-    d.set_item("chaos_candidates", c.pso.chaos_candidates)?;
-    d.set_item("chaos_radius", c.pso.chaos_radius)?;
-    d.set_item("mu", c.pso.mu)?;
-    d.set_item("field_cells", if let CostToGo::Field { cells } = c.cost_to_go { cells } else { 64 })?;
-    d.set_item("corridor", if let Encoding::Guide { corridor } = c.encoding { corridor } else { 15.0 })?;
+    d.set_item("target_cost", c.termination.target_cost)?;
+    d.set_item("max_evaluations", c.termination.max_evaluations)?;
+    d.set_item("deadline_ms", c.termination.deadline.map(|t| t.as_secs_f64() * 1e3))?;
+    let (cost_to_go, cells) = match c.cost_to_go {
+        CostToGo::Field { cells } => ("field", cells),
+        CostToGo::StraightLine => ("straight", DEFAULT_FIELD_CELLS),
+    };
+    d.set_item("cost_to_go", cost_to_go)?;
+    d.set_item("field_cells", cells)?;
+    let (encoding, corridor) = match c.encoding {
+        Encoding::Guide { corridor } => ("guide", corridor),
+        Encoding::Straight => ("straight", DEFAULT_CORRIDOR_KM),
+    };
+    d.set_item("encoding", encoding)?;
+    d.set_item("corridor", corridor)?;
     d.set_item("weight_length", w.length)?;
     d.set_item("weight_threat", w.threat)?;
     d.set_item("weight_turn", w.turn)?;
     d.set_item("danger_band", w.danger_band)?;
     d.set_item("penalty_slope", w.penalty_slope)?;
+    Ok(d)
+}
+
+/// The allowed names of every enumerated setting, and the core's limits, for the Python layer.
+#[pyfunction]
+fn config_choices(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
+    let d = PyDict::new(py);
+    d.set_item("algorithm", crate::algorithm::ALGORITHM_NAMES.to_vec())?;
+    d.set_item("boundary", crate::swarm::BOUNDARY_NAMES.to_vec())?;
+    d.set_item("cost_to_go", COST_TO_GO_NAMES.to_vec())?;
+    d.set_item("encoding", ENCODING_NAMES.to_vec())?;
+    d.set_item("max_deadline_ms", crate::chain::MAX_DEADLINE.as_secs_f64() * 1e3)?;
+    d.set_item("max_control_points", crate::chain::MAX_CONTROL_POINTS)?;
+    d.set_item("max_particles", crate::swarm::MAX_PARTICLES)?;
     Ok(d)
 }
 
@@ -605,6 +664,7 @@ fn core_module(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(plan, m)?)?;
     m.add_function(wrap_pyfunction!(path_cost, m)?)?;
     m.add_function(wrap_pyfunction!(default_config, m)?)?;
+    m.add_function(wrap_pyfunction!(config_choices, m)?)?;
     m.add_function(wrap_pyfunction!(check_problem, m)?)?;
     m.add_function(wrap_pyfunction!(check_polygon, m)?)?;
     m.add_function(wrap_pyfunction!(scattered_threats, m)?)?;

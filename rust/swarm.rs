@@ -63,13 +63,24 @@ pub enum BoundaryPolicy {
     Random,
 }
 
+/// The names `BoundaryPolicy::parse` accepts.
+pub const BOUNDARY_NAMES: [&str; 3] = ["clamp", "reflect", "random"];
+
 impl BoundaryPolicy {
     pub fn parse(name: &str) -> Result<Self> {
         match name {
             "clamp" => Ok(Self::Clamp),
             "reflect" => Ok(Self::Reflect),
             "random" => Ok(Self::Random),
-            other => Err(PlanError::config("boundary", other, "must be one of clamp, reflect, random")),
+            other => Err(PlanError::config("boundary", other, format!("must be one of {}", BOUNDARY_NAMES.join(", ")))),
+        }
+    }
+
+    pub fn as_str(&self) -> &'static str {
+        match self {
+            Self::Clamp => "clamp",
+            Self::Reflect => "reflect",
+            Self::Random => "random",
         }
     }
 }

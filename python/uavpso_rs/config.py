@@ -12,15 +12,18 @@ from . import _core
 from .errors import InvalidConfigError
 
 _D = _core.default_config()
+#: The allowed names of each enumerated setting and the core's limits, from the core.
+CHOICES = _core.config_choices()
 
+# For type checkers; tests/test_config.py checks they list exactly the core's names.
 Algorithm = Literal["standard", "linear", "improved", "immune"]
 CostToGo = Literal["field", "straight"]
 Encoding = Literal["guide", "straight"]
 Boundary = Literal["clamp", "reflect", "random"]
 
 
-#: The longest deadline a plan accepts (a day), as the core's ``MAX_DEADLINE``.
-MAX_DEADLINE_MS = 86_400_000.0
+#: The longest deadline a plan accepts (a day), the core's ``MAX_DEADLINE``.
+MAX_DEADLINE_MS: float = CHOICES["max_deadline_ms"]
 
 
 def check_seed(name: str, value: object) -> None:
@@ -63,16 +66,16 @@ class PlannerConfig:
     stall_tolerance: float = _D["stall_tolerance"]
     target_cost: float | None = None
     max_evaluations: int | None = None
-    chain: bool = True
-    adaptive_inertia: bool = True
-    adaptive_learning: bool = True
-    chaos: bool = True
-    cost_to_go: CostToGo = "field"
+    chain: bool = _D["chain"]
+    adaptive_inertia: bool = _D["adaptive_inertia"]
+    adaptive_learning: bool = _D["adaptive_learning"]
+    chaos: bool = _D["chaos"]
+    cost_to_go: CostToGo = _D["cost_to_go"]
     field_cells: int = _D["field_cells"]
-    encoding: Encoding = "guide"
+    encoding: Encoding = _D["encoding"]
     corridor: float = _D["corridor"]
-    seed_guess: bool = True
-    boundary: Boundary = "clamp"
+    seed_guess: bool = _D["seed_guess"]
+    boundary: Boundary = _D["boundary"]
     inertia: float = _D["inertia"]
     w_max: float = _D["w_max"]
     w_min: float = _D["w_min"]
@@ -116,12 +119,8 @@ class PlannerConfig:
                 if isinstance(value, bool) or not isinstance(value, numbers.Real):
                     raise InvalidConfigError(f"{f.name} = {value!r}: must be a number")
                 object.__setattr__(self, f.name, float(value))
-        for name, allowed in (
-            ("algorithm", ("standard", "linear", "improved", "immune")),
-            ("cost_to_go", ("field", "straight")),
-            ("encoding", ("guide", "straight")),
-            ("boundary", ("clamp", "reflect", "random")),
-        ):
+        for name in ("algorithm", "cost_to_go", "encoding", "boundary"):
+            allowed = CHOICES[name]
             if getattr(self, name) not in allowed:
                 raise InvalidConfigError(
                     f"{name} = {getattr(self, name)!r}: must be one of {', '.join(allowed)}"
