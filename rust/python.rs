@@ -2,7 +2,7 @@
 //! with the GIL released, and maps core errors to the package's exception classes. No algorithm here.
 
 use numpy::prelude::*;
-use numpy::{PyArray1, PyArray2, PyReadonlyArray2};
+use numpy::{PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArray2};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
@@ -440,6 +440,30 @@ fn config_from(py: Python<'_>, d: &Bound<'_, PyDict>) -> PyResult<PlannerConfig>
     Ok(c)
 }
 
+/// Validates a moving obstacle as `MovingObstacle` makes it (naming fields `moving[0].*`), and
+/// returns its centre at each of `times`: the one motion model, shared with the planner.
+#[pyfunction]
+fn moving_positions<'py>(
+    py: Python<'py>,
+    positions: PyReadonlyArray2<'_, f64>,
+    radius: f64,
+    t0: f64,
+    dt: f64,
+    times: PyReadonlyArray1<'_, f64>,
+) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    let pts = points_from(py, &positions, "moving[0].positions")?;
+    let obstacle = MovingObstacle::new(0, pts, radius, t0, dt).map_err(|e| to_py(py, e))?;
+    let at: Vec<Point> = times.as_array().iter().map(|&t| obstacle.position_at(t)).collect();
+    points_to(py, &at)
+}
+
+/// The paper's eight circular threats, rows `(x, y, r)` km: the one copy of the paper's map.
+#[pyfunction]
+fn paper_threats(py: Python<'_>) -> PyResult<Bound<'_, PyArray2<f64>>> {
+    let flat: Vec<f64> = crate::scenarios::PAPER_THREATS.iter().flat_map(|&(x, y, r)| [x, y, r]).collect();
+    PyArray1::from_vec(py, flat).reshape([crate::scenarios::PAPER_THREATS.len(), 3])
+}
+
 /// The core's defaults, every setting `config_from` reads (so the Python layer keeps no copy).
 #[pyfunction]
 fn default_config(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
@@ -665,6 +689,8 @@ fn core_module(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(path_cost, m)?)?;
     m.add_function(wrap_pyfunction!(default_config, m)?)?;
     m.add_function(wrap_pyfunction!(config_choices, m)?)?;
+    m.add_function(wrap_pyfunction!(moving_positions, m)?)?;
+    m.add_function(wrap_pyfunction!(paper_threats, m)?)?;
     m.add_function(wrap_pyfunction!(check_problem, m)?)?;
     m.add_function(wrap_pyfunction!(check_polygon, m)?)?;
     m.add_function(wrap_pyfunction!(scattered_threats, m)?)?;

@@ -44,11 +44,11 @@ import uavpso_rs as up
         (lambda: up.MovingObstacle(np.zeros((0, 2)), 1.0), "moving.positions"),
         (
             lambda: up.Scenario(start=(0, 0), goal=(1, 1), moving=[up.MovingObstacle([[5, 5]], -1.0)]),
-            "moving[0].radius",
+            "moving.radius",
         ),
         (
             lambda: up.Scenario(start=(0, 0), goal=(1, 1), moving=[up.MovingObstacle([[5, math.nan]], 1.0)]),
-            "moving[0].positions[0][1]",
+            "moving.positions[0][1]",
         ),
         (lambda: up.named_scenario("nowhere"), "scenario = 'nowhere'"),
     ],

@@ -8,6 +8,7 @@ from dataclasses import dataclass
 import numpy as np
 import numpy.typing as npt
 
+from . import _core
 from .errors import InvalidScenarioError
 from .validation import number, points_array
 
@@ -19,8 +20,10 @@ class MovingObstacle:
     """An obstacle at ``positions[k]`` at time ``t0 + k * dt`` (s), with a threat ``radius`` (km).
 
     Between samples it moves in a straight line; after the last one it keeps its last velocity; before
-    the first it waits at the first position. ``detectable_from_s``: a pop-up, which the real-time
-    loop's sensor cannot see before that time (None: always visible in range).
+    the first it waits at the first position (the core's motion model, the one the planner uses:
+    :meth:`positions_at` asks it). ``detectable_from_s``: a pop-up, which the real-time loop's
+    sensor cannot see before that time (None: always visible in range). Refused here, naming the
+    field and value (``moving.radius``): the core's rules, as for threats.
     """
 
     positions: FloatArray
@@ -35,6 +38,10 @@ class MovingObstacle:
         object.__setattr__(self, "positions", pos)
         for name in ("radius", "t0", "dt"):
             object.__setattr__(self, name, number(f"moving.{name}", getattr(self, name)))
+        try:
+            self.positions_at(np.empty(0))  # the core validates what it would read
+        except InvalidScenarioError as exc:
+            raise InvalidScenarioError(str(exc).replace("moving[0].", "moving.", 1)) from None
         if self.detectable_from_s is not None:
             v = number("moving.detectable_from_s", self.detectable_from_s)
             if not math.isfinite(v):
@@ -57,15 +64,11 @@ class MovingObstacle:
     def __hash__(self) -> int:
         return hash(self._key())
 
+    def positions_at(self, times: npt.ArrayLike) -> FloatArray:
+        """Centres (N, 2) at ``times`` (N,), by the core's motion model."""
+        t = np.ascontiguousarray(np.asarray(times, dtype=np.float64).reshape(-1))
+        return _core.moving_positions(self.positions, self.radius, self.t0, self.dt, t)
+
     def position_at(self, t: float) -> FloatArray:
-        """Centre at time ``t`` (the same motion model as the core)."""
-        s = (t - self.t0) / self.dt
-        k = len(self.positions)
-        if s <= 0 or k == 1:
-            return self.positions[0].copy()
-        if s >= k - 1:
-            v = (self.positions[-1] - self.positions[-2]) / self.dt
-            return self.positions[-1] + v * (s - (k - 1)) * self.dt
-        i = math.floor(s)
-        f = s - i
-        return self.positions[i] * (1 - f) + self.positions[i + 1] * f
+        """Centre at time ``t``."""
+        return self.positions_at([t])[0]

@@ -660,10 +660,7 @@ class RealtimePlanner:
     def result(self) -> SimulationResult:
         """The flight so far."""
         uav = _union_rows(np.vstack(self.flown), self.scenario)
-        obstacles = [
-            np.column_stack([uav[:, 0], np.array([o.position_at(t) for t in uav[:, 0]]).reshape(-1, 2)])
-            for o in self.scenario.moving
-        ]
+        obstacles = [np.column_stack([uav[:, 0], o.positions_at(uav[:, 0])]) for o in self.scenario.moving]
         radii = [o.radius for o in self.scenario.moving]
         static = (
             float(self.static_world.path_clearance(np.ascontiguousarray(uav[:, 1:]), 0.0, 1.0))

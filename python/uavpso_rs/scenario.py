@@ -316,9 +316,7 @@ class Scenario:
     @classmethod
     def paper(cls) -> Scenario:
         """The paper's simulation: 100 x 100 km, eight circular threats, (0, 0) to (100, 100)."""
-        centres = [(23, 70), (25, 20), (45, 55), (75, 70), (75, 25), (47, 25), (55, 80), (85, 45)]
-        radii = [12, 12, 11, 11, 9, 7, 8, 7]
-        threats = [CircleThreat(x, y, r) for (x, y), r in zip(centres, radii, strict=True)]
+        threats = [CircleThreat(x, y, r) for x, y, r in _core.paper_threats()]  # the core's copy
         return cls(start=(0.0, 0.0), goal=(100.0, 100.0), threats=threats, name="paper")
 
     @classmethod

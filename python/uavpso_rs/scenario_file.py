@@ -147,7 +147,14 @@ def _make_threat(where: str, t: object) -> Threat:
 
 
 def _moving(i: int, m: object) -> MovingObstacle:
-    where = f"moving[{i}]"
+    try:
+        return _make_moving(f"moving[{i}]", m)
+    except InvalidScenarioError as exc:
+        # The constructor names its own fields (moving.radius); a file names the table (moving[2].radius).
+        raise InvalidScenarioError(str(exc).replace("moving.", f"moving[{i}].", 1)) from None
+
+
+def _make_moving(where: str, m: object) -> MovingObstacle:
     detectable = m.get("detectable_from_s") if isinstance(m, dict) else None
     detectable = None if detectable is None else _num(f"{where}.detectable_from_s", detectable)
     sampled = {"radius", "positions", "t0", "dt", "detectable_from_s"}
