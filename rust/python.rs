@@ -584,7 +584,7 @@ fn plan<'py>(
     config: &Bound<'py, PyDict>,
     seed: Option<u64>,
     restrictions: Vec<(usize, String, f64)>,
-) -> PyResult<Bound<'py, PyDict>> {
+) -> PyResult<CoreOutcome> {
     let problem = problem_from(py, world, start, goal, start_time, speed, safety_margin, weights)?;
     let config = config_from(py, config)?;
     let mut sides = Vec::with_capacity(restrictions.len());
@@ -603,34 +603,58 @@ fn plan<'py>(
     }
     let out = guarded(py, move || crate::chain::plan_restricted(&problem, &config, seed, &sides))?
         .map_err(|e| to_py(py, e))?;
-    let d = PyDict::new(py);
-    d.set_item("control_points", points_to(py, &out.control_points)?)?;
-    d.set_item("offsets", PyArray1::from_vec(py, out.offsets))?;
-    d.set_item("cost", out.cost)?;
-    d.set_item("length", out.terms.length)?;
-    d.set_item("exposure", out.terms.exposure)?;
-    d.set_item("turn", out.terms.turn)?;
-    d.set_item("violation", out.terms.violation)?;
-    d.set_item("min_clearance", out.min_clearance)?;
-    d.set_item("bounds_margin", out.bounds_margin)?;
-    d.set_item("feasible", out.feasible)?;
-    d.set_item("evaluations", out.evaluations)?;
-    d.set_item("iterations", out.iterations)?;
-    d.set_item("elapsed_ms", out.elapsed.as_secs_f64() * 1e3)?;
-    d.set_item("convergence", PyArray1::from_vec(py, out.convergence))?;
-    d.set_item("status", out.status.as_str())?;
-    d.set_item("block_status", out.block_status.iter().map(Status::as_str).collect::<Vec<_>>())?;
-    d.set_item("seed", out.seed)?;
-    d.set_item(
-        "source",
-        match out.source {
+    Ok(CoreOutcome {
+        control_points: points_to(py, &out.control_points)?.unbind(),
+        offsets: PyArray1::from_vec(py, out.offsets).unbind(),
+        cost: out.cost,
+        length: out.terms.length,
+        exposure: out.terms.exposure,
+        turn: out.terms.turn,
+        violation: out.terms.violation,
+        min_clearance: out.min_clearance,
+        bounds_margin: out.bounds_margin,
+        feasible: out.feasible,
+        evaluations: out.evaluations,
+        iterations: out.iterations,
+        elapsed_ms: out.elapsed.as_secs_f64() * 1e3,
+        convergence: PyArray1::from_vec(py, out.convergence).unbind(),
+        status: out.status.as_str(),
+        block_status: out.block_status.iter().map(Status::as_str).collect(),
+        seed: out.seed,
+        source: match out.source {
             Source::Swarm => "swarm",
             Source::Guide => "guide",
             Source::GuideFallback => "guide_fallback",
         },
-    )?;
-    d.set_item("guide", out.guide.as_deref().map(|g| points_to(py, g)).transpose()?)?;
-    Ok(d)
+        guide: out.guide.as_deref().map(|g| points_to(py, g).map(Bound::unbind)).transpose()?,
+    })
+}
+
+/// What the core's planner returns, typed: the control points and their cost terms, the exact
+/// clearance and bounds margin of the control polygon, the effort spent, the convergence curve,
+/// why the search stopped (`status`, and per block), which path came back (`source`: `swarm`,
+/// `guide` or `guide_fallback`) and the guide route (None when none was found or looked for).
+#[pyclass(frozen, get_all, module = "uavpso_rs._core")]
+pub struct CoreOutcome {
+    control_points: Py<PyArray2<f64>>,
+    offsets: Py<PyArray1<f64>>,
+    cost: f64,
+    length: f64,
+    exposure: f64,
+    turn: f64,
+    violation: f64,
+    min_clearance: f64,
+    bounds_margin: f64,
+    feasible: bool,
+    evaluations: u64,
+    iterations: usize,
+    elapsed_ms: f64,
+    convergence: Py<PyArray1<f64>>,
+    status: &'static str,
+    block_status: Vec<&'static str>,
+    seed: u64,
+    source: &'static str,
+    guide: Option<Py<PyArray2<f64>>>,
 }
 
 /// Cost terms of a given polyline: `(length, exposure, turn, violation, cost)`.
@@ -686,6 +710,7 @@ fn _panic_probe(py: Python<'_>) -> PyResult<()> {
 fn core_module(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<World>()?;
     m.add_function(wrap_pyfunction!(plan, m)?)?;
+    m.add_class::<CoreOutcome>()?;
     m.add_function(wrap_pyfunction!(path_cost, m)?)?;
     m.add_function(wrap_pyfunction!(default_config, m)?)?;
     m.add_function(wrap_pyfunction!(config_choices, m)?)?;

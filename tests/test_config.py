@@ -43,4 +43,5 @@ def test_the_core_refuses_unknown_keys_and_names_them():
         _core.plan(*args, {"particle": 3}, 1, [])
     with pytest.raises(up.InvalidConfigError, match="algorithm = genetic: must be one of standard"):
         _core.plan(*args, {"algorithm": "genetic"}, 1, [])
-    assert _core.plan(*args, up.PlannerConfig().core_dict(), 1, [])["evaluations"] > 0
+    out = _core.plan(*args, up.PlannerConfig().core_dict(), 1, [])
+    assert isinstance(out, _core.CoreOutcome) and out.evaluations > 0 and out.source in ("swarm", "guide")

@@ -1,11 +1,23 @@
 """Type stubs for the Rust extension ``uavpso_rs._core`` (see ``rust/python.rs``)."""
 
-from typing import Any, final
+from typing import Literal, final
 
 import numpy as np
 import numpy.typing as npt
 
-__all__ = ["World", "check_problem", "default_config", "path_cost", "plan", "scattered_threats"]
+__all__ = [
+    "CoreOutcome",
+    "World",
+    "check_polygon",
+    "check_problem",
+    "config_choices",
+    "default_config",
+    "moving_positions",
+    "paper_threats",
+    "path_cost",
+    "plan",
+    "scattered_threats",
+]
 
 _F64 = npt.NDArray[np.float64]
 _Weights = tuple[float, float, float, float, float]
@@ -55,10 +67,56 @@ def plan(
     speed: float,
     safety_margin: float,
     weights: _Weights,
-    config: dict[str, Any],
+    config: dict[str, float | int | bool | str | None],
     seed: int | None = None,
     restrictions: list[tuple[int, str, float]] = ...,
-) -> dict[str, Any]: ...
+) -> CoreOutcome: ...
+
+@final
+class CoreOutcome:
+    """What the core's planner returns (see rust/python.rs)."""
+
+    @property
+    def control_points(self) -> _F64: ...
+    @property
+    def offsets(self) -> _F64: ...
+    @property
+    def cost(self) -> float: ...
+    @property
+    def length(self) -> float: ...
+    @property
+    def exposure(self) -> float: ...
+    @property
+    def turn(self) -> float: ...
+    @property
+    def violation(self) -> float: ...
+    @property
+    def min_clearance(self) -> float: ...
+    @property
+    def bounds_margin(self) -> float: ...
+    @property
+    def feasible(self) -> bool: ...
+    @property
+    def evaluations(self) -> int: ...
+    @property
+    def iterations(self) -> int: ...
+    @property
+    def elapsed_ms(self) -> float: ...
+    @property
+    def convergence(self) -> _F64: ...
+    @property
+    def status(
+        self,
+    ) -> Literal["max_iterations", "stalled", "target_cost", "evaluation_budget", "deadline"]: ...
+    @property
+    def block_status(self) -> list[str]: ...
+    @property
+    def seed(self) -> int: ...
+    @property
+    def source(self) -> Literal["swarm", "guide", "guide_fallback"]: ...
+    @property
+    def guide(self) -> _F64 | None: ...
+
 def path_cost(
     world: World,
     start: tuple[float, float],

@@ -213,7 +213,7 @@ def plan_in_world(
         core["deadline_ms"] = SEARCH_SHARE * config.deadline_ms
     problem = (world, start, goal, start_time, speed, config.safety_margin, config.weights())
     out = _core.plan(*problem, core, config.seed, list(restrictions or []))
-    points = out["control_points"]
+    points = out.control_points
     points.setflags(write=False)
     if smooth:
         path, smoothing, clearance = smooth_checked(
@@ -223,12 +223,12 @@ def plan_in_world(
             speed,
             config.safety_margin,
             deadline=deadline,
-            control_clearance=float(out["min_clearance"]),
+            control_clearance=float(out.min_clearance),
         )
     else:
-        path, smoothing, clearance = points.copy(), "polyline", float(out["min_clearance"])
-    reasons = [str(out["status"])]
-    if out["source"] == "guide_fallback":
+        path, smoothing, clearance = points.copy(), "polyline", float(out.min_clearance)
+    reasons = [str(out.status)]
+    if out.source == "guide_fallback":
         reasons.append("guide_fallback")
     if turn_radius_km is not None:
         tracks = [path, points] if smooth else [points]
@@ -253,9 +253,9 @@ def plan_in_world(
     feasible = clearance >= config.safety_margin and bounds_margin >= 0.0 and flyable
     if feasible:
         status = PlannerStatus.EXACT_SOLUTION
-    elif not flyable or (out["guide"] is None and _looks_for_routes(config)):
+    elif not flyable or (out.guide is None and _looks_for_routes(config)):
         status = PlannerStatus.INFEASIBLE
-    elif out["status"] in _BUDGET_STOPS:
+    elif out.status in _BUDGET_STOPS:
         status = PlannerStatus.TIMEOUT
     else:
         status = PlannerStatus.APPROXIMATE_SOLUTION
@@ -267,19 +267,19 @@ def plan_in_world(
         min_clearance_km=clearance,
         bounds_margin_km=bounds_margin,
         feasible=feasible,
-        cost=float(out["cost"]),
-        exposure_km=float(out["exposure"]),
-        turn_rad=float(out["turn"]),
-        evaluations=int(out["evaluations"]),
-        iterations=int(out["iterations"]),
-        elapsed_ms=float(out["elapsed_ms"]),
-        convergence=out["convergence"],
+        cost=float(out.cost),
+        exposure_km=float(out.exposure),
+        turn_rad=float(out.turn),
+        evaluations=int(out.evaluations),
+        iterations=int(out.iterations),
+        elapsed_ms=float(out.elapsed_ms),
+        convergence=out.convergence,
         status=status,
         reason=", ".join(reasons),
-        source=str(out["source"]),
-        guide=out["guide"],
-        block_status=tuple(out["block_status"]),
-        seed=int(out["seed"]),
+        source=str(out.source),
+        guide=out.guide,
+        block_status=tuple(out.block_status),
+        seed=int(out.seed),
         safety_margin_km=config.safety_margin,
         min_turn_radius_km=min_turn_radius(path),
         turn_radius_limit_km=turn_radius_km,
