@@ -289,6 +289,12 @@ pub struct BlockSearch<'a> {
     pub budget: BlockBudget,
 }
 
+/// What every step of one block's search reads: the box's ranges and the velocity limits.
+struct SearchBox {
+    range: Vec<f64>,
+    vmax: Vec<f64>,
+}
+
 impl BlockSearch<'_> {
     /// Minimises `objective` over the box, applying `operator` after each iteration; appends the
     /// best cost after each iteration to `convergence`.
@@ -299,11 +305,76 @@ impl BlockSearch<'_> {
         convergence: &mut Vec<f64>,
         operator: &mut dyn SwarmOperator,
     ) -> BlockOutcome {
-        let dim = self.lower.len();
-        let m = self.params.particles;
         let range: Vec<f64> = self.lower.iter().zip(self.upper).map(|(l, u)| u - l).collect();
         let vmax: Vec<f64> = range.iter().map(|r| r * self.params.velocity_fraction).collect();
+        let bx = SearchBox { range, vmax };
         let mut evaluations = 0u64;
+        let (mut swarm, stopped) = self.initial_swarm(&bx, objective, rng, &mut evaluations);
+        if let Some(s) = stopped {
+            return BlockOutcome {
+                best: swarm.global_position,
+                cost: swarm.global_cost,
+                iterations: 0,
+                evaluations,
+                status: s,
+            };
+        }
+        let t_max = self.termination.iterations as f64;
+        let mut chaos = LogisticMap::new(swarm.dim, self.params.mu, || rng.random::<f64>());
+        let mut stall = 0usize;
+        let mut iterations = 0usize;
+        let mut status = Status::MaxIterations;
+        for t in 0..self.termination.iterations {
+            if let Some(target) = self.termination.target_cost
+                && swarm.global_cost <= target
+            {
+                status = Status::TargetCost;
+                break;
+            }
+            let before = swarm.global_cost;
+            let (w, c1, c2, use_chaos) = coefficients(self.schedule, self.params, t as f64, t_max);
+            let mut stop = self.move_swarm(&mut swarm, &bx, (w, c1, c2), objective, rng, &mut evaluations);
+            if stop.is_none() && use_chaos {
+                let radius = self.params.chaos_radius * (1.0 - t as f64 / t_max);
+                stop = self.chaos_step(&mut swarm, &bx, &mut chaos, radius, objective, rng, &mut evaluations);
+            }
+            if stop.is_none() {
+                stop = operator.after_iteration(self, &mut swarm, objective, rng, &mut evaluations);
+            }
+            if let Some(s) = stop {
+                status = s;
+                break;
+            }
+            iterations = t + 1;
+            convergence.push(swarm.global_cost);
+            let improved = before - swarm.global_cost > self.termination.stall_tolerance * before.abs().max(1.0);
+            stall = if improved { 0 } else { stall + 1 };
+            if self.termination.stall_iterations.is_some_and(|s| stall >= s) {
+                status = Status::Stalled;
+                break;
+            }
+        }
+        if status == Status::MaxIterations
+            && let Some(target) = self.termination.target_cost
+            && swarm.global_cost <= target
+        {
+            status = Status::TargetCost;
+        }
+        BlockOutcome { best: swarm.global_position, cost: swarm.global_cost, iterations, evaluations, status }
+    }
+
+    /// The initial swarm: the seeds at rest, a share of the rest near the first seed, the others
+    /// anywhere in the box, each scored (at least one, whatever the budget) with its bests set. The
+    /// status is the budget's when it ran out before every particle was scored.
+    fn initial_swarm(
+        &self,
+        bx: &SearchBox,
+        objective: &mut dyn FnMut(&[f64]) -> f64,
+        rng: &mut Xoshiro256PlusPlus,
+        evaluations: &mut u64,
+    ) -> (Swarm, Option<Status>) {
+        let dim = self.lower.len();
+        let m = self.params.particles;
         let mut swarm = Swarm {
             dim,
             position: Vec::with_capacity(m * dim),
@@ -326,18 +397,18 @@ impl BlockSearch<'_> {
             } else if let Some(centre) = self.seeds.first().filter(|_| i < n_seeds + n_local) {
                 spread = self.params.init_spread;
                 swarm.position.extend(
-                    (0..dim).map(|d| clamp(centre[d] + (2.0 * rng.random::<f64>() - 1.0) * spread * range[d], d)),
+                    (0..dim).map(|d| clamp(centre[d] + (2.0 * rng.random::<f64>() - 1.0) * spread * bx.range[d], d)),
                 );
             } else {
-                swarm.position.extend((0..dim).map(|d| self.lower[d] + rng.random::<f64>() * range[d]));
+                swarm.position.extend((0..dim).map(|d| self.lower[d] + rng.random::<f64>() * bx.range[d]));
             }
-            swarm.velocity.extend((0..dim).map(|d| (2.0 * rng.random::<f64>() - 1.0) * vmax[d] * spread));
+            swarm.velocity.extend((0..dim).map(|d| (2.0 * rng.random::<f64>() - 1.0) * bx.vmax[d] * spread));
         }
         let mut status = None;
         for i in 0..m {
             // Always score at least one particle, so every block has a real best.
             if i > 0
-                && let Some(s) = self.budget.expired(evaluations)
+                && let Some(s) = self.budget.expired(*evaluations)
             {
                 status = Some(s);
                 // Unscored particles never become a best.
@@ -345,7 +416,7 @@ impl BlockSearch<'_> {
                 break;
             }
             let f = objective(&swarm.position[i * dim..(i + 1) * dim]);
-            evaluations += 1;
+            *evaluations += 1;
             swarm.cost.push(f);
         }
         swarm.best_position = swarm.position.clone();
@@ -356,111 +427,95 @@ impl BlockSearch<'_> {
                 swarm.global_position.copy_from_slice(&swarm.position[i * dim..(i + 1) * dim]);
             }
         }
-        if let Some(s) = status {
-            return BlockOutcome {
-                best: swarm.global_position,
-                cost: swarm.global_cost,
-                iterations: 0,
-                evaluations,
-                status: s,
-            };
-        }
+        (swarm, status)
+    }
 
-        let t_max = self.termination.iterations as f64;
-        let mut chaos = LogisticMap::new(dim, self.params.mu, || rng.random::<f64>());
+    /// One velocity and position update of every particle (eq. 1-2) with its new cost; the
+    /// budget's status if it ran out first.
+    fn move_swarm(
+        &self,
+        swarm: &mut Swarm,
+        bx: &SearchBox,
+        (w, c1, c2): (f64, f64, f64),
+        objective: &mut dyn FnMut(&[f64]) -> f64,
+        rng: &mut Xoshiro256PlusPlus,
+        evaluations: &mut u64,
+    ) -> Option<Status> {
+        let dim = swarm.dim;
+        for i in 0..swarm.cost.len() {
+            if let Some(s) = self.budget.expired(*evaluations) {
+                return Some(s);
+            }
+            for d in 0..dim {
+                let k = i * dim + d;
+                let (r1, r2) = (rng.random::<f64>(), rng.random::<f64>());
+                let x = swarm.position[k];
+                let mut v = w * swarm.velocity[k]
+                    + c1 * r1 * (swarm.best_position[k] - x)
+                    + c2 * r2 * (swarm.global_position[d] - x);
+                v = v.clamp(-bx.vmax[d], bx.vmax[d]);
+                let (nx, nv) = self.keep_inside(x + v, v, d, bx, rng);
+                swarm.position[k] = nx;
+                swarm.velocity[k] = nv;
+            }
+            swarm.cost[i] = objective(&swarm.position[i * dim..(i + 1) * dim]);
+            *evaluations += 1;
+            swarm.update_bests(i);
+        }
+        None
+    }
+
+    /// A coordinate that stepped outside the box, and its velocity, by the boundary policy.
+    fn keep_inside(&self, nx: f64, v: f64, d: usize, bx: &SearchBox, rng: &mut Xoshiro256PlusPlus) -> (f64, f64) {
+        let (lo, hi) = (self.lower[d], self.upper[d]);
+        if (lo..=hi).contains(&nx) {
+            return (nx, v);
+        }
+        match self.params.boundary {
+            BoundaryPolicy::Clamp => (nx.clamp(lo, hi), 0.0),
+            BoundaryPolicy::Reflect => {
+                let back = if nx < lo { lo + (lo - nx) } else { hi - (nx - hi) };
+                (back.clamp(lo, hi), -v)
+            }
+            BoundaryPolicy::Random => (lo + rng.random::<f64>() * bx.range[d], v),
+        }
+    }
+
+    /// The chaos step (eq. 5): logistic-map candidates around the global best within `radius` of
+    /// each range; a better one replaces the worst particle and so becomes the best.
+    #[allow(clippy::too_many_arguments)]
+    fn chaos_step(
+        &self,
+        swarm: &mut Swarm,
+        bx: &SearchBox,
+        chaos: &mut LogisticMap,
+        radius: f64,
+        objective: &mut dyn FnMut(&[f64]) -> f64,
+        rng: &mut Xoshiro256PlusPlus,
+        evaluations: &mut u64,
+    ) -> Option<Status> {
+        let dim = swarm.dim;
         let mut candidate = vec![0.0; dim];
-        let mut stall = 0usize;
-        let mut iterations = 0usize;
-        let mut status = Status::MaxIterations;
-        'outer: for t in 0..self.termination.iterations {
-            if let Some(target) = self.termination.target_cost
-                && swarm.global_cost <= target
-            {
-                status = Status::TargetCost;
-                break;
+        for _ in 0..self.params.chaos_candidates {
+            if let Some(s) = self.budget.expired(*evaluations) {
+                return Some(s);
             }
-            let before = swarm.global_cost;
-            let (w, c1, c2, use_chaos) = coefficients(self.schedule, self.params, t as f64, t_max);
-            for i in 0..m {
-                if let Some(s) = self.budget.expired(evaluations) {
-                    status = s;
-                    break 'outer;
-                }
-                let row = i * dim..(i + 1) * dim;
-                for d in 0..dim {
-                    let k = i * dim + d;
-                    let (r1, r2) = (rng.random::<f64>(), rng.random::<f64>());
-                    let x = swarm.position[k];
-                    let mut v = w * swarm.velocity[k]
-                        + c1 * r1 * (swarm.best_position[k] - x)
-                        + c2 * r2 * (swarm.global_position[d] - x);
-                    v = v.clamp(-vmax[d], vmax[d]);
-                    let mut nx = x + v;
-                    let (lo, hi) = (self.lower[d], self.upper[d]);
-                    if nx < lo || nx > hi {
-                        match self.params.boundary {
-                            BoundaryPolicy::Clamp => {
-                                nx = nx.clamp(lo, hi);
-                                v = 0.0;
-                            }
-                            BoundaryPolicy::Reflect => {
-                                nx = if nx < lo { lo + (lo - nx) } else { hi - (nx - hi) };
-                                nx = nx.clamp(lo, hi);
-                                v = -v;
-                            }
-                            BoundaryPolicy::Random => nx = lo + rng.random::<f64>() * range[d],
-                        }
-                    }
-                    swarm.position[k] = nx;
-                    swarm.velocity[k] = v;
-                }
-                swarm.cost[i] = objective(&swarm.position[row]);
-                evaluations += 1;
-                swarm.update_bests(i);
+            chaos.step(|| rng.random::<f64>());
+            for (d, slot) in candidate.iter_mut().enumerate() {
+                let c = swarm.global_position[d] + radius * (2.0 * chaos.state[d] - 1.0) * bx.range[d];
+                *slot = c.clamp(self.lower[d], self.upper[d]);
             }
-            if use_chaos {
-                let radius = self.params.chaos_radius * (1.0 - t as f64 / t_max);
-                for _ in 0..self.params.chaos_candidates {
-                    if let Some(s) = self.budget.expired(evaluations) {
-                        status = s;
-                        break 'outer;
-                    }
-                    chaos.step(|| rng.random::<f64>());
-                    for d in 0..dim {
-                        let c = swarm.global_position[d] + radius * (2.0 * chaos.state[d] - 1.0) * range[d];
-                        candidate[d] = c.clamp(self.lower[d], self.upper[d]);
-                    }
-                    let f = objective(&candidate);
-                    evaluations += 1;
-                    if f < swarm.global_cost {
-                        // The better candidate replaces the worst particle and so becomes the best.
-                        let worst = (0..m).max_by(|&a, &b| swarm.cost[a].total_cmp(&swarm.cost[b])).unwrap_or(0);
-                        swarm.position[worst * dim..(worst + 1) * dim].copy_from_slice(&candidate);
-                        swarm.cost[worst] = f;
-                        swarm.update_bests(worst);
-                    }
-                }
-            }
-            if let Some(s) = operator.after_iteration(self, &mut swarm, objective, rng, &mut evaluations) {
-                status = s;
-                break 'outer;
-            }
-            iterations = t + 1;
-            convergence.push(swarm.global_cost);
-            let improved = before - swarm.global_cost > self.termination.stall_tolerance * before.abs().max(1.0);
-            stall = if improved { 0 } else { stall + 1 };
-            if self.termination.stall_iterations.is_some_and(|s| stall >= s) {
-                status = Status::Stalled;
-                break;
+            let f = objective(&candidate);
+            *evaluations += 1;
+            if f < swarm.global_cost {
+                let m = swarm.cost.len();
+                let worst = (0..m).max_by(|&a, &b| swarm.cost[a].total_cmp(&swarm.cost[b])).unwrap_or(0);
+                swarm.position[worst * dim..(worst + 1) * dim].copy_from_slice(&candidate);
+                swarm.cost[worst] = f;
+                swarm.update_bests(worst);
             }
         }
-        if status == Status::MaxIterations
-            && let Some(target) = self.termination.target_cost
-            && swarm.global_cost <= target
-        {
-            status = Status::TargetCost;
-        }
-        BlockOutcome { best: swarm.global_position, cost: swarm.global_cost, iterations, evaluations, status }
+        None
     }
 }
 
