@@ -8,14 +8,17 @@
 pub mod algorithm;
 pub mod chain;
 pub mod chaos;
+pub mod config;
 pub mod cost;
 pub mod encoding;
 pub mod error;
 pub mod field;
 pub mod geometry;
+pub mod guidance;
 pub mod immune;
 pub mod index;
 pub mod polygon;
+pub mod restriction;
 pub mod scenarios;
 pub mod swarm;
 pub mod termination;
@@ -28,13 +31,13 @@ pub mod world;
 mod python;
 
 pub use algorithm::Algorithm;
-pub use chain::{
-    CostToGo, Encoding, Outcome, PlannerConfig, Side, SideRestriction, Source, plan, plan_in_frame, plan_restricted,
-};
+pub use chain::{Outcome, Source, plan, plan_in_frame, plan_restricted};
+pub use config::{CostToGo, Encoding, PlannerConfig};
 pub use cost::{CostTerms, CostWeights, Evaluator, Problem};
 pub use encoding::Frame;
 pub use error::{PlanError, Result};
 pub use geometry::Point;
+pub use restriction::{Side, SideRestriction};
 pub use swarm::{BoundaryPolicy, PsoParams};
 pub use termination::{Status, Termination};
 pub use world::{Bounds, MovingObstacle, Threat, World};

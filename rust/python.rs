@@ -9,11 +9,13 @@ use pyo3::types::PyDict;
 use std::time::{Duration, Instant};
 
 use crate::algorithm::Algorithm;
-use crate::chain::{CostToGo, Encoding, MAX_DEADLINE, PlannerConfig, Side, SideRestriction, Source};
+use crate::chain::Source;
+use crate::config::{CostToGo, Encoding, MAX_DEADLINE, PlannerConfig};
 use crate::cost::{CostWeights, Evaluator, Problem};
 use crate::error::{PlanError, coordinate, number};
 use crate::field::DistanceField;
 use crate::geometry::Point;
+use crate::restriction::{Side, SideRestriction};
 use crate::swarm::BoundaryPolicy;
 use crate::termination::Status;
 use crate::world::{Bounds, MovingObstacle, Threat};
@@ -508,8 +510,8 @@ fn config_choices(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
     d.set_item("boundary", crate::swarm::BOUNDARY_NAMES.to_vec())?;
     d.set_item("cost_to_go", COST_TO_GO_NAMES.to_vec())?;
     d.set_item("encoding", ENCODING_NAMES.to_vec())?;
-    d.set_item("max_deadline_ms", crate::chain::MAX_DEADLINE.as_secs_f64() * 1e3)?;
-    d.set_item("max_control_points", crate::chain::MAX_CONTROL_POINTS)?;
+    d.set_item("max_deadline_ms", crate::config::MAX_DEADLINE.as_secs_f64() * 1e3)?;
+    d.set_item("max_control_points", crate::config::MAX_CONTROL_POINTS)?;
     d.set_item("max_particles", crate::swarm::MAX_PARTICLES)?;
     Ok(d)
 }

@@ -1,0 +1,109 @@
+//! Guidance for one plan: the obstacle-aware cost-to-go (the distance field, anchored on the exact
+//! tangent graph) and the guide route that gives the control points their frame and seeds the swarm.
+
+use std::time::Instant;
+
+use crate::config::{CostToGo, Encoding, PlannerConfig};
+use crate::cost::Problem;
+use crate::encoding::Frame;
+use crate::field::DistanceField;
+use crate::geometry::Point;
+use crate::visibility::TangentGraph;
+
+/// The field and guide keep this fraction of the danger band clear on top of the safety margin: a
+/// taut guide touches the inflated threats, so chords between its station crossings would cut into
+/// them; the slack lets those chords, which seed the swarm, start feasible.
+const FIELD_SLACK: f64 = 0.5;
+
+/// Most discs (`visibility::disc_count`: circles, polygons' convex vertices, ellipses' polygon
+/// vertices) for which the tangent graph is built. Its cost grows with the square of the count: on
+/// the benchmark machine 0.1 ms for the paper's 8 circles, 4 ms for 160 discs of 16 thin ellipses, 10
+/// ms for a 135-circle maze, 15 ms for 157 circles.
+pub const TANGENT_GRAPH_LIMIT: usize = 200;
+
+/// Largest angle, rad, between the vertices that stand for an arc of the guide.
+const ARC_STEP: f64 = 0.1;
+
+/// The field (cost-to-go) and guide route of one plan.
+pub(crate) struct Guidance {
+    pub(crate) field: Option<DistanceField>,
+    pub(crate) guide: Option<Vec<Point>>,
+}
+
+impl Guidance {
+    /// The exact tangent graph at the safety margin gives the field its anchors and a guide; the
+    /// graph at margin + slack gives a guide whose station chords stay clear, preferred unless the
+    /// slack closes a gap and costs more than 2% of length. Last resort: the field's own grid route.
+    /// `deadline`: when the distance field is not finished by then, the plan does without it (the
+    /// straight-line cost-to-go), so a tight real-time budget is kept on maps where the field is slow.
+    pub(crate) fn build(problem: &Problem, config: &PlannerConfig, deadline: Option<Instant>) -> Self {
+        let cells = match (config.cost_to_go, config.encoding) {
+            (CostToGo::Field { cells }, _) => cells,
+            (CostToGo::StraightLine, Encoding::Guide { .. }) => 64,
+            (CostToGo::StraightLine, Encoding::Straight) => return Self { field: None, guide: None },
+        };
+        let (world, margin) = (&problem.world, problem.safety_margin);
+        let clear = |g: &Vec<Point>| world.static_path_clear(g, margin) && world.path_bounds_margin(g) >= 0.0;
+        let mut candidates = Vec::with_capacity(3);
+        let mut anchors: Vec<(Point, f64)> = Vec::new();
+        // The graph has O(T^2) candidate edges; past the limit the field alone guides.
+        let small = crate::visibility::disc_count(world) <= TANGENT_GRAPH_LIMIT;
+        if small {
+            let graph = |inflation: f64| TangentGraph::build(world, inflation, problem.start, problem.goal);
+            // A hair beyond the margin, so tangent segments that touch a disc clear it by rounding too.
+            let exact = graph(margin + 1e-6);
+            let slack = graph(margin + FIELD_SLACK * problem.weights.danger_band);
+            anchors.extend(exact.anchors());
+            if slack.start_distance() <= 1.02 * exact.start_distance() {
+                candidates.push(slack.route(ARC_STEP));
+            }
+            candidates.push(exact.route(ARC_STEP));
+        }
+        let (field, complete) = DistanceField::build_until(world, problem.goal, margin, cells, &anchors, deadline);
+        if complete {
+            candidates.push(field.guide(world, problem.start, margin));
+        }
+        let mut guide = candidates.into_iter().flatten().find(clear);
+        if guide.is_none() && !small {
+            // Past the limit the field's grid guides, but it can close a passage narrower than a
+            // cell: it must not be the only judge of whether a route exists. The exact graph, for as
+            // long as the deadline allows, decides.
+            let exact = TangentGraph::build_until(world, margin + 1e-6, problem.start, problem.goal, deadline);
+            guide = exact.and_then(|g| g.route(ARC_STEP)).filter(clear);
+        }
+        let field = (complete && config.cost_to_go != CostToGo::StraightLine).then_some(field);
+        Self { field, guide }
+    }
+}
+
+/// Where the straight line `from`-`to` crosses station `i`'s normal line, as an offset.
+pub(crate) fn offset_toward(frame: &Frame, i: usize, from: &Point, to: &Point) -> f64 {
+    let (s, n) = (frame.stations[i], frame.normals[i]);
+    let d = to - from;
+    // Solve from + a d = s + y n for y.
+    let det = d.x * (-n.y) - d.y * (-n.x);
+    if det.abs() < 1e-12 {
+        return frame.offset_of(i, from);
+    }
+    let r = s - from;
+    let y = (d.x * r.y - d.y * r.x) / det;
+    y.clamp(frame.lower[i], frame.upper[i])
+}
+
+/// Offset at station `i` where `route` first crosses the station's normal line (the nearest point of
+/// the route to the station when it never crosses).
+pub(crate) fn offset_on_route(frame: &Frame, i: usize, route: &[Point]) -> f64 {
+    let (s, n) = (frame.stations[i], frame.normals[i]);
+    // Signed distance along the axis direction (perpendicular to the normal) from the station line.
+    let axis = Point::new(n.y, -n.x);
+    let side = |p: &Point| (p - s).dot(&axis);
+    for w in route.windows(2) {
+        let (da, db) = (side(&w[0]), side(&w[1]));
+        if (da <= 0.0 && db >= 0.0) || (da >= 0.0 && db <= 0.0) {
+            let t = if da == db { 0.0 } else { da / (da - db) };
+            return frame.offset_of(i, &(w[0] + (w[1] - w[0]) * t));
+        }
+    }
+    let nearest = route.iter().min_by(|a, b| (*a - s).norm().total_cmp(&(*b - s).norm())).copied().unwrap_or(s);
+    frame.offset_of(i, &nearest)
+}
