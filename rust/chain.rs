@@ -86,36 +86,22 @@ pub fn plan_restricted(
     let began = Instant::now();
     // Guidance may use half of a deadline; the swarm gets the rest (and whatever guidance left).
     let guidance = Guidance::build(problem, config, config.termination.deadline.map(|d| began + d / 2));
-    let frame = match (&config.encoding, &guidance.guide) {
+    let mut frame = match (&config.encoding, &guidance.guide) {
         (Encoding::Guide { corridor }, Some(g)) => {
             Frame::along_route(g, config.control_points, &problem.world.bounds, *corridor)?
         }
         _ => Frame::straight(problem.start, problem.goal, config.control_points, &problem.world.bounds)?,
     };
-    let mut frame = frame;
     restrict_frame(problem, &mut frame, restrictions)?;
-    let mut out = search(problem, &frame, config, seed, &guidance, began)?;
-    // The guide is a route too: return it when the swarm's path is infeasible or costs more.
-    if let Some(g) = &guidance.guide {
-        let clearance = problem.world.path_clearance(g, problem.start_time, problem.speed);
-        let bounds_margin = problem.world.path_bounds_margin(g);
-        let evaluator = Evaluator::new(problem, g.len() - 1, 0.0);
-        let terms = evaluator.terms(g, problem.start_time, None);
-        let cost = evaluator.total(&terms, 0.0);
-        if clearance >= problem.safety_margin && bounds_margin >= 0.0 && (!out.feasible || cost < out.cost) {
-            out.source = if out.feasible { Source::Guide } else { Source::GuideFallback };
-            out.terms = terms;
-            out.cost = cost;
-            out.min_clearance = clearance;
-            out.bounds_margin = bounds_margin;
-            out.feasible = true;
-            out.control_points = g.clone();
-            out.offsets.clear();
-        }
-    }
-    out.guide = guidance.guide;
-    out.elapsed = began.elapsed();
-    Ok(out)
+    let (swarm, effort) = search(problem, &frame, config, seed, &guidance, began)?;
+    // The guide is a route too: returned when the swarm's path is infeasible or costs more.
+    let guide = guidance.guide.as_ref().map(|g| Candidate::of(problem, g.clone(), Vec::new()));
+    let (chosen, source) = match guide {
+        Some(g) if g.feasible(problem) && !swarm.feasible(problem) => (g, Source::GuideFallback),
+        Some(g) if g.feasible(problem) && g.cost < swarm.cost => (g, Source::Guide),
+        _ => (swarm, Source::Swarm),
+    };
+    Ok(Outcome::new(problem, chosen, effort, source, guidance.guide, began))
 }
 
 /// Plans a path in a given encoding frame (its start and goal must be the problem's), without the
@@ -124,11 +110,107 @@ pub fn plan_in_frame(problem: &Problem, frame: &Frame, config: &PlannerConfig, s
     config.validate()?;
     let began = Instant::now();
     let guidance = Guidance::build(problem, config, config.termination.deadline.map(|d| began + d / 2));
-    let mut out = search(problem, frame, config, seed, &guidance, began)?;
-    out.guide = guidance.guide;
-    Ok(out)
+    let (swarm, effort) = search(problem, frame, config, seed, &guidance, began)?;
+    Ok(Outcome::new(problem, swarm, effort, Source::Swarm, guidance.guide, began))
 }
 
+/// A candidate path with its cost terms and exact checks.
+struct Candidate {
+    control_points: Vec<Point>,
+    offsets: Vec<f64>,
+    terms: CostTerms,
+    cost: f64,
+    min_clearance: f64,
+    bounds_margin: f64,
+}
+
+impl Candidate {
+    /// `points` (start to goal) costed and checked exactly against `problem`.
+    fn of(problem: &Problem, points: Vec<Point>, offsets: Vec<f64>) -> Self {
+        let evaluator = Evaluator::new(problem, points.len() - 1, 0.0);
+        let terms = evaluator.terms(&points, problem.start_time, None);
+        let cost = evaluator.total(&terms, 0.0);
+        let min_clearance = problem.world.path_clearance(&points, problem.start_time, problem.speed);
+        let bounds_margin = problem.world.path_bounds_margin(&points);
+        Self { control_points: points, offsets, terms, cost, min_clearance, bounds_margin }
+    }
+
+    fn feasible(&self, problem: &Problem) -> bool {
+        self.min_clearance >= problem.safety_margin && self.bounds_margin >= 0.0
+    }
+}
+
+/// What a search spent and why it stopped.
+struct Effort {
+    evaluations: u64,
+    iterations: usize,
+    convergence: Vec<f64>,
+    block_status: Vec<Status>,
+    seed: u64,
+}
+
+impl Outcome {
+    fn new(
+        problem: &Problem,
+        chosen: Candidate,
+        effort: Effort,
+        source: Source,
+        guide: Option<Vec<Point>>,
+        began: Instant,
+    ) -> Self {
+        let feasible = chosen.feasible(problem);
+        Self {
+            control_points: chosen.control_points,
+            offsets: chosen.offsets,
+            cost: chosen.cost,
+            terms: chosen.terms,
+            min_clearance: chosen.min_clearance,
+            bounds_margin: chosen.bounds_margin,
+            feasible,
+            evaluations: effort.evaluations,
+            iterations: effort.iterations,
+            elapsed: began.elapsed(),
+            convergence: effort.convergence,
+            status: overall_status(&effort.block_status),
+            block_status: effort.block_status,
+            seed: effort.seed,
+            source,
+            guide,
+        }
+    }
+}
+
+/// The fixed part of the route as the chain goes on: the polyline so far (as offsets), its cost
+/// terms, and where, when and heading which way the next block starts.
+struct Chain {
+    offsets: Vec<f64>,
+    prefix: CostTerms,
+    anchor: Point,
+    anchor_time: f64,
+    heading: Option<Point>,
+}
+
+impl Chain {
+    /// Fixes the block that ended at offsets `best` (stations from `lo`): its polyline joins the
+    /// prefix and its last point becomes the next anchor.
+    fn fix(&mut self, problem: &Problem, frame: &Frame, evaluator: &Evaluator<'_>, lo: usize, best: &[f64]) {
+        let mut points = vec![self.anchor];
+        points.extend(best.iter().enumerate().map(|(k, &y)| frame.point(lo + k, y)));
+        let terms = evaluator.terms(&points, self.anchor_time, self.heading);
+        self.prefix.add(&terms);
+        self.anchor_time += terms.length / problem.speed;
+        if let [.., before, last] = points.as_slice()
+            && last != before
+        {
+            self.heading = Some(last - before);
+        }
+        self.anchor = points[points.len() - 1];
+        self.offsets.extend_from_slice(best);
+    }
+}
+
+/// The block search of the whole chain: blocks of stations searched in turn, each scored by the
+/// fixed prefix, its own polyline and the cost-to-go from its last point.
 fn search(
     problem: &Problem,
     frame: &Frame,
@@ -136,43 +218,31 @@ fn search(
     seed: Option<u64>,
     guidance: &Guidance,
     began: Instant,
-) -> Result<Outcome> {
+) -> Result<(Candidate, Effort)> {
     let seed = seed.unwrap_or_else(|| rand::make_rng::<Xoshiro256PlusPlus>().next_u64_value());
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
     let n = frame.len();
     let block_size = config.effective_block_size().min(n).max(1);
     let blocks: Vec<(usize, usize)> = (0..n).step_by(block_size).map(|b| (b, (b + block_size).min(n))).collect();
-    let field = guidance.field.as_ref();
     let guide_offsets: Option<Vec<f64>> =
         guidance.guide.as_ref().map(|g| (0..n).map(|i| offset_on_route(frame, i, g)).collect());
-    let max_to_go = field.map_or(problem.world.bounds.diagonal(), |f| f.unreachable);
+    let max_to_go = guidance.field.as_ref().map_or(problem.world.bounds.diagonal(), |f| f.unreachable);
     let evaluator = Evaluator::new(problem, n + 1, max_to_go);
     let plan_deadline = config.termination.deadline.map(|d| began + d);
-
-    let mut offsets: Vec<f64> = Vec::with_capacity(n);
-    let mut prefix = CostTerms::default();
-    let mut anchor = problem.start;
-    let mut anchor_time = problem.start_time;
-    let mut heading: Option<Point> = None;
-    let mut evaluations = 0u64;
-    let mut iterations = 0usize;
-    let mut convergence = Vec::new();
-    let mut block_status = Vec::with_capacity(blocks.len());
-    let mut scratch: Vec<Point> = Vec::with_capacity(block_size + 2);
-
+    let mut chain = Chain {
+        offsets: Vec::with_capacity(n),
+        prefix: CostTerms::default(),
+        anchor: problem.start,
+        anchor_time: problem.start_time,
+        heading: None,
+    };
+    let mut effort = Effort { evaluations: 0, iterations: 0, convergence: Vec::new(), block_status: Vec::new(), seed };
     for (b, &(lo, hi)) in blocks.iter().enumerate() {
         let is_last = b + 1 == blocks.len();
-        let evaluations_left = config.termination.max_evaluations.map(|m| m.saturating_sub(evaluations).max(1));
+        let evaluations_left = config.termination.max_evaluations.map(|m| m.saturating_sub(effort.evaluations).max(1));
         let budget = BlockBudget::share(plan_deadline, evaluations_left, blocks.len() - b, Instant::now());
-        let guess: Vec<f64> = (lo..hi).map(|i| offset_toward(frame, i, &anchor, &problem.goal)).collect();
-        let mut seeds = Vec::new();
-        if config.seed_guess {
-            if let Some(g) = &guide_offsets {
-                seeds.push(g[lo..hi].to_vec());
-            }
-            seeds.push(guess);
-        }
-        let search = BlockSearch {
+        let seeds = block_seeds(problem, frame, config, &chain, guide_offsets.as_deref(), lo, hi);
+        let block = BlockSearch {
             schedule: config.algorithm.schedule(),
             params: &config.pso,
             termination: &config.termination,
@@ -181,78 +251,73 @@ fn search(
             seeds: &seeds,
             budget,
         };
-        // Segment k of every candidate lies between the offset ranges of its two ends.
-        let range = |i: usize| [frame.point(i, frame.lower[i]), frame.point(i, frame.upper[i])];
-        let mut hulls = vec![vec![anchor, range(lo)[0], range(lo)[1]]];
-        hulls.extend((lo + 1..hi).map(|i| [range(i - 1), range(i)].concat()));
-        if is_last {
-            hulls.push(vec![range(hi - 1)[0], range(hi - 1)[1], problem.goal]);
-        }
-        let corridors =
-            CorridorThreats::new(&problem.world, &hulls, problem.safety_margin + problem.weights.danger_band);
+        let corridors = block_corridors(problem, frame, &chain, lo, hi, is_last);
+        let mut scratch: Vec<Point> = Vec::with_capacity(hi - lo + 2);
         let mut objective = |x: &[f64]| {
             scratch.clear();
-            scratch.push(anchor);
+            scratch.push(chain.anchor);
             scratch.extend(x.iter().enumerate().map(|(k, &y)| frame.point(lo + k, y)));
             if is_last {
                 scratch.push(problem.goal);
             }
-            let mut terms = evaluator.terms_among(&scratch, anchor_time, heading, &corridors);
-            terms.add(&prefix);
+            let mut terms = evaluator.terms_among(&scratch, chain.anchor_time, chain.heading, &corridors);
+            terms.add(&chain.prefix);
             let end = scratch[scratch.len() - 1];
-            let to_go = match field {
+            let to_go = match guidance.field.as_ref() {
                 _ if is_last => 0.0,
                 None => (problem.goal - end).norm(),
                 Some(f) => f.value(&end),
             };
             evaluator.total(&terms, to_go)
         };
-        let out = search.run(&mut objective, &mut rng, &mut convergence, config.algorithm.operator().as_mut());
-        evaluations += out.evaluations;
-        iterations += out.iterations;
-        block_status.push(out.status);
-
-        // Fix the block: extend the prefix with its polyline.
-        let mut points = vec![anchor];
-        points.extend(out.best.iter().enumerate().map(|(k, &y)| frame.point(lo + k, y)));
-        let terms = evaluator.terms(&points, anchor_time, heading);
-        prefix.add(&terms);
-        anchor_time += terms.length / problem.speed;
-        if let [.., before, last] = points.as_slice()
-            && last != before
-        {
-            heading = Some(last - before);
-        }
-        anchor = points[points.len() - 1];
-        offsets.extend_from_slice(&out.best);
+        let out = block.run(&mut objective, &mut rng, &mut effort.convergence, config.algorithm.operator().as_mut());
+        effort.evaluations += out.evaluations;
+        effort.iterations += out.iterations;
+        effort.block_status.push(out.status);
+        chain.fix(problem, frame, &evaluator, lo, &out.best);
     }
+    let control_points = frame.polyline(&chain.offsets);
+    Ok((Candidate::of(problem, control_points, chain.offsets), effort))
+}
 
-    let control_points = frame.polyline(&offsets);
-    let final_evaluator = Evaluator::new(problem, n + 1, 0.0);
-    let terms = final_evaluator.terms(&control_points, problem.start_time, None);
-    let cost = final_evaluator.total(&terms, 0.0);
-    let min_clearance = problem.world.path_clearance(&control_points, problem.start_time, problem.speed);
-    let bounds_margin = problem.world.path_bounds_margin(&control_points);
-    let feasible = min_clearance >= problem.safety_margin && bounds_margin >= 0.0;
-    let status = overall_status(&block_status);
-    Ok(Outcome {
-        control_points,
-        offsets,
-        cost,
-        terms,
-        min_clearance,
-        bounds_margin,
-        feasible,
-        evaluations,
-        iterations,
-        elapsed: began.elapsed(),
-        convergence,
-        status,
-        block_status,
-        seed,
-        source: Source::Swarm,
-        guide: None,
-    })
+/// The positions a block's swarm starts from besides random ones: the guide's offsets at its
+/// stations and the straight line from the anchor to the goal (none when seeding is off).
+fn block_seeds(
+    problem: &Problem,
+    frame: &Frame,
+    config: &PlannerConfig,
+    chain: &Chain,
+    guide_offsets: Option<&[f64]>,
+    lo: usize,
+    hi: usize,
+) -> Vec<Vec<f64>> {
+    let mut seeds = Vec::new();
+    if config.seed_guess {
+        if let Some(g) = guide_offsets {
+            seeds.push(g[lo..hi].to_vec());
+        }
+        seeds.push((lo..hi).map(|i| offset_toward(frame, i, &chain.anchor, &problem.goal)).collect());
+    }
+    seeds
+}
+
+/// The threats near any candidate of the block: segment k of every candidate lies within the hull
+/// of the offset ranges of its two ends (the anchor and the goal at the ends).
+fn block_corridors<'w>(
+    problem: &'w Problem,
+    frame: &Frame,
+    chain: &Chain,
+    lo: usize,
+    hi: usize,
+    is_last: bool,
+) -> CorridorThreats<'w> {
+    let range = |i: usize| [frame.point(i, frame.lower[i]), frame.point(i, frame.upper[i])];
+    let mut hulls = vec![vec![chain.anchor, range(lo)[0], range(lo)[1]]];
+    hulls.extend((lo + 1..hi).map(|i| [range(i - 1), range(i)].concat()));
+    if is_last {
+        hulls.push(vec![range(hi - 1)[0], range(hi - 1)[1], problem.goal]);
+    }
+    CorridorThreats::new(&problem.world, &hulls, problem.safety_margin + problem.weights.danger_band)
 }
 
 /// A budget that cut any block is the plan's status; otherwise the last block's reason.
