@@ -69,18 +69,27 @@ impl DistanceField {
         extra: &[(Point, f64)],
         deadline: Option<Instant>,
     ) -> (Self, bool) {
+        let mut field = Self::empty_grid(world, goal, cells, extra);
+        let env = Clearance { world, margin };
+        let blocked: Vec<bool> = (0..field.values.len()).map(|k| env.blocked(&field.node(k))).collect();
+        let mut heap = field.seed_anchors(&env, &blocked);
+        let (closed, complete) = field.sweep(&env, &blocked, &mut heap, deadline);
+        field.settle(&closed, &blocked, world.bounds.diagonal());
+        (field, complete)
+    }
+
+    /// The grid over the map, every node unreached, with its anchors (the goal first).
+    fn empty_grid(world: &World, goal: Point, cells: usize, extra: &[(Point, f64)]) -> Self {
         let b = &world.bounds;
         let (w, h) = (b.xmax - b.xmin, b.ymax - b.ymin);
         let step = w.max(h) / cells.max(2) as f64;
         let nx = ((w / step).round() as usize).max(1) + 1;
         let ny = ((h / step).round() as usize).max(1) + 1;
-        let (hx, hy) = (w / (nx - 1) as f64, h / (ny - 1) as f64);
-        let origin = Point::new(b.xmin, b.ymin);
         let count = nx * ny;
-        let mut field = Self {
-            origin,
-            hx,
-            hy,
+        Self {
+            origin: Point::new(b.xmin, b.ymin),
+            hx: w / (nx - 1) as f64,
+            hy: h / (ny - 1) as f64,
             nx,
             ny,
             values: vec![f64::INFINITY; count],
@@ -88,98 +97,129 @@ impl DistanceField {
             anchors: std::iter::once((goal, 0.0)).chain(extra.iter().copied()).collect(),
             goal,
             unreachable: f64::INFINITY,
-        };
-        let env = Clearance { world, margin };
-        let blocked: Vec<bool> = (0..count).map(|k| env.blocked(&field.node(k))).collect();
-        let mut closed = vec![false; count];
+        }
+    }
+
+    /// Seeds the sweep with the corners of each anchor's cell that see it. The goal's corners are
+    /// seeded even unseen (a goal within the margin of a threat still gets a field).
+    fn seed_anchors(&mut self, env: &Clearance<'_>, blocked: &[bool]) -> BinaryHeap<(Reverse<u64>, usize)> {
+        let count = self.values.len();
         let mut heap = BinaryHeap::new();
-        // Seed with the corners of each anchor's cell that see it. The goal's corners are seeded even
-        // unseen (a goal within the margin of a threat still gets a field).
-        for (a, &(p, d)) in field.anchors.iter().enumerate() {
-            let corners = field.cell_corners(&p);
+        for a in 0..self.anchors.len() {
+            let (p, d) = self.anchors[a];
+            let corners = self.cell_corners(&p);
             let seen: Vec<usize> =
-                corners.iter().copied().filter(|&k| !blocked[k] && env.visible(&p, &field.node(k))).collect();
+                corners.iter().copied().filter(|&k| !blocked[k] && env.visible(&p, &self.node(k))).collect();
             let chosen = if seen.is_empty() && a == 0 { corners.to_vec() } else { seen };
             for k in chosen {
-                let g = d + (field.node(k) - p).norm();
-                if g < field.values[k] {
-                    field.values[k] = g;
-                    field.parent[k] = (count + a) as u32;
+                let g = d + (self.node(k) - p).norm();
+                if g < self.values[k] {
+                    self.values[k] = g;
+                    self.parent[k] = (count + a) as u32;
                     heap.push((Reverse(g.to_bits()), k));
                 }
             }
         }
-        let mut complete = true;
+        heap
+    }
+
+    /// The Lazy Theta* sweep from the seeded nodes: a relaxation assumes the neighbour sees its new
+    /// parent; the one line-of-sight check is made when the node is expanded, and a node that does
+    /// not see its parent takes the best closed neighbour that it does see instead. That is one long
+    /// check per node rather than one per neighbour, which is most of the sweep's cost on maps with
+    /// many threats. Returns the settled nodes and whether the sweep finished before `deadline`.
+    fn sweep(
+        &mut self,
+        env: &Clearance<'_>,
+        blocked: &[bool],
+        heap: &mut BinaryHeap<(Reverse<u64>, usize)>,
+        deadline: Option<Instant>,
+    ) -> (Vec<bool>, bool) {
+        let count = self.values.len();
+        let mut closed = vec![false; count];
         let mut expanded = 0usize;
-        // Lazy Theta*: a relaxation assumes the neighbour sees its new parent; the one line-of-sight
-        // check is made when the node is expanded, and a node that does not see its parent takes the
-        // best closed neighbour that it does see instead. That is one long check per node rather
-        // than one per neighbour, which is most of the sweep's cost on maps with many threats.
         while let Some((Reverse(bits), k)) = heap.pop() {
-            if closed[k] || f64::from_bits(bits) > field.values[k] {
+            if closed[k] || f64::from_bits(bits) > self.values[k] {
                 continue;
             }
             expanded += 1;
             if expanded.is_multiple_of(256) && deadline.is_some_and(|d| Instant::now() >= d) {
-                complete = false;
-                break;
+                return (closed, false);
             }
-            let pk = field.node(k);
-            let (pp, _) = field.parent_point(field.parent[k]);
+            let pk = self.node(k);
+            let (pp, _) = self.parent_point(self.parent[k]);
             if !env.visible(&pp, &pk) {
-                match field.best_closed_neighbour(k, &closed, &env) {
+                match self.best_closed_neighbour(k, &closed, env) {
                     Some((g, n)) => {
-                        field.values[k] = g;
-                        field.parent[k] = n as u32;
+                        self.values[k] = g;
+                        self.parent[k] = n as u32;
                     }
                     None => {
                         // Seen by no settled node: not reached (yet); a later relaxation may retry it.
-                        field.values[k] = f64::INFINITY;
-                        field.parent[k] = count as u32;
+                        self.values[k] = f64::INFINITY;
+                        self.parent[k] = count as u32;
                         continue;
                     }
                 }
             }
             closed[k] = true;
-            let par = field.parent[k];
-            let (pp, gp) = field.parent_point(par);
-            for n in field.neighbours(k) {
-                if closed[n] {
-                    continue;
+            self.relax_neighbours(k, &closed, blocked, heap);
+        }
+        (closed, true)
+    }
+
+    /// Relaxes the unsettled neighbours of the settled node `k` through its parent (any-angle);
+    /// blocked neighbours take their value from `k` itself and never enter the heap.
+    fn relax_neighbours(
+        &mut self,
+        k: usize,
+        closed: &[bool],
+        blocked: &[bool],
+        heap: &mut BinaryHeap<(Reverse<u64>, usize)>,
+    ) {
+        let pk = self.node(k);
+        let par = self.parent[k];
+        let (pp, gp) = self.parent_point(par);
+        for n in self.neighbours(k) {
+            if closed[n] {
+                continue;
+            }
+            let pn = self.node(n);
+            if blocked[n] {
+                let g = self.values[k] + (pn - pk).norm();
+                if g < self.values[n] {
+                    self.values[n] = g;
+                    self.parent[n] = k as u32;
                 }
-                let pn = field.node(n);
-                if blocked[n] {
-                    let g = field.values[k] + (pn - pk).norm();
-                    if g < field.values[n] {
-                        field.values[n] = g;
-                        field.parent[n] = k as u32;
-                    }
-                    continue;
-                }
-                let g = gp + (pn - pp).norm();
-                if g < field.values[n] {
-                    field.values[n] = g;
-                    field.parent[n] = par;
-                    heap.push((Reverse(g.to_bits()), n));
-                }
+                continue;
+            }
+            let g = gp + (pn - pp).norm();
+            if g < self.values[n] {
+                self.values[n] = g;
+                self.parent[n] = par;
+                heap.push((Reverse(g.to_bits()), n));
             }
         }
-        // Blocked nodes never enter the heap; their values were set from settled neighbours. Nodes
-        // left tentative (a deadline, or unseen) must not read as reached.
+    }
+
+    /// After the sweep: nodes left tentative (a deadline, or unseen) read as unreached (blocked
+    /// nodes never enter the heap; their values were set from settled neighbours), and unreached
+    /// nodes get the `unreachable` value, beyond any reached one.
+    fn settle(&mut self, closed: &[bool], blocked: &[bool], diagonal: f64) {
+        let count = self.values.len();
         for k in 0..count {
             if !closed[k] && !blocked[k] {
-                field.values[k] = f64::INFINITY;
-                field.parent[k] = count as u32;
+                self.values[k] = f64::INFINITY;
+                self.parent[k] = count as u32;
             }
         }
-        let max_finite = field.values.iter().copied().filter(|v| v.is_finite()).fold(0.0, f64::max);
-        field.unreachable = 2.0 * (max_finite + b.diagonal());
-        for v in &mut field.values {
+        let max_finite = self.values.iter().copied().filter(|v| v.is_finite()).fold(0.0, f64::max);
+        self.unreachable = 2.0 * (max_finite + diagonal);
+        for v in &mut self.values {
             if !v.is_finite() {
-                *v = field.unreachable;
+                *v = self.unreachable;
             }
         }
-        (field, complete)
     }
 
     /// The 8-connected neighbours of node `k` on the grid.
