@@ -6,6 +6,7 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass
 from enum import StrEnum
+from functools import cached_property
 
 import numpy as np
 import numpy.typing as npt
@@ -98,8 +99,12 @@ class PlanResult:
     source: str
     guide: FloatArray | None
     reason: str
-    min_turn_radius_km: float = float("inf")
     turn_radius_limit_km: float | None = None
+
+    @cached_property
+    def min_turn_radius_km(self) -> float:
+        """The track's smallest radius of curvature (see the class docstring), measured on first use."""
+        return min_turn_radius(self.path)
 
     @property
     def route_known(self) -> bool:
@@ -281,7 +286,6 @@ def plan_in_world(
         block_status=tuple(out.block_status),
         seed=int(out.seed),
         safety_margin_km=config.safety_margin,
-        min_turn_radius_km=min_turn_radius(path),
         turn_radius_limit_km=turn_radius_km,
     )
 
