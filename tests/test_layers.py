@@ -58,3 +58,35 @@ def test_the_scenario_model_sits_below_what_uses_it():
     g = graph()
     assert not g["scenario"] & {"catalogue", "terrain", "reference", "export", "planner", "realtime"}
     assert not g["threats"] & {"scenario", "scenario_file", "geojson"}
+
+
+def _rust_graph() -> dict[str, set[str]]:
+    import re
+
+    root = PACKAGE.parent.parent / "rust"
+    files = {p.stem: p.read_text() for p in root.glob("*.rs") if p.stem != "lib"}
+    graph = {}
+    for name, src in files.items():
+        body = src.split("#[cfg(test)]\nmod tests")[0]  # unit tests may use anything
+        graph[name] = set(re.findall(r"crate::(\w+)", body)) & set(files) - {name}
+    return graph
+
+
+def test_no_module_circles_in_the_rust_crate():
+    g = _rust_graph()
+    assert g, "the crate's sources were not found"
+    state: dict[str, int] = {}
+
+    def visit(m: str, path: list[str]) -> None:
+        state[m] = 1
+        for n in sorted(g[m]):
+            assert state.get(n) != 1, f"module circle: {' -> '.join([*path[path.index(n) :], m, n])}"
+            if n not in state:
+                visit(n, [*path, m])
+        state[m] = 2
+
+    for m in sorted(g):
+        if m not in state:
+            visit(m, [])
+    # The layers the renovation set: the index knows discs, the swarm knows no variant.
+    assert "world" not in g["index"] and "immune" not in g["swarm"] and "algorithm" not in g["swarm"]

@@ -12,8 +12,9 @@ from collections.abc import Callable
 import numpy as np
 
 from .errors import InvalidScenarioError
+from .polyline import arc_lengths
 from .reference import shortest_path
-from .scenario import CircleThreat, MovingObstacle, Scenario, SimulationSettings, arc_lengths
+from .scenario import CircleThreat, MovingObstacle, Scenario, SimulationSettings
 from .terrain import jacksboro_scenario
 
 

@@ -27,7 +27,8 @@ import numpy.typing as npt
 from . import geojson
 from .errors import InvalidConfigError
 from .geodesy import Origin, check_origin, to_geodetic, to_local
-from .scenario import CircleThreat, Scenario, points_array
+from .scenario import CircleThreat, Scenario
+from .validation import points_array
 
 __all__ = [
     "FINISHES",

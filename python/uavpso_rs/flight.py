@@ -30,7 +30,8 @@ import numpy.typing as npt
 
 from .errors import InvalidConfigError
 from .geodesy import to_geodetic, to_local
-from .scenario import Scenario, points_array
+from .scenario import Scenario
+from .validation import points_array
 
 FloatArray = npt.NDArray[np.float64]
 

@@ -14,8 +14,10 @@ import numpy.typing as npt
 from . import _core
 from .config import PlannerConfig
 from .flyable import Flyable, check, flyable_from, min_turn_radius, rounded_route
-from .scenario import Scenario, points_array, polyline_length
+from .polyline import polyline_length
+from .scenario import Scenario
 from .spline import smooth_checked
+from .validation import points_array
 
 
 class PlannerStatus(StrEnum):

@@ -33,7 +33,8 @@ from .errors import InvalidConfigError, InvalidScenarioError
 from .flyable import RADIUS_SLACK, fillet, min_turn_radius, rounded_route
 from .kalman import KalmanPredictor
 from .planner import PlanResult, plan_in_world
-from .scenario import Scenario, SimulationSettings, arc_lengths, polyline_length
+from .polyline import arc_lengths, polyline_length
+from .scenario import Scenario, SimulationSettings
 from .tracking import ImmPredictor, Measurement, Predictor, Tracker, confidence_scale, largest_sigma
 
 FloatArray = npt.NDArray[np.float64]

@@ -23,6 +23,7 @@ from .geodesy import Origin, check_origin, latlon_pair
 from .geodesy import to_geodetic as _to_geodetic
 from .geodesy import to_local as _to_local
 from .moving import MovingObstacle
+from .polyline import arc_lengths, polyline_length
 from .settings import PREDICTORS, SimulationSettings
 from .threats import THREAT_TYPES, CircleThreat, EllipseThreat, PolygonThreat, Threat, from_geo_interface
 from .validation import items, number, point, points_array
@@ -43,17 +44,6 @@ __all__ = [
 ]
 
 FloatArray = npt.NDArray[np.float64]
-
-
-def arc_lengths(points: npt.ArrayLike) -> FloatArray:
-    """Distance along the polyline ``points`` (K, 2) from its first vertex to each vertex, km."""
-    steps = np.diff(np.asarray(points, dtype=np.float64), axis=0)
-    return np.concatenate([[0.0], np.cumsum(np.hypot(steps[:, 0], steps[:, 1]))])
-
-
-def polyline_length(points: npt.ArrayLike) -> float:
-    """Length of the polyline ``points`` (K, 2), km."""
-    return float(arc_lengths(points)[-1])
 
 
 @dataclass(frozen=True, eq=False)

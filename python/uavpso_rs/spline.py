@@ -15,7 +15,7 @@ import numpy as np
 import numpy.typing as npt
 
 from . import _core
-from .scenario import arc_lengths, polyline_length
+from .polyline import arc_lengths, polyline_length
 
 FloatArray = npt.NDArray[np.float64]
 
