@@ -466,6 +466,13 @@ fn paper_threats(py: Python<'_>) -> PyResult<Bound<'_, PyArray2<f64>>> {
     PyArray1::from_vec(py, flat).reshape([crate::scenarios::PAPER_THREATS.len(), 3])
 }
 
+/// Validates planner settings as `plan` reads them (the same messages), without planning: so that
+/// `PlannerConfig` refuses a bad value where it is made.
+#[pyfunction]
+fn check_config(py: Python<'_>, config: &Bound<'_, PyDict>) -> PyResult<()> {
+    config_from(py, config).map(|_| ())
+}
+
 /// The core's defaults, every setting `config_from` reads (so the Python layer keeps no copy).
 #[pyfunction]
 fn default_config(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
@@ -716,6 +723,7 @@ fn core_module(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(path_cost, m)?)?;
     m.add_function(wrap_pyfunction!(default_config, m)?)?;
     m.add_function(wrap_pyfunction!(config_choices, m)?)?;
+    m.add_function(wrap_pyfunction!(check_config, m)?)?;
     m.add_function(wrap_pyfunction!(moving_positions, m)?)?;
     m.add_function(wrap_pyfunction!(paper_threats, m)?)?;
     m.add_function(wrap_pyfunction!(check_problem, m)?)?;

@@ -45,3 +45,17 @@ def test_the_core_refuses_unknown_keys_and_names_them():
         _core.plan(*args, {"algorithm": "genetic"}, 1, [])
     out = _core.plan(*args, up.PlannerConfig().core_dict(), 1, [])
     assert isinstance(out, _core.CoreOutcome) and out.evaluations > 0 and out.source in ("swarm", "guide")
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "message"),
+    [
+        ({"particles": 200_000}, "particles = 200000: must be <= 100000"),
+        ({"mu": 5.0}, r"mu = 5: must be in \(0, 4\]"),
+        ({"field_cells": 1}, "field_cells = 1: must be between 2 and 4096"),
+        ({"w_min": 0.95}, "w_min = 0.95: must not exceed w_max"),
+    ],
+)
+def test_planner_config_refuses_the_core_rules_where_it_is_made(kwargs, message):
+    with pytest.raises(up.InvalidConfigError, match=message):
+        up.PlannerConfig(**kwargs)

@@ -134,6 +134,8 @@ class PlannerConfig:
             raise InvalidConfigError(
                 f"block_size = {self.block_size}: must not exceed control_points = {self.control_points}"
             )
+        # Every range rule is the core's: checked here, where the config is made, by the core itself.
+        _core.check_config(self.core_dict())
 
     @classmethod
     def paper(cls, **changes: Any) -> PlannerConfig:
