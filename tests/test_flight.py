@@ -63,3 +63,9 @@ def test_bad_values():
     with pytest.raises(up.InvalidConfigError, match="aircraft"):
         flight.fly([[0.5, 0.5], [5, 5]], scenario(), aircraft="no-such-plane")
     assert math.isfinite(flyable.turn_radius_km(SPEED, 20.0))
+
+
+def test_a_flight_writes_nothing_into_the_working_directory(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    flight.fly(np.array([[0.5, 0.5], [3.0, 0.5]]), scenario())
+    assert list(tmp_path.iterdir()) == []  # JSBSim's models log a CSV there unless told not to

@@ -197,6 +197,11 @@ def fly(
         loaded = fdm.load_model(aircraft)
     if not loaded:
         raise InvalidConfigError(f"aircraft = {aircraft!r}: JSBSim has no such model")
+    # The bundled models log a CSV into the working directory: send every output to the null device.
+    for index in range(16):
+        if not fdm.set_output_filename(index, os.devnull):
+            break
+    fdm.disable_output()
     first = flown_track_m[1] - flown_track_m[0]
     fdm["ic/lat-geod-deg"], fdm["ic/long-gc-deg"] = flight_origin[0], flight_origin[1]
     fdm["ic/h-sl-ft"] = altitude / FOOT_M
