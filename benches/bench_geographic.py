@@ -23,7 +23,6 @@ import numpy as np
 import pyproj
 import rasterio
 import shapely
-from rasterio.transform import Affine
 from rasterio.warp import Resampling, calculate_default_transform, reproject
 from rasterio.warp import transform as warp_transform
 
@@ -75,21 +74,9 @@ def geojson_rows(seeds: int) -> None:
 
 def write_tiffs(folder: Path) -> list[Path]:
     dem = terrain.jacksboro_dem()
-    geo = dem.georeference
-    z = dem.elevation[::-1].astype(np.float32)
-    transform = Affine(geo.dx, 0.0, geo.x0, 0.0, -geo.dy, geo.y0 + geo.dy * z.shape[0])
-    profile = {
-        "driver": "GTiff",
-        "dtype": "float32",
-        "count": 1,
-        "height": z.shape[0],
-        "width": z.shape[1],
-        "crs": "EPSG:4326",
-        "transform": transform,
-        "nodata": -32768.0,
-    }
-    with rasterio.open(folder / "geo.tif", "w", **profile) as ds:
-        ds.write(z, 1)
+    geo_tif = terrain.write_geotiff(dem, folder / "geo.tif")
+    with rasterio.open(geo_tif) as ds:
+        z, transform, profile = ds.read(1), ds.transform, ds.profile
     bounds = rasterio.transform.array_bounds(z.shape[0], z.shape[1], transform)
     t, w, h = calculate_default_transform("EPSG:4326", "EPSG:32616", z.shape[1], z.shape[0], *bounds)
     out = np.full((h, w), -32768.0, dtype=np.float32)

@@ -13,10 +13,6 @@ import json
 import sys
 from pathlib import Path
 
-import numpy as np
-import rasterio
-from rasterio.transform import Affine
-
 import uavpso_rs as up
 from uavpso_rs import export, terrain
 from uavpso_rs.plots import plot_terrain, save
@@ -53,27 +49,9 @@ START, GOAL = (36.5864, -84.405), (36.5859, -84.09)  # (lat, lon)
 ALTITUDE_M = 800.0  # above mean sea level: ground at or above it becomes threats
 
 
-def write_geotiff(path: Path) -> None:
-    dem = terrain.jacksboro_dem()
-    geo = dem.georeference
-    z = dem.elevation[::-1].astype(np.float32)  # north-up rows
-    north = geo.y0 + geo.dy * z.shape[0]
-    profile = {
-        "driver": "GTiff",
-        "dtype": "float32",
-        "count": 1,
-        "height": z.shape[0],
-        "width": z.shape[1],
-        "crs": "EPSG:4326",
-        "transform": Affine(geo.dx, 0.0, geo.x0, 0.0, -geo.dy, north),
-    }
-    with rasterio.open(path, "w", **profile) as ds:
-        ds.write(z, 1)
-
-
 def main(out: Path) -> None:
     out.mkdir(parents=True, exist_ok=True)
-    write_geotiff(out / "dem.tif")
+    terrain.write_geotiff(terrain.jacksboro_dem(), out / "dem.tif")
     (out / "zones.geojson").write_text(json.dumps(ZONES))
 
     sc = terrain.scenario_from_dem(out / "dem.tif", ALTITUDE_M, start=START, goal=GOAL, name="geographic")

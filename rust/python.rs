@@ -131,6 +131,20 @@ fn moving_from(py: Python<'_>, moving: &[MovingRow<'_>]) -> PyResult<Vec<MovingO
     Ok(tracks)
 }
 
+/// Start and goal as points, refused (naming which) when outside the map.
+fn ends_inside(py: Python<'_>, bounds: &Bounds, start: (f64, f64), goal: (f64, f64)) -> PyResult<(Point, Point)> {
+    let (s, g) = (Point::new(start.0, start.1), Point::new(goal.0, goal.1));
+    for (name, p) in [("start", s), ("goal", g)] {
+        if !bounds.contains(&p) {
+            return Err(to_py(
+                py,
+                PlanError::input(name, format!("({}, {})", p.x, p.y), "lies outside the map bounds"),
+            ));
+        }
+    }
+    Ok((s, g))
+}
+
 /// A validated world: bounds, static threats (rows `[kind, x, y, p1, p2, p3]`, kind 0 a circle with
 /// radius p1, kind 1 an ellipse with semi-axes p1, p2 and angle p3) and moving obstacles.
 #[pyclass(frozen, module = "uavpso_rs._core")]
@@ -272,15 +286,7 @@ impl World {
     /// there is none). Map bounds are obstacles here.
     fn shortest_distance(&self, py: Python<'_>, start: (f64, f64), goal: (f64, f64), inflation: f64) -> PyResult<f64> {
         check_margin(py, "inflation", inflation)?;
-        let (s, g) = (Point::new(start.0, start.1), Point::new(goal.0, goal.1));
-        for (name, p) in [("start", s), ("goal", g)] {
-            if !self.inner.bounds.contains(&p) {
-                return Err(to_py(
-                    py,
-                    PlanError::input(name, format!("({}, {})", p.x, p.y), "lies outside the map bounds"),
-                ));
-            }
-        }
+        let (s, g) = ends_inside(py, &self.inner.bounds, start, goal)?;
         guarded(py, || crate::visibility::TangentGraph::build(&self.inner, inflation, s, g).start_distance())
     }
 
@@ -299,15 +305,7 @@ impl World {
         if !(max_step.is_finite() && max_step > 0.0 && max_step <= 1.0) {
             return Err(to_py(py, PlanError::config("max_step", max_step, "must be in (0, 1] rad")));
         }
-        let (s, g) = (Point::new(start.0, start.1), Point::new(goal.0, goal.1));
-        for (name, p) in [("start", s), ("goal", g)] {
-            if !self.inner.bounds.contains(&p) {
-                return Err(to_py(
-                    py,
-                    PlanError::input(name, format!("({}, {})", p.x, p.y), "lies outside the map bounds"),
-                ));
-            }
-        }
+        let (s, g) = ends_inside(py, &self.inner.bounds, start, goal)?;
         let route = guarded(py, || {
             crate::visibility::TangentGraph::build(&self.inner, inflation, s, g).route_on_discs(max_step)
         })?;

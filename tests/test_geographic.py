@@ -237,3 +237,20 @@ def test_geotiff_errors(tmp_path):
     local = terrain.Dem(np.zeros((3, 3)), (0.1, 0.1))
     with pytest.raises(up.InvalidScenarioError, match="georeferenced"):
         terrain.scenario_from_dem(local, 800.0, start=(0, 0), goal=(0.01, 0.01))
+
+
+def test_write_geotiff_round_trips_a_georeferenced_dem(tmp_path):
+    dem = terrain.jacksboro_dem()
+    holed = terrain.Dem(
+        np.where(np.arange(dem.elevation.size).reshape(dem.elevation.shape) % 97 == 0, np.nan, dem.elevation),
+        dem.cell_size_km,
+        dem.origin_latlon,
+        dem.georeference,
+    )
+    back = terrain.load_dem(terrain.write_geotiff(holed, tmp_path / "j.tif"))
+    assert np.array_equal(np.isnan(back.elevation), np.isnan(holed.elevation))
+    assert np.allclose(np.nan_to_num(back.elevation), np.nan_to_num(holed.elevation))
+    g, h = back.georeference, dem.georeference
+    assert (g.x0, g.y0, g.dx, g.dy) == pytest.approx((h.x0, h.y0, h.dx, h.dy), abs=1e-12)
+    with pytest.raises(up.InvalidScenarioError, match="georeferenced"):
+        terrain.write_geotiff(terrain.Dem(np.zeros((2, 2)), (0.1, 0.1)), tmp_path / "x.tif")

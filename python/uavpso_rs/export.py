@@ -27,6 +27,7 @@ import numpy.typing as npt
 from . import geojson
 from .errors import InvalidConfigError
 from .geodesy import Origin, check_origin, to_geodetic, to_local
+from .polyline import douglas_peucker
 from .scenario import CircleThreat, Scenario
 from .validation import points_array
 
@@ -75,26 +76,6 @@ def _origin(origin: object | None, scenario: Scenario | None) -> Origin:
     )
 
 
-def _douglas_peucker(p: FloatArray, tolerance: float) -> list[int]:
-    keep = {0, len(p) - 1}
-    stack = [(0, len(p) - 1)]
-    while stack:
-        i, j = stack.pop()
-        if j <= i + 1:
-            continue
-        a, b = p[i], p[j]
-        ab = b - a
-        den = float(ab @ ab)
-        rel = p[i + 1 : j] - a
-        t = np.clip(rel @ ab / den, 0, 1) if den > 0 else np.zeros(len(rel))
-        d = np.linalg.norm(rel - np.outer(t, ab), axis=1)
-        k = int(np.argmax(d))
-        if d[k] > tolerance:
-            keep.add(i + 1 + k)
-            stack += [(i, i + 1 + k), (i + 1 + k, j)]
-    return sorted(keep)
-
-
 def waypoints(
     path: npt.ArrayLike, scenario: Scenario, margin_km: float | None = None, tolerance_km: float = 0.05
 ) -> FloatArray:
@@ -114,7 +95,7 @@ def waypoints(
     need = min(margin, world.path_clearance(p, 0.0, 1.0))
     tol = tolerance_km
     while tol > 1e-4:
-        thin = p[_douglas_peucker(p, tol)]
+        thin = p[douglas_peucker(p, tol)]
         if world.path_clearance(thin, 0.0, 1.0) >= need and world.bounds_margin(thin) >= 0:
             return thin
         tol /= 2
@@ -195,12 +176,12 @@ def mission(
         raise InvalidConfigError(f"finish = {finish!r}: must be one of {', '.join(FINISHES)}")
     frame_origin = _origin(origin, scenario)
     if scenario.altitude_amsl_m is not None:
-        frame, mode_floor = MAV_FRAME_GLOBAL, scenario.altitude_amsl_m
+        frame, cut_altitude = MAV_FRAME_GLOBAL, scenario.altitude_amsl_m
         alt = scenario.altitude_amsl_m if altitude_m is None else _altitude(altitude_m)
-        if alt < mode_floor:
+        if alt < cut_altitude:
             raise InvalidConfigError(
                 f"altitude_m = {altitude_m!r}: below the altitude the terrain was cut at "
-                f"({mode_floor:g} m AMSL); the threats do not hold there"
+                f"({cut_altitude:g} m AMSL); the threats do not hold there"
             )
     else:
         frame = MAV_FRAME_GLOBAL_RELATIVE_ALT

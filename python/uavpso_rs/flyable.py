@@ -36,6 +36,7 @@ import numpy.typing as npt
 
 from . import _core
 from .errors import InvalidScenarioError
+from .polyline import douglas_peucker
 from .scenario import Scenario
 from .threats import CircleThreat, EllipseThreat, PolygonThreat, Threat
 
@@ -247,27 +248,6 @@ def _filleted(
     out.append(_line(cursor, pts[-1]))
     out.append(pts[-1][None, :])
     return _distinct(np.vstack(out))
-
-
-def douglas_peucker(points: FloatArray, tolerance: float) -> list[int]:
-    """Indices of the vertices Douglas-Peucker keeps at ``tolerance`` (first and last always)."""
-    keep = {0, len(points) - 1}
-    stack = [(0, len(points) - 1)]
-    while stack:
-        i, j = stack.pop()
-        if j <= i + 1:
-            continue
-        a, b = points[i], points[j]
-        ab = b - a
-        den = float(ab @ ab)
-        rel = points[i + 1 : j] - a
-        t = np.clip(rel @ ab / den, 0, 1) if den > 0 else np.zeros(len(rel))
-        d = np.linalg.norm(rel - np.outer(t, ab), axis=1)
-        k = int(np.argmax(d))
-        if d[k] > tolerance:
-            keep.add(i + 1 + k)
-            stack += [(i, i + 1 + k), (i + 1 + k, j)]
-    return sorted(keep)
 
 
 @dataclass(frozen=True)

@@ -16,7 +16,6 @@ back as the ellipse).
 from __future__ import annotations
 
 import json
-import math
 from pathlib import Path
 from typing import Any
 
@@ -239,8 +238,3 @@ def track_feature(path_km: npt.ArrayLike, origin: Origin) -> dict[str, Any]:
         "properties": {"role": "track"},
         "geometry": {"type": "LineString", "coordinates": coords},
     }
-
-
-def finite_or_none(v: float | None) -> float | None:
-    """JSON has no NaN: a non-finite number is written as null."""
-    return v if v is not None and math.isfinite(v) else None

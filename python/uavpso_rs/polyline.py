@@ -17,3 +17,24 @@ def arc_lengths(points: npt.ArrayLike) -> FloatArray:
 def polyline_length(points: npt.ArrayLike) -> float:
     """Length of the polyline ``points`` (K, 2), km."""
     return float(arc_lengths(points)[-1])
+
+
+def douglas_peucker(points: FloatArray, tolerance: float) -> list[int]:
+    """Indices of the vertices Douglas-Peucker keeps at ``tolerance`` (first and last always)."""
+    keep = {0, len(points) - 1}
+    stack = [(0, len(points) - 1)]
+    while stack:
+        i, j = stack.pop()
+        if j <= i + 1:
+            continue
+        a, b = points[i], points[j]
+        ab = b - a
+        den = float(ab @ ab)
+        rel = points[i + 1 : j] - a
+        t = np.clip(rel @ ab / den, 0, 1) if den > 0 else np.zeros(len(rel))
+        d = np.linalg.norm(rel - np.outer(t, ab), axis=1)
+        k = int(np.argmax(d))
+        if d[k] > tolerance:
+            keep.add(i + 1 + k)
+            stack += [(i, i + 1 + k), (i + 1 + k, j)]
+    return sorted(keep)

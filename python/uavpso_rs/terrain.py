@@ -370,6 +370,36 @@ def _load_geotiff(path: Path) -> Dem:
     return _georeferenced_dem(z, GridGeoreference(wkt, float(x0), float(y0), float(dx), float(dy)))
 
 
+NODATA = -32768.0
+
+
+def write_geotiff(dem: Dem, path: str | Path) -> Path:
+    """Writes a georeferenced ``dem`` as a north-up float32 GeoTIFF in its own CRS (NaN cells as
+    nodata, :data:`NODATA`), which :func:`load_dem` reads back to the same grid (needs rasterio)."""
+    try:
+        import rasterio
+        from rasterio.transform import Affine
+    except ImportError:
+        raise ImportError("writing a GeoTIFF needs rasterio: pip install 'uavpso_rs[geo]'") from None
+    geo = dem._georeferenced("write_geotiff")
+    z = np.where(np.isnan(dem.elevation), NODATA, dem.elevation)[::-1].astype(np.float32)  # north-up
+    north = geo.y0 + geo.dy * z.shape[0]
+    out = Path(path)
+    profile = {
+        "driver": "GTiff",
+        "dtype": "float32",
+        "count": 1,
+        "height": z.shape[0],
+        "width": z.shape[1],
+        "crs": geo.crs,
+        "transform": Affine(geo.dx, 0.0, geo.x0, 0.0, -geo.dy, north),  # from_origin warns on affine 3
+        "nodata": NODATA,
+    }
+    with rasterio.open(out, "w", **profile) as ds:
+        ds.write(z, 1)
+    return out
+
+
 def local_box(dem: Dem, origin: Origin) -> tuple[float, float, float, float]:
     """The largest axis-aligned box (local km) inside the grid: the map never leaves the data."""
     rows, cols = dem.elevation.shape
