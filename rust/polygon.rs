@@ -200,7 +200,11 @@ impl PolygonShape {
     /// A segment that only touches the boundary has clearance 0.
     pub fn segment_clearance(&self, a: &Point, b: &Point) -> f64 {
         let distance = self.segment_edge_distance(a, b);
-        if distance > 0.0 {
+        // Clear of every edge, the segment is wholly inside or wholly outside. A distance at the
+        // rounding level is no proof of that (a segment leaving from a hair inside a vertex measures
+        // 1e-57 from the edge it crosses: found by fuzzing), so such a segment is cut at the edges.
+        let scale = (b - a).norm().max(1.0);
+        if distance > 1e-12 * scale {
             return if self.contains(a) { -self.depth_between(a, b, 0.0, 1.0) } else { distance };
         }
         let mut cuts = vec![0.0, 1.0];
@@ -226,7 +230,6 @@ impl PolygonShape {
                 continue;
             }
             let mid = a + (b - a) * (0.5 * (t0 + t1));
-            let scale = (b - a).norm().max(1.0);
             if self.boundary_distance(&mid) > 1e-12 * scale && self.contains(&mid) {
                 depth = depth.max(self.depth_between(a, b, t0, t1));
             }
@@ -377,5 +380,26 @@ mod tests {
                 assert!(c <= min + 1e-12);
             }
         }
+    }
+
+    #[test]
+    fn a_segment_leaving_from_a_hair_inside_a_vertex_is_not_deep_inside() {
+        // Found by fuzzing: the vertex at the origin is nearly straight (edges along y = x), the
+        // segment starts 1e-57 inside it and leaves at once; its distance to the edges rounds to a
+        // positive hair, which once read as "wholly inside" and gave a depth of 141 km.
+        let v = [
+            p(-12.47, -12.47),
+            p(20.0, -12.47),
+            p(20.0, 0.0),
+            p(19.84375, 20.0),
+            p(1.1268747826167592e-240, 1.1445480242912292e-240),
+        ];
+        let poly = PolygonShape::new("threats[0].vertices", &v).unwrap();
+        let (a, b) = (p(0.0, -1.5696635069805634e-57), p(6.080932617187479, 169.99999999988322));
+        let c = poly.segment_clearance(&a, &b);
+        assert!(c.abs() < 1e-9, "{c}");
+        // Beside it, a segment that really runs inside still measures its depth.
+        let inside = poly.segment_clearance(&p(5.0, -5.0), &p(15.0, -5.0));
+        assert!(inside < -4.0, "{inside}");
     }
 }
