@@ -289,6 +289,12 @@ pub struct BlockSearch<'a> {
     pub budget: BlockBudget,
 }
 
+/// The chaos step's logistic map and its candidate buffer, allocated once per block.
+struct Chaos {
+    map: LogisticMap,
+    candidate: Vec<f64>,
+}
+
 /// What every step of one block's search reads: the box's ranges and the velocity limits.
 struct SearchBox {
     range: Vec<f64>,
@@ -320,7 +326,10 @@ impl BlockSearch<'_> {
             };
         }
         let t_max = self.termination.iterations as f64;
-        let mut chaos = LogisticMap::new(swarm.dim, self.params.mu, || rng.random::<f64>());
+        let mut chaos = Chaos {
+            map: LogisticMap::new(swarm.dim, self.params.mu, || rng.random::<f64>()),
+            candidate: vec![0.0; swarm.dim],
+        };
         let mut stall = 0usize;
         let mut iterations = 0usize;
         let mut status = Status::MaxIterations;
@@ -488,29 +497,29 @@ impl BlockSearch<'_> {
         &self,
         swarm: &mut Swarm,
         bx: &SearchBox,
-        chaos: &mut LogisticMap,
+        chaos: &mut Chaos,
         radius: f64,
         objective: &mut dyn FnMut(&[f64]) -> f64,
         rng: &mut Xoshiro256PlusPlus,
         evaluations: &mut u64,
     ) -> Option<Status> {
         let dim = swarm.dim;
-        let mut candidate = vec![0.0; dim];
+        let Chaos { map, candidate } = chaos;
         for _ in 0..self.params.chaos_candidates {
             if let Some(s) = self.budget.expired(*evaluations) {
                 return Some(s);
             }
-            chaos.step(|| rng.random::<f64>());
+            map.step(|| rng.random::<f64>());
             for (d, slot) in candidate.iter_mut().enumerate() {
-                let c = swarm.global_position[d] + radius * (2.0 * chaos.state[d] - 1.0) * bx.range[d];
+                let c = swarm.global_position[d] + radius * (2.0 * map.state[d] - 1.0) * bx.range[d];
                 *slot = c.clamp(self.lower[d], self.upper[d]);
             }
-            let f = objective(&candidate);
+            let f = objective(candidate);
             *evaluations += 1;
             if f < swarm.global_cost {
                 let m = swarm.cost.len();
                 let worst = (0..m).max_by(|&a, &b| swarm.cost[a].total_cmp(&swarm.cost[b])).unwrap_or(0);
-                swarm.position[worst * dim..(worst + 1) * dim].copy_from_slice(&candidate);
+                swarm.position[worst * dim..(worst + 1) * dim].copy_from_slice(candidate);
                 swarm.cost[worst] = f;
                 swarm.update_bests(worst);
             }

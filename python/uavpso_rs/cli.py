@@ -4,11 +4,13 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import functools
 import json
 import math
 import sys
 from collections.abc import Sequence
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -19,6 +21,9 @@ from .errors import InvalidConfigError, InvalidScenarioError, UavPsoError
 from .planner import plan
 from .realtime import simulate
 from .scenario import EllipseThreat, Scenario
+
+if TYPE_CHECKING:
+    from .terrain import Dem
 
 
 def _plan_command(args: argparse.Namespace) -> int:
@@ -192,12 +197,15 @@ def _load_scenario(name_or_file: str, args: argparse.Namespace | None = None) ->
             )
         from .terrain import scenario_from_dem
 
-        return scenario_from_dem(name_or_file, altitude, start, goal, name=Path(name_or_file).stem)
+        dem = _dem_of(name_or_file)
+        return scenario_from_dem(dem, altitude, start, goal, name=Path(name_or_file).stem)
     return named_scenario(name_or_file)
 
 
-def _dem_of(name_or_file: str) -> object | None:
-    """The DEM behind a terrain scenario (for its figure), else None."""
+@functools.lru_cache(maxsize=2)
+def _dem_of(name_or_file: str) -> Dem | None:
+    """The DEM behind a terrain scenario, else None; read once per command (the scenario and its
+    figure share it)."""
     from .terrain import jacksboro_dem, load_dem
 
     if name_or_file == "jacksboro":

@@ -327,7 +327,7 @@ def to_geojson(path: npt.ArrayLike, scenario: Scenario, origin: object | None = 
     """The scenario (:meth:`Scenario.to_geojson`) with the track added as a ``LineString`` feature
     (``role = "track"``), in longitude and latitude."""
     frame_origin = _origin(origin, scenario)
-    doc = scenario.replace(origin=frame_origin, altitude_amsl_m=scenario.altitude_amsl_m).to_geojson()
+    doc = scenario.to_geojson(frame_origin)
     doc["features"].insert(0, geojson.track_feature(points_array("path", path), frame_origin))
     return doc
 

@@ -36,7 +36,7 @@ import numpy.typing as npt
 
 from . import _core
 from .errors import InvalidScenarioError
-from .polyline import douglas_peucker
+from .polyline import douglas_peucker, polyline_length
 from .scenario import Scenario
 from .threats import CircleThreat, EllipseThreat, PolygonThreat, Threat
 
@@ -252,13 +252,14 @@ def _filleted(
 
 @dataclass(frozen=True)
 class Flyable:
-    """A checked track within the turn radius: ``path``, its exact ``clearance`` (km) and measured
-    ``radius`` (km), and ``how`` it was made (``fillet``, ``rounded route``)."""
+    """A checked track within the turn radius: ``path``, its exact ``clearance`` (km), measured
+    ``radius`` (km) and ``length`` (km), and ``how`` it was made (``fillet``, ``rounded route``)."""
 
     path: FloatArray
     clearance: float
     radius: float
     how: str
+    length: float
 
 
 def check(
@@ -309,12 +310,12 @@ def flyable_from(
             path = fillet(thin, radius * (1 + RADIUS_SLACK), start_heading)
             if path is None:
                 continue
+            length = polyline_length(path)
+            if best is not None and length >= best.length:
+                continue  # no shorter: the exact check would buy nothing
             ok = check(world, path, start_time, speed, margin, radius)
-            if ok is None:
-                continue
-            length = float(np.sum(np.linalg.norm(np.diff(path, axis=0), axis=1)))
-            if best is None or length < float(np.sum(np.linalg.norm(np.diff(best.path, axis=0), axis=1))):
-                best = Flyable(path, ok[0], ok[1], "fillet")
+            if ok is not None:
+                best = Flyable(path, ok[0], ok[1], "fillet", length)
     return best
 
 

@@ -318,9 +318,8 @@ def _flyable(
         route = route_around()
         ok = None if route is None else check(world, route, start_time, speed, margin, radius)
         if ok is not None:
-            found.append(Flyable(route, ok[0], ok[1], "rounded route"))
-    found = [f for f in found if f is not None]
-    return min(found, key=lambda f: polyline_length(f.path), default=None)
+            found.append(Flyable(route, ok[0], ok[1], "rounded route", polyline_length(route)))
+    return min((f for f in found if f is not None), key=lambda f: f.length, default=None)
 
 
 def path_cost(

@@ -588,11 +588,11 @@ class RealtimePlanner:
         start = (float(self.position[0]), float(self.position[1]))
         results: list[tuple[str, PlanResult]] = []
         strategies = ["restricted"] if s.avoidance and restricted else []
+        heading = self.track.heading(self.t)
         while not budget.exhausted():
             strategy = strategies.pop(0) if strategies else "unrestricted"
             config = self.config.replace(seed=self._plan_seed(), **budget.limits())
             try:
-                heading = self.track.heading(self.t)
                 result = plan_in_world(
                     world,
                     start,

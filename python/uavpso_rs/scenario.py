@@ -281,11 +281,12 @@ class Scenario:
             **fields,
         )
 
-    def to_geojson(self) -> dict[str, Any]:
-        """The scenario as a GeoJSON FeatureCollection (longitude, latitude; needs ``origin``): every
-        threat, the start and the goal, and the local frame in a ``uavpso_rs`` member, so that
-        :meth:`from_geojson` reads it back. Moving obstacles and simulation settings are not written."""
-        origin = self._geodetic_origin("to_geojson")
+    def to_geojson(self, origin: Origin | None = None) -> dict[str, Any]:
+        """The scenario as a GeoJSON FeatureCollection (longitude, latitude; in the frame of ``origin``
+        when given, else of the scenario's own): every threat, the start and the goal, and the local
+        frame in a ``uavpso_rs`` member, so that :meth:`from_geojson` reads it back. Moving obstacles
+        and simulation settings are not written."""
+        origin = check_origin(origin) if origin is not None else self._geodetic_origin("to_geojson")
         feats = [geojson.threat_feature(t, origin, i) for i, t in enumerate(self.threats)]
         feats += [
             geojson.point_feature(self.start, origin, "start"),
