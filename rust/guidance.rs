@@ -15,10 +15,11 @@ use crate::visibility::TangentGraph;
 /// them; the slack lets those chords, which seed the swarm, start feasible.
 const FIELD_SLACK: f64 = 0.5;
 
-/// Most discs (`visibility::disc_count`: circles, polygons' convex vertices, ellipses' polygon
-/// vertices) for which the tangent graph is built. Its cost grows with the square of the count: on
-/// the benchmark machine 0.1 ms for the paper's 8 circles, 4 ms for 160 discs of 16 thin ellipses, 10
-/// ms for a 135-circle maze, 15 ms for 157 circles.
+/// Largest graph (`visibility::disc_count`: circles, polygons' convex vertices, four per ellipse)
+/// built for every plan. Its cost grows with the square of the count: on the benchmark machine 0.1
+/// ms for the paper's 8 circles, 3-5 ms for 6-16 thin ellipses, 10 ms for a 135-circle maze, 15 ms
+/// for 157 circles; 9 ms for jacksboro's 56 ellipses (224), which plan without it unless the field
+/// finds no route.
 pub const TANGENT_GRAPH_LIMIT: usize = 200;
 
 /// Largest angle, rad, between the vertices that stand for an arc of the guide.

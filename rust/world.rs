@@ -136,6 +136,30 @@ impl Threat {
         }
     }
 
+    /// Whether `p` is at least `margin` from the threat (`point_clearance(p) >= margin`), settling
+    /// most ellipse cases with the bounds of the frame where it is the unit circle (which shrinks
+    /// distances by at least `min(a, b)` and at most `max(a, b)`) before the exact distance.
+    #[inline]
+    pub fn point_clear(&self, p: &Point, margin: f64) -> bool {
+        match self {
+            Self::Ellipse(e) => {
+                let q = e.to_local(p);
+                let level = (q.x / e.a).powi(2) + (q.y / e.b).powi(2);
+                if level > 1.0 {
+                    let scaled = level.sqrt() - 1.0;
+                    if scaled * e.a.min(e.b) >= margin {
+                        return true;
+                    }
+                    if scaled * e.a.max(e.b) < margin {
+                        return false;
+                    }
+                }
+                e.signed_distance(p) >= margin
+            }
+            t => t.point_clearance(p) >= margin,
+        }
+    }
+
     /// A cheap lower bound on `segment_clearance` (exact for circles).
     pub fn clearance_lower_bound(&self, a: &Point, b: &Point) -> f64 {
         match self {
@@ -170,7 +194,8 @@ impl Threat {
                 let ub = Point::new(pb.x / e.a, pb.y / e.b);
                 let scaled = point_segment_distance(&Point::zeros(), &ua, &ub) - 1.0;
                 if scaled < 0.0 {
-                    return false;
+                    // It meets the ellipse: clear only of a negative margin (a rounding allowance).
+                    return margin < 0.0 && segment_ellipse_clearance(a, b, e) >= margin;
                 }
                 if scaled * e.a.min(e.b) >= margin {
                     return true;
@@ -670,9 +695,22 @@ mod tests {
         let mut next = coordinates(0u64);
         for _ in 0..2000 {
             let (a, b) = (p(next(), next()), p(next(), next()));
-            for margin in [0.0, 0.5, 2.0] {
+            // A negative margin allows a shallow cut (the tangent graph's rounding allowance).
+            for margin in [-0.3, 0.0, 0.5, 2.0] {
                 let exact = e.segment_clearance(&a, &b) >= margin;
                 assert_eq!(e.segment_clear(&a, &b, margin), exact, "{a:?} {b:?} {margin}");
+            }
+        }
+    }
+
+    #[test]
+    fn point_clear_agrees_with_the_exact_clearance() {
+        let e = Threat::ellipse(0, 50.0, 50.0, 12.0, 3.0, 0.4).unwrap();
+        let mut next = coordinates(3u64);
+        for _ in 0..4000 {
+            let q = p(next(), next());
+            for margin in [-0.3, 0.0, 0.5, 2.0] {
+                assert_eq!(e.point_clear(&q, margin), e.point_clearance(&q) >= margin, "{q:?} {margin}");
             }
         }
     }

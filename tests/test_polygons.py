@@ -150,26 +150,30 @@ def test_a_61_circle_maze_with_a_narrow_passage_is_planned():
         assert result.gap(exact) < 0.08
 
 
-def test_ellipse_routes_are_within_the_envelope_bound():
-    # Truth: each ellipse replaced by a fine circumscribed polygon (96 sides, which contains it and
-    # exceeds it by 0.05%). The core's ellipse graph is safe (never shorter than that, but for the
-    # envelope's own excess) and within its polygons' bound 1/cos(pi/sides) of it.
+def _ellipse_polygon(t: up.EllipseThreat, sides: int, scale: float) -> up.PolygonThreat:
+    th = np.linspace(0, 2 * math.pi, sides, endpoint=False)
+    lx, ly = t.a * scale * np.cos(th), t.b * scale * np.sin(th)
+    c, si = math.cos(t.angle), math.sin(t.angle)
+    return up.PolygonThreat(np.column_stack([t.x + c * lx - si * ly, t.y + si * lx + c * ly]))
+
+
+@pytest.mark.parametrize("margin", [1e-6, 0.5])
+def test_ellipse_routes_are_exact_between_the_inscribed_and_circumscribed_polygons(margin):
+    # Truth: each ellipse replaced by a 96-gon on its boundary (inside it) and by one around it
+    # (containing it). Inflation keeps the inclusions, so the exact route's length lies between
+    # those two maps' (polygon routes are exact: checked against the reference above), which meet
+    # within 1 / cos(pi / 96) - 1 = 0.05%.
     for seed in range(4):
         sc = random_map(seed, "thin_ellipses")
-        core = sc.world.shortest_distance(sc.start, sc.goal, 1e-6)
-        envelope = []
-        for t in sc.threats:
-            th = np.linspace(0, 2 * math.pi, 96, endpoint=False)
-            s = 1 / math.cos(math.pi / 96)
-            lx, ly = t.a * s * np.cos(th), t.b * s * np.sin(th)
-            c, si = math.cos(t.angle), math.sin(t.angle)
-            envelope.append(
-                up.PolygonThreat(np.column_stack([t.x + c * lx - si * ly, t.y + si * lx + c * ly]))
-            )
-        truth = sc.replace(threats=envelope).world.shortest_distance(sc.start, sc.goal, 1e-6)
-        sides = max(8, min(24, 160 // len(sc.threats)))
-        assert core >= truth * (1 - 6e-4), seed
-        assert core <= truth / math.cos(math.pi / sides), seed
+        core = sc.world.shortest_distance(sc.start, sc.goal, margin)
+        inner = sc.replace(threats=[_ellipse_polygon(t, 96, 1.0) for t in sc.threats])
+        outer = sc.replace(threats=[_ellipse_polygon(t, 96, 1 / math.cos(math.pi / 96)) for t in sc.threats])
+        lower = inner.world.shortest_distance(sc.start, sc.goal, margin)
+        upper = outer.world.shortest_distance(sc.start, sc.goal, margin)
+        assert lower - 1e-9 <= core <= upper + 1e-9, seed
+        route = sc.world.shortest_route(sc.start, sc.goal, margin, 0.02)
+        length = float(np.sum(np.linalg.norm(np.diff(route, axis=0), axis=1)))
+        assert length == pytest.approx(core, rel=1e-4)
 
 
 def test_polygon_scenarios_round_trip_through_files_and_export(tmp_path):
