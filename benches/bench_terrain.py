@@ -47,14 +47,15 @@ def median_ms(sc: up.Scenario, config: up.PlannerConfig, seeds: int) -> float:
 
 
 def per_evaluation_us(sc: up.Scenario, seeds: int) -> float:
-    """The slope of the core's time over its evaluations between budgets of 4,000 and 16,000: fixed
+    """The slope of the core's time over its evaluations between 50 and 400 iterations per block
+    without the stall stop (about 4,500 and 34,000 evaluations; the fastest of 5 runs each): fixed
     costs (the guide, the field, smoothing) cancel, what is left is the evaluations'."""
     slopes = []
     for seed in range(seeds):
         runs = []
-        for budget in (4_000, 16_000):
-            config = up.PlannerConfig(seed=seed, max_evaluations=budget, stall_iterations=None)
-            r = min((up.plan(sc, config) for _ in range(3)), key=lambda r: r.elapsed_ms)
+        for iterations in (50, 400):
+            config = up.PlannerConfig(seed=seed, iterations=iterations, stall_iterations=None)
+            r = min((up.plan(sc, config) for _ in range(5)), key=lambda r: r.elapsed_ms)
             runs.append((r.evaluations, r.elapsed_ms))
         (e1, t1), (e2, t2) = runs
         slopes.append((t2 - t1) * 1e3 / (e2 - e1))

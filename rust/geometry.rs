@@ -123,6 +123,25 @@ impl EllipseShape {
         if (y0 / e0).powi(2) + (y1 / e1).powi(2) < 1.0 { -d } else { d }
     }
 
+    /// Whether `p` is at least `margin` from the ellipse (`signed_distance(p) >= margin`), settled
+    /// by the bounds of the frame where it is the unit circle (which shrinks distances by at least
+    /// `min(a, b)` and at most `max(a, b)`) before the exact distance where they cannot.
+    #[inline]
+    pub fn point_clear(&self, p: &Point, margin: f64) -> bool {
+        let q = self.to_local(p);
+        let level = (q.x / self.a).powi(2) + (q.y / self.b).powi(2);
+        if level > 1.0 {
+            let scaled = level.sqrt() - 1.0;
+            if scaled * self.a.min(self.b) >= margin {
+                return true;
+            }
+            if scaled * self.a.max(self.b) < margin {
+                return false;
+            }
+        }
+        self.signed_distance(p) >= margin
+    }
+
     /// Distance from `p` to the boundary to within about a metre for points outside within 3 km (p99
     /// 3e-5 km against dense sampling over aspects 1-10), for the exposure's band
     /// weight, where the exact root search's cost buys nothing: three steps of a trig-free
@@ -285,27 +304,45 @@ pub fn segment_ellipse_clearance(a: &Point, b: &Point, e: &EllipseShape) -> f64 
 
 /// The closed form above, for a segment known to miss the ellipse.
 fn missing_clearance(a: &Point, b: &Point, e: &EllipseShape) -> f64 {
+    match line_clearance(a, b, e) {
+        Some(d) => d,
+        None => e.signed_distance(a).min(e.signed_distance(b)),
+    }
+}
+
+/// For a segment that misses the ellipse: its clearance when the ellipse's point nearest its line
+/// projects inside it (the line's distance); `None` when the nearer endpoint decides.
+#[inline]
+fn line_clearance(a: &Point, b: &Point, e: &EllipseShape) -> Option<f64> {
     let (pa, pb) = (e.to_local(a), e.to_local(b));
     let d = pb - pa;
     let len = d.norm();
-    if len > 0.0 {
-        // Unit normal of the line, pointing from the ellipse's centre toward the line.
-        let mut n = Point::new(-d.y, d.x) / len;
-        let offset = n.dot(&pa);
-        if offset < 0.0 {
-            n = -n;
-        }
-        let support = ((e.a * n.x) * (e.a * n.x) + (e.b * n.y) * (e.b * n.y)).sqrt();
-        let line_distance = offset.abs() - support;
-        if line_distance > 0.0 {
-            let touch = Point::new(e.a * e.a * n.x, e.b * e.b * n.y) / support;
-            let t = (touch - pa).dot(&d) / (len * len);
-            if (0.0..=1.0).contains(&t) {
-                return line_distance;
-            }
-        }
+    if len == 0.0 {
+        return None;
     }
-    e.signed_distance(a).min(e.signed_distance(b))
+    // Unit normal of the line, pointing from the ellipse's centre toward the line.
+    let mut n = Point::new(-d.y, d.x) / len;
+    let offset = n.dot(&pa);
+    if offset < 0.0 {
+        n = -n;
+    }
+    let support = ((e.a * n.x) * (e.a * n.x) + (e.b * n.y) * (e.b * n.y)).sqrt();
+    let line_distance = offset.abs() - support;
+    if line_distance <= 0.0 {
+        return None;
+    }
+    let touch = Point::new(e.a * e.a * n.x, e.b * e.b * n.y) / support;
+    let t = (touch - pa).dot(&d) / (len * len);
+    (0.0..=1.0).contains(&t).then_some(line_distance)
+}
+
+/// Whether a segment known to miss the ellipse keeps `margin` from it: `missing_clearance >=
+/// margin`, with the endpoints' cheap bounds (`point_clear`) before their exact distances.
+pub fn missing_clear(a: &Point, b: &Point, e: &EllipseShape, margin: f64) -> bool {
+    match line_clearance(a, b, e) {
+        Some(d) => d >= margin,
+        None => e.point_clear(a, margin) && e.point_clear(b, margin),
+    }
 }
 
 /// An estimate of the clearance of a segment for the cost's violation term, where only the sign
@@ -317,7 +354,11 @@ fn missing_clearance(a: &Point, b: &Point, e: &EllipseShape) -> f64 {
 pub fn segment_ellipse_clearance_estimate(a: &Point, b: &Point, e: &EllipseShape) -> f64 {
     let rho = scaled_centre_distance(a, b, e);
     if rho > 1.0 {
-        return missing_clearance(a, b, e);
+        // Only steering: the endpoints' distances to a metre (`band_distance`) do.
+        return match line_clearance(a, b, e) {
+            Some(d) => d,
+            None => e.band_distance(a, f64::INFINITY).min(e.band_distance(b, f64::INFINITY)),
+        };
     }
     (-(1.0 - rho) * e.a.min(e.b)).min(-f64::MIN_POSITIVE)
 }
@@ -531,7 +572,10 @@ mod tests {
             let exact = segment_ellipse_clearance(&q0, &q1, &e);
             let estimate = segment_ellipse_clearance_estimate(&q0, &q1, &e);
             if exact > 0.0 {
-                assert_eq!(estimate, exact);
+                // Missing it: the exact line distance, or the endpoints' distances to a metre or
+                // two where they are within 3 km (where the violation term asks: inside the margin).
+                let tolerance = if exact < 3.0 { 2e-3 } else { 0.05 * exact };
+                assert!(estimate > 0.0 && (estimate - exact).abs() <= tolerance, "{estimate} vs {exact}");
             } else if exact < -1e-9 {
                 assert!(estimate < 0.0 && estimate >= exact - 1e-9, "{estimate} vs {exact}");
             }

@@ -6,7 +6,7 @@ use std::sync::Arc;
 
 use crate::error::{PlanError, Result, coordinate, finite, number, positive, size};
 use crate::geometry::{
-    EllipseShape, Point, bounding_box, closest_approach, hull_distance, point_segment_distance,
+    EllipseShape, Point, bounding_box, closest_approach, hull_distance, missing_clear, point_segment_distance,
     segment_circle_clearance, segment_ellipse_clearance,
 };
 use crate::index::ThreatIndex;
@@ -136,26 +136,12 @@ impl Threat {
         }
     }
 
-    /// Whether `p` is at least `margin` from the threat (`point_clearance(p) >= margin`), settling
-    /// most ellipse cases with the bounds of the frame where it is the unit circle (which shrinks
-    /// distances by at least `min(a, b)` and at most `max(a, b)`) before the exact distance.
+    /// Whether `p` is at least `margin` from the threat (`point_clearance(p) >= margin`), an
+    /// ellipse's settled by cheap bounds where they can.
     #[inline]
     pub fn point_clear(&self, p: &Point, margin: f64) -> bool {
         match self {
-            Self::Ellipse(e) => {
-                let q = e.to_local(p);
-                let level = (q.x / e.a).powi(2) + (q.y / e.b).powi(2);
-                if level > 1.0 {
-                    let scaled = level.sqrt() - 1.0;
-                    if scaled * e.a.min(e.b) >= margin {
-                        return true;
-                    }
-                    if scaled * e.a.max(e.b) < margin {
-                        return false;
-                    }
-                }
-                e.signed_distance(p) >= margin
-            }
+            Self::Ellipse(e) => e.point_clear(p, margin),
             t => t.point_clearance(p) >= margin,
         }
     }
@@ -203,7 +189,7 @@ impl Threat {
                 if scaled * e.a.max(e.b) < margin {
                     return false; // even the upper bound falls short of the margin
                 }
-                margin <= 0.0 || segment_ellipse_clearance(a, b, e) >= margin
+                margin <= 0.0 || missing_clear(a, b, e, margin)
             }
             Self::Polygon(p) => p.segment_clear(a, b, margin),
         }
