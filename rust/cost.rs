@@ -9,7 +9,7 @@
 //! on how finely the path is divided, and for circles it has a closed form, so it is exact.
 
 use crate::error::{MAX_COORDINATE, MIN_SIZE, PlanError, Result, finite, number, speed as speed_in_range};
-use crate::geometry::{Point, point_segment_distance, segment_ellipse_clearance_estimate, turn_angle};
+use crate::geometry::{EllipseShape, Point, point_segment_distance, segment_ellipse_clearance_estimate, turn_angle};
 use crate::world::{MovingObstacle, SegmentThreats, Threat, World};
 
 /// Largest cost weight: with the map's size bounded, every cost stays finite (fuzzing found 1e300
@@ -261,6 +261,58 @@ fn quadrature_exposure(len: f64, band: f64, clearance: impl Fn(f64) -> f64) -> f
     len * GAUSS_8.iter().map(|&(s, w)| w * band_weight(clearance(s), band)).sum::<f64>()
 }
 
+/// Gauss-Legendre nodes and weights on [0, 1], 4 points.
+#[allow(clippy::excessive_precision)]
+const GAUSS_4: [(f64, f64); 4] = [
+    (0.069_431_844_202_973_71, 0.173_927_422_568_726_93),
+    (0.330_009_478_207_571_87, 0.326_072_577_431_273_07),
+    (0.669_990_521_792_428_1, 0.326_072_577_431_273_07),
+    (0.930_568_155_797_026_3, 0.173_927_422_568_726_93),
+];
+
+/// The part [lo, hi] of [0, 1] where `p + d s` lies within the circle of radius `r` about the
+/// origin (`None` where it never does).
+#[inline]
+fn clip_to_circle(p: &Point, d: &Point, r: f64) -> Option<(f64, f64)> {
+    let dd = d.dot(d);
+    if dd == 0.0 {
+        return (p.dot(p) <= r * r).then_some((0.0, 1.0));
+    }
+    let half = p.dot(d) / dd;
+    let disc = half * half - (p.dot(p) - r * r) / dd;
+    if disc < 0.0 {
+        return None;
+    }
+    let root = disc.sqrt();
+    let (lo, hi) = ((-half - root).max(0.0), (-half + root).min(1.0));
+    (hi > lo).then_some((lo, hi))
+}
+
+/// Exposure of the segment from `a` along `ab` (length `len`) to an ellipse: 4-point
+/// Gauss-Legendre quadrature of the band weight over the part of the segment that can come within
+/// `margin + band` of it (inside the circle of radius `max(a, b) + reach` about its centre, and
+/// inside the ellipse scaled by `1 + reach / min(a, b)`, the bound of the unit-circle frame), where
+/// the whole-segment rule spent most of its eight nodes on weight 0.
+fn ellipse_exposure(e: &EllipseShape, a: &Point, ab: &Point, len: f64, margin: f64, band: f64) -> f64 {
+    let reach = margin + band;
+    let Some((lo1, hi1)) = clip_to_circle(&(a - e.center), ab, e.bounding_radius() + reach) else { return 0.0 };
+    // The scaled frame: the ellipse is the unit circle there.
+    let (pa, pd) = (e.to_local(a), e.to_local(&(a + ab)) - e.to_local(a));
+    let scale = Point::new(1.0 / e.a, 1.0 / e.b);
+    let (ua, ud) = (pa.component_mul(&scale), pd.component_mul(&scale));
+    let Some((lo2, hi2)) = clip_to_circle(&ua, &ud, 1.0 + reach / e.a.min(e.b)) else { return 0.0 };
+    let (lo, hi) = (lo1.max(lo2), hi1.min(hi2));
+    if hi <= lo {
+        return 0.0;
+    }
+    let width = hi - lo;
+    len * width
+        * GAUSS_4
+            .iter()
+            .map(|&(x, w)| w * band_weight(e.band_distance(&(a + ab * (lo + width * x)), reach) - margin, band))
+            .sum::<f64>()
+}
+
 /// Exposure and violation of segment `a`-`b` (`ab` = b - a, of length `len`) against one static threat.
 fn static_segment_terms(t: &Threat, a: &Point, b: &Point, ab: &Point, len: f64, margin: f64, band: f64) -> (f64, f64) {
     match t {
@@ -288,9 +340,7 @@ fn static_segment_terms(t: &Threat, a: &Point, b: &Point, ab: &Point, len: f64, 
             }
             let exposure = match t {
                 // The band weight needs distances to a metre, not the exact root search's precision.
-                Threat::Ellipse(e) => {
-                    quadrature_exposure(len, band, |s| e.band_distance(&(a + ab * s), margin + band) - margin)
-                }
+                Threat::Ellipse(e) => ellipse_exposure(e, a, ab, len, margin, band),
                 _ => quadrature_exposure(len, band, |s| t.point_clearance(&(a + ab * s)) - margin),
             };
             (exposure, violation)
@@ -492,6 +542,44 @@ mod tests {
             assert_eq!(ev.terms_among(&points, 0.0, None, &corridors), by_index);
         }
         assert!(seen_exposure);
+    }
+
+    #[test]
+    fn ellipse_exposure_tracks_numeric_integration_of_the_exact_distance() {
+        // Truth: the midpoint rule over the exact signed distance. The 4-point rule over the part
+        // of the segment within reach is a steering term, not exact: it must stay close on the
+        // whole (summed over many segments) and never report exposure where no point of the
+        // segment is in the band.
+        let mut next = crate::testing::uniform(8);
+        let (margin, band) = (0.5, 1.0);
+        let (mut err, mut total, mut err_whole) = (0.0, 0.0, 0.0);
+        for _ in 0..1000 {
+            let a_axis = 1.0 + 9.0 * next();
+            let e = EllipseShape::new(p(0.0, 0.0), a_axis, a_axis / (1.0 + 9.0 * next()), 7.0 * next());
+            let mut end = || p(30.0 * next() - 15.0, 30.0 * next() - 15.0);
+            let (a, b) = (end(), end());
+            let ab = b - a;
+            let n = 10_000;
+            let numeric = (0..n)
+                .map(|k| band_weight(e.signed_distance(&(a + ab * ((k as f64 + 0.5) / n as f64))) - margin, band))
+                .sum::<f64>()
+                * ab.norm()
+                / n as f64;
+            let got = ellipse_exposure(&e, &a, &ab, ab.norm(), margin, band);
+            let whole =
+                quadrature_exposure(ab.norm(), band, |s| e.band_distance(&(a + ab * s), margin + band) - margin);
+            if numeric == 0.0 {
+                assert_eq!(got, 0.0, "{a:?} {b:?}");
+            }
+            assert!(got >= 0.0 && got <= ab.norm() + 1e-12);
+            err += (got - numeric).abs();
+            err_whole += (whole - numeric).abs();
+            total += numeric;
+        }
+        // Clipped to where the weight can be non-zero, half the nodes do better than the eight
+        // spread over the whole segment (measured: 4.9% against 13.6% of the total).
+        assert!(err < 0.07 * total, "{err} of {total}");
+        assert!(err < 0.5 * err_whole, "{err} vs {err_whole}");
     }
 
     #[test]

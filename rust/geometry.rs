@@ -129,24 +129,40 @@ impl EllipseShape {
     #[inline]
     pub fn point_clear(&self, p: &Point, margin: f64) -> bool {
         let q = self.to_local(p);
-        let level = (q.x / self.a).powi(2) + (q.y / self.b).powi(2);
+        let (px, py) = (q.x.abs(), q.y.abs());
+        let (a, b) = (self.a, self.b);
+        let level = (px / a).powi(2) + (py / b).powi(2);
         if level > 1.0 {
             let scaled = level.sqrt() - 1.0;
-            if scaled * self.a.min(self.b) >= margin {
+            if scaled * a.min(b) >= margin {
                 return true;
             }
-            if scaled * self.a.max(self.b) < margin {
+            if scaled * a.max(b) < margin {
                 return false;
+            }
+            // Tighter, from an estimate of the closest point: its distance is an upper bound, and
+            // the tangent line normal to the estimate's direction a lower one (the ellipse lies
+            // behind every such line: the distance is at least n . p - h(n)).
+            let (tx, ty) = self.closest_estimate(px, py);
+            let (dx, dy) = (px - a * tx, py - b * ty);
+            let upper = (dx * dx + dy * dy).sqrt();
+            if upper < margin {
+                return false;
+            }
+            if upper > 0.0 {
+                let (nx, ny) = (dx / upper, dy / upper);
+                if nx * px + ny * py - ((a * nx) * (a * nx) + (b * ny) * (b * ny)).sqrt() >= margin {
+                    return true;
+                }
             }
         }
         self.signed_distance(p) >= margin
     }
 
-    /// Distance from `p` to the boundary to within about a metre for points outside within 3 km (p99
-    /// 3e-5 km against dense sampling over aspects 1-10), for the exposure's band
-    /// weight, where the exact root search's cost buys nothing: three steps of a trig-free
-    /// fixed-point iteration on the closest point (the evolute construction, "Simple method for
-    /// distance to ellipse", 0xfaded 2017). For points inside it returns `-0.0`: inside, the band
+    /// Distance from `p` to the boundary to within 15 m for points outside within 3 km (over
+    /// aspects 1-10, against the exact distance; tested), for the exposure's band weight (15 m
+    /// move a 1 km band's weight by at most 3%), where the exact root search's cost buys nothing:
+    /// see `closest_estimate`. For points inside it returns `-0.0`: inside, the band
     /// weight is 1 whatever the depth (use `signed_distance` for the depth); for points that cheap
     /// bounds put at least `reach` away, such a lower bound (the band weight is 0 there).
     pub fn band_distance(&self, p: &Point, reach: f64) -> f64 {
@@ -166,8 +182,21 @@ impl EllipseShape {
         if bound >= reach {
             return bound;
         }
+        let (tx, ty) = self.closest_estimate(px, py);
+        let (dx, dy) = (px - a * tx, py - b * ty);
+        (dx * dx + dy * dy).sqrt()
+    }
+
+    /// An estimate of the closest point `(a tx, b ty)` of the ellipse to `(px, py)` (in its frame,
+    /// first quadrant, outside; always a point of the ellipse): two steps of a trig-free
+    /// fixed-point iteration (the evolute construction, "Simple method for distance to ellipse",
+    /// 0xfaded 2017), within 15 m of the closest point's distance inside 3 km (a third step gets
+    /// 2 m and cost the planner a quarter more per ellipse evaluation).
+    #[inline]
+    fn closest_estimate(&self, px: f64, py: f64) -> (f64, f64) {
+        let (a, b) = (self.a, self.b);
         let (mut tx, mut ty) = (std::f64::consts::FRAC_1_SQRT_2, std::f64::consts::FRAC_1_SQRT_2);
-        for _ in 0..3 {
+        for _ in 0..2 {
             let (x, y) = (a * tx, b * ty);
             // The centre of curvature (on the evolute) at the current estimate.
             let ex = (a * a - b * b) * tx * tx * tx / a;
@@ -184,8 +213,7 @@ impl EllipseShape {
             tx /= t;
             ty /= t;
         }
-        let (dx, dy) = (px - a * tx, py - b * ty);
-        (dx * dx + dy * dy).sqrt()
+        (tx, ty)
     }
 
     /// Radius of the smallest circle about the centre that contains the ellipse.
@@ -354,7 +382,7 @@ pub fn missing_clear(a: &Point, b: &Point, e: &EllipseShape, margin: f64) -> boo
 pub fn segment_ellipse_clearance_estimate(a: &Point, b: &Point, e: &EllipseShape) -> f64 {
     let rho = scaled_centre_distance(a, b, e);
     if rho > 1.0 {
-        // Only steering: the endpoints' distances to a metre (`band_distance`) do.
+        // Only steering: the endpoints' distances to 15 m (`band_distance`) do.
         return match line_clearance(a, b, e) {
             Some(d) => d,
             None => e.band_distance(a, f64::INFINITY).min(e.band_distance(b, f64::INFINITY)),
@@ -572,9 +600,9 @@ mod tests {
             let exact = segment_ellipse_clearance(&q0, &q1, &e);
             let estimate = segment_ellipse_clearance_estimate(&q0, &q1, &e);
             if exact > 0.0 {
-                // Missing it: the exact line distance, or the endpoints' distances to a metre or
-                // two where they are within 3 km (where the violation term asks: inside the margin).
-                let tolerance = if exact < 3.0 { 2e-3 } else { 0.05 * exact };
+                // Missing it: the exact line distance, or the endpoints' distances to 15 m where
+                // they are within 3 km (where the violation term asks: inside the margin).
+                let tolerance = if exact < 3.0 { 1.5e-2 } else { 0.05 * exact };
                 assert!(estimate > 0.0 && (estimate - exact).abs() <= tolerance, "{estimate} vs {exact}");
             } else if exact < -1e-9 {
                 assert!(estimate < 0.0 && estimate >= exact - 1e-9, "{estimate} vs {exact}");
@@ -583,7 +611,7 @@ mod tests {
     }
 
     #[test]
-    fn band_distance_is_within_a_metre_of_the_exact_distance_outside() {
+    fn band_distance_is_within_15_m_of_the_exact_distance_outside() {
         let mut u = crate::testing::uniform(9);
         let mut worst = 0.0_f64;
         for _ in 0..20_000 {
@@ -601,7 +629,8 @@ mod tests {
                 assert!(fast <= 0.0);
             }
         }
-        assert!(worst < 2e-3, "{worst}");
+        // Measured: 14.3 m (three steps: 1.8 m).
+        assert!(worst < 1.5e-2, "{worst}");
     }
 
     #[test]

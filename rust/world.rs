@@ -691,10 +691,14 @@ mod tests {
 
     #[test]
     fn point_clear_agrees_with_the_exact_clearance() {
-        let e = Threat::ellipse(0, 50.0, 50.0, 12.0, 3.0, 0.4).unwrap();
-        let mut next = coordinates(3u64);
-        for _ in 0..4000 {
-            let q = p(next(), next());
+        // Thin and round ellipses, points from inside to well beyond the margins, where each of
+        // the bounds (scaled frame, closest-point sandwich) and the exact fallback decides.
+        let mut u = crate::testing::uniform(3);
+        for _ in 0..20_000 {
+            let a = 0.5 + 12.0 * u();
+            let e = Threat::ellipse(0, 50.0, 50.0, a, a / (1.0 + 9.0 * u()), 6.0 * u()).unwrap();
+            let reach = a + 4.0;
+            let q = p(50.0 + reach * (2.0 * u() - 1.0), 50.0 + reach * (2.0 * u() - 1.0));
             for margin in [-0.3, 0.0, 0.5, 2.0] {
                 assert_eq!(e.point_clear(&q, margin), e.point_clearance(&q) >= margin, "{q:?} {margin}");
             }
