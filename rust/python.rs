@@ -282,8 +282,8 @@ impl World {
     }
 
     /// Length of the shortest route from `start` to `goal` around the threats inflated by `inflation`
-    /// (the tangent visibility graph: exact for circles, ellipses by their bounding discs; `inf` when
-    /// there is none). Map bounds are obstacles here.
+    /// (the tangent visibility graph: exact for circles, polygons and ellipses; `inf` when there is
+    /// none). Map bounds are obstacles here.
     fn shortest_distance(&self, py: Python<'_>, start: (f64, f64), goal: (f64, f64), inflation: f64) -> PyResult<f64> {
         check_margin(py, "inflation", inflation)?;
         let (s, g) = ends_inside(py, &self.inner.bounds, start, goal)?;
@@ -291,8 +291,8 @@ impl World {
     }
 
     /// The shortest route itself (`None` when there is none): straight tangent segments and arcs
-    /// along the inflated discs, sampled on them at most `max_step` rad apart (tangent points
-    /// included), so three consecutive samples of an arc measure its radius.
+    /// along the inflated threats, sampled on them at most `max_step` rad apart (tangent points
+    /// included), so three consecutive samples of a circle's arc measure its radius.
     fn shortest_route<'py>(
         &self,
         py: Python<'py>,
