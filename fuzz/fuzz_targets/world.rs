@@ -1,5 +1,7 @@
 //! World construction and its clearance queries: any bytes either fail validation with an error or
-//! give a world whose indexed queries equal brute force over every threat.
+//! give a world whose indexed queries equal brute force over every threat, and whose tangent graph
+//! (circles, polygon vertices and ellipses' ovals) ends with a route from start to goal whose
+//! polyline (arcs as their tangent lines) is no shorter than the graph's length and barely longer.
 #![no_main]
 
 use libfuzzer_sys::fuzz_target;
@@ -35,6 +37,29 @@ fuzz_target!(|data: &[u8]| {
         }
         let blocked = world.point_blocked(&a, 0.5);
         assert_eq!(blocked, world.threats().iter().any(|t| t.point_clearance(&a) < 0.5));
+    }
+    let (start, goal) = (track[0], track[track.len() - 1]);
+    let inflation = b.number(0.0, 2.0);
+    if inflation.is_finite()
+        && (0.0..=10.0).contains(&inflation)
+        && [start, goal].iter().all(|p| world.bounds.contains(p))
+    {
+        let graph = uavpso_rs::visibility::TangentGraph::build(&world, inflation, start, goal);
+        let length = graph.start_distance();
+        if let Some(route) = graph.route(0.05) {
+            assert!(length >= (goal - start).norm() * (1.0 - 1e-12) - 1e-9, "{length} {world:?} {start:?} {goal:?}");
+            assert!(route[0] == start && route[route.len() - 1] == goal);
+            // Arcs are sampled by the tangent lines 0.05 rad apart: longer than the arc, by at most
+            // 1 / cos(0.025) - 1 = 3e-4 of it (the clearance of arcs is sampled in the graph and
+            // checked exactly by its users).
+            let polyline: f64 = route.windows(2).map(|w| (w[1] - w[0]).norm()).sum();
+            assert!(
+                polyline >= length * (1.0 - 1e-9) - 1e-9 && polyline <= length * 1.001 + 1e-9,
+                "{polyline} {length} {world:?} {start:?} {goal:?}"
+            );
+        } else {
+            assert!(length.is_infinite());
+        }
     }
     if track.iter().all(in_range) {
         if let Some((clearance, _)) = world.check_track(&track, 0.0, 0.1, 0.5, None) {
