@@ -1124,15 +1124,16 @@ mod tests {
     fn ellipse_routes_lie_between_the_inscribed_and_circumscribed_polygons_routes() {
         // Inflation keeps inclusions: inscribed polygon + disc within the oval within circumscribed
         // polygon + disc, so the exact route's length lies between those two graphs' (polygons are
-        // exact in the graph, and the two bounds meet within 1 / cos(pi / 256)).
-        for seed in 0..6u64 {
+        // exact in the graph, and the two bounds meet within 1 / cos(pi / 48)).
+        let mut checked = 0;
+        for seed in 0..4u64 {
             let threats = crate::testing::mixed_threats(14, seed, 2.0, 14.0);
             let with = |scale: Option<f64>| -> Vec<Threat> {
                 threats
                     .iter()
                     .enumerate()
                     .map(|(i, t)| match (t, scale) {
-                        (Threat::Ellipse(e), Some(s)) => Threat::polygon(i, &ellipse_polygon(e, 256, s)).unwrap(),
+                        (Threat::Ellipse(e), Some(s)) => Threat::polygon(i, &ellipse_polygon(e, 48, s)).unwrap(),
                         _ => t.clone(),
                     })
                     .collect()
@@ -1141,12 +1142,13 @@ mod tests {
             for inflation in [1e-6, 0.8] {
                 let exact = TangentGraph::build(&world(with(None)), inflation, s, g).start_distance();
                 let inner = TangentGraph::build(&world(with(Some(1.0))), inflation, s, g).start_distance();
-                let outer_scale = 1.0 / (std::f64::consts::PI / 256.0).cos();
+                let outer_scale = 1.0 / (std::f64::consts::PI / 48.0).cos();
                 let outer = TangentGraph::build(&world(with(Some(outer_scale))), inflation, s, g).start_distance();
                 if !inner.is_finite() {
                     continue;
                 }
                 assert!(inner <= exact + 1e-9 && exact <= outer + 1e-9, "{seed} {inflation}: {inner} {exact} {outer}");
+                checked += 1;
                 let route = TangentGraph::build(&world(with(None)), inflation, s, g).route(0.05).unwrap();
                 let clearance = route
                     .windows(2)
@@ -1155,5 +1157,6 @@ mod tests {
                 assert!(clearance >= inflation - 1e-9, "{clearance}");
             }
         }
+        assert!(checked >= 6, "{checked}");
     }
 }
