@@ -136,8 +136,8 @@ impl Oval {
     }
 
     /// Normal angles along the arc from `from` over `sweep`, both ends included: at most `max_step`
-    /// apart both in normal and in parametric angle, and points at most `max_len` apart.
-    fn arc_angles(&self, from: f64, sweep: f64, max_step: f64, max_len: f64) -> Vec<f64> {
+    /// apart both in normal and in parametric angle.
+    fn arc_angles(&self, from: f64, sweep: f64, max_step: f64) -> Vec<f64> {
         let (t0, dt) = self.parametric_sweep(from, sweep);
         let unwrap = |th: f64| {
             if sweep >= 0.0 { from + (th - from).rem_euclid(TAU) } else { from - (from - th).rem_euclid(TAU) }
@@ -148,8 +148,7 @@ impl Oval {
         for k in 1..=steps {
             let th =
                 if k == steps { from + sweep } else { unwrap(self.normal_angle(t0 + dt * k as f64 / steps as f64)) };
-            let chord = (self.point(th) - self.point(prev)).norm();
-            let parts = ((th - prev).abs() / max_step).max(chord / max_len).ceil().max(1.0) as usize;
+            let parts = ((th - prev).abs() / max_step).ceil().max(1.0) as usize;
             for s in 1..=parts {
                 out.push(prev + (th - prev) * s as f64 / parts as f64);
             }
@@ -288,6 +287,8 @@ pub struct TangentGraph<'w> {
     owner: Vec<usize>,
     /// The shape of each circle (`usize::MAX` for other threats).
     circle_shape: Vec<usize>,
+    /// Whether any threat is not a circle (a circle's arcs need only the map's edges otherwise).
+    any_non_circle: bool,
     nodes: Vec<Point>,
     adjacency: Vec<Vec<(usize, f64, Edge)>>,
     /// Distance to the goal of each node (`INFINITY` where unreachable).
@@ -299,9 +300,17 @@ const GOAL: usize = 0;
 const START: usize = 1;
 const EPS: f64 = 1e-9;
 
-/// Largest angle, rad, and distance, km, between the points at which an arc's clearance is sampled.
-const ARC_CHECK_STEP: f64 = 0.05;
-const ARC_CHECK_LEN: f64 = 0.5;
+/// Length, km, below which a piece of an arc whose clearance is neither settled nor failed counts
+/// as clear (`TangentGraph::arc_clear`), and the most pieces one arc is cut into.
+const ARC_RESOLUTION: f64 = 1e-7;
+const ARC_PIECES: usize = 4096;
+
+/// What a point of an arc says about the piece of the arc around it.
+enum Slack {
+    Blocked,
+    Clear,
+    Unsure,
+}
 
 impl<'w> TangentGraph<'w> {
     /// The graph of `world`'s threats inflated by `inflation`, with `start` and `goal`; tangent
@@ -347,6 +356,7 @@ impl<'w> TangentGraph<'w> {
             inflation,
             shapes,
             owner,
+            any_non_circle: world.threats().iter().any(|t| !matches!(t, Threat::Circle { .. })),
             circle_shape,
             nodes: vec![],
             adjacency: vec![],
@@ -463,54 +473,67 @@ impl<'w> TangentGraph<'w> {
             .is_continue()
     }
 
-    /// Whether the points `samples` of an arc on shape `i` stay clear of every other threat (of
-    /// every polygon and ellipse for a circle's arc, whose overlaps with other discs are settled
-    /// exactly by `blocked_intervals`); the route is checked exactly before it is used.
-    fn samples_clear(&self, i: usize, samples: &[Point]) -> bool {
-        let tol = self.tolerance();
-        let whole_disc = matches!(self.shapes[i], Shape::Disc(_));
-        let own = match self.shapes[i] {
-            Shape::Disc(Disc { cone: Some(_), .. }) => usize::MAX,
-            _ => self.owner[i],
-        };
-        samples.iter().all(|p| {
-            self.world
-                .index()
-                .near_point(p, self.inflation, |k| match &self.world.threats()[k] {
-                    _ if k == own => ControlFlow::Continue(()),
-                    Threat::Circle { .. } if whole_disc => ControlFlow::Continue(()),
-                    Threat::Circle { center, r } => {
-                        let r = r + self.inflation;
-                        if (p - center).norm() < r - EPS * r.max(1.0) {
-                            ControlFlow::Break(())
-                        } else {
-                            ControlFlow::Continue(())
-                        }
-                    }
-                    t if !t.point_clear(p, self.inflation - tol) => ControlFlow::Break(()),
-                    _ => ControlFlow::Continue(()),
-                })
-                .is_continue()
-        })
-    }
-
-    /// The points at which the clearance of the arc of shape `i` from `from` over `sweep` is
-    /// sampled, both ends included.
-    fn arc_samples(&self, i: usize, from: f64, sweep: f64) -> Vec<Point> {
-        match &self.shapes[i] {
-            Shape::Disc(d) => {
-                let steps = ((sweep.abs() / ARC_CHECK_STEP).ceil() as usize).max(1);
-                (0..=steps)
-                    .map(|s| {
-                        let a = from + sweep * s as f64 / steps as f64;
-                        d.c + Point::new(a.cos(), a.sin()) * d.r
-                    })
-                    .collect()
-            }
-            Shape::Oval(o) => {
-                o.arc_angles(from, sweep, ARC_CHECK_STEP, ARC_CHECK_LEN).into_iter().map(|a| o.point(a)).collect()
+    /// Whether the arc of shape `i` from `from` over `sweep` stays in the map and at least the
+    /// inflation (less the rounding tolerance) from every other threat (a circle's arc: from every
+    /// polygon and ellipse; its overlaps with other discs are settled exactly by
+    /// `blocked_intervals`). Exact to `ARC_RESOLUTION`: a clearance is 1-Lipschitz along the arc, so
+    /// a piece of length `L` whose midpoint clears by `L / 2` clears throughout, one whose midpoint
+    /// fails is blocked, and any other is halved. Past `ARC_PIECES` pieces (boundaries that
+    /// coincide along the arc) the midpoints seen decide.
+    fn arc_clear(&self, i: usize, from: f64, sweep: f64, bounds: &Bounds) -> bool {
+        let shape = self.shapes[i];
+        let mut pieces = vec![(from, sweep, shape.arc_length(from, sweep))];
+        let mut seen = 0;
+        while let Some((from, sweep, length)) = pieces.pop() {
+            seen += 1;
+            let half = 0.5 * length;
+            match self.arc_point_slack(i, &shape.point(from + 0.5 * sweep), half, bounds) {
+                Slack::Blocked => return false,
+                Slack::Clear => {}
+                Slack::Unsure if half <= ARC_RESOLUTION || seen > ARC_PIECES => {}
+                Slack::Unsure => {
+                    let h = 0.5 * sweep;
+                    let first = shape.arc_length(from, h);
+                    pieces.push((from, h, first));
+                    pieces.push((from + h, h, (length - first).max(0.0)));
+                }
             }
         }
+        true
+    }
+
+    /// Whether the point `p` of an arc of shape `i` is blocked, or clears the map's edges and every
+    /// other threat by more than `reach` beyond the inflation, or neither.
+    fn arc_point_slack(&self, i: usize, p: &Point, reach: f64, bounds: &Bounds) -> Slack {
+        let inside = bounds.inside_margin(p);
+        if inside < 0.0 {
+            return Slack::Blocked;
+        }
+        let mut slack = if inside >= reach { Slack::Clear } else { Slack::Unsure };
+        let tol = self.tolerance();
+        let own = self.owner[i];
+        let disc_arc = matches!(self.shapes[i], Shape::Disc(_));
+        if disc_arc && !self.any_non_circle {
+            return slack;
+        }
+        let blocked = self
+            .world
+            .index()
+            .near_point(p, self.inflation + reach, |k| {
+                let t = &self.world.threats()[k];
+                if k == own || (disc_arc && matches!(t, Threat::Circle { .. })) {
+                    return ControlFlow::Continue(());
+                }
+                if !t.point_clear(p, self.inflation - tol) {
+                    return ControlFlow::Break(());
+                }
+                if !t.point_clear(p, self.inflation - tol + reach) {
+                    slack = Slack::Unsure;
+                }
+                ControlFlow::Continue(())
+            })
+            .is_break();
+        if blocked { Slack::Blocked } else { slack }
     }
 
     /// Arcs between angularly consecutive nodes on shape `i` that no other threat overlaps and that
@@ -536,10 +559,7 @@ impl<'w> TangentGraph<'w> {
             if !free {
                 continue;
             }
-            let samples = self.arc_samples(i, a0, sweep);
-            // The ends are tangent points, already checked.
-            let interior = &samples[1..samples.len() - 1];
-            if samples.iter().all(|p| bounds.contains(p)) && self.samples_clear(i, interior) {
+            if self.arc_clear(i, a0, sweep, bounds) {
                 let length = self.shapes[i].arc_length(a0, sweep);
                 self.link(k0, k1, length, Edge::Arc { shape: i, from: a0, sweep });
             }
@@ -654,7 +674,7 @@ impl<'w> TangentGraph<'w> {
                         }
                     }
                     Shape::Oval(o) => {
-                        let angles = o.arc_angles(from, sweep, max_step, f64::INFINITY);
+                        let angles = o.arc_angles(from, sweep, max_step);
                         if on_shapes {
                             out.extend(angles[1..angles.len() - 1].iter().map(|&a| o.point(a)));
                         } else {
@@ -1158,5 +1178,42 @@ mod tests {
             }
         }
         assert!(checked >= 6, "{checked}");
+    }
+    #[test]
+    fn a_small_threat_on_an_arc_is_never_cut() {
+        let p = Point::new;
+        // A 50 m square straddling the top of a 20 km circle, and a 60 m circle straddling the flat
+        // side of a thin ellipse: each is far narrower than the arcs' old sampling step (0.05 rad,
+        // 1 km there), which let routes cut them. The route must go round them, and its polyline
+        // (tangent lines outside the arcs) must clear every threat.
+        let square = |c: Point, h: f64| {
+            [p(c.x - h, c.y - h), p(c.x + h, c.y - h), p(c.x + h, c.y + h), p(c.x - h, c.y + h)].to_vec()
+        };
+        let cases = [
+            vec![
+                Threat::circle(0, 50.0, 50.0, 20.0).unwrap(),
+                Threat::polygon(
+                    1,
+                    &square(Point::new(50.0 + 20.0 * 1.4_f64.cos(), 50.0 + 20.0 * 1.4_f64.sin()), 0.025),
+                )
+                .unwrap(),
+            ],
+            vec![
+                Threat::ellipse(0, 50.0, 50.0, 30.0, 4.0, 0.0).unwrap(),
+                Threat::circle(1, 61.0, 50.0 + 4.0 * (1.0 - (11.0f64 / 30.0).powi(2)).sqrt(), 0.03).unwrap(),
+            ],
+        ];
+        for threats in cases {
+            let (s, g) = (p(2.0, 52.0), p(98.0, 52.0));
+            let alone = TangentGraph::build(&world(threats[..1].to_vec()), 1e-6, s, g).start_distance();
+            let map = world(threats.clone());
+            let graph = TangentGraph::build(&map, 1e-6, s, g);
+            assert!(graph.start_distance() > alone + 1e-6, "{} {alone}", graph.start_distance());
+            let route = graph.route(0.01).unwrap();
+            for t in &threats {
+                let c = route.windows(2).map(|w| t.segment_clearance(&w[0], &w[1])).fold(f64::INFINITY, f64::min);
+                assert!(c >= 0.0, "{c} {t:?}");
+            }
+        }
     }
 }

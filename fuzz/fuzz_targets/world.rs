@@ -1,7 +1,8 @@
 //! World construction and its clearance queries: any bytes either fail validation with an error or
 //! give a world whose indexed queries equal brute force over every threat, and whose tangent graph
 //! (circles, polygon vertices and ellipses' ovals) ends with a route from start to goal whose
-//! polyline (arcs as their tangent lines) is no shorter than the graph's length and barely longer.
+//! polyline (arcs as their tangent lines) keeps the inflation but for its corners' stand-off, is no
+//! shorter than the graph's length and barely longer.
 #![no_main]
 
 use libfuzzer_sys::fuzz_target;
@@ -53,6 +54,13 @@ fuzz_target!(|data: &[u8]| {
             // 1 / cos(0.025) - 1 = 3e-4 of it (the clearance of arcs is sampled in the graph and
             // checked exactly by its users).
             let polyline: f64 = route.windows(2).map(|w| (w[1] - w[0]).norm()).sum();
+            // Tangent segments and arcs are exact; the polyline's corners stand off an arc of up to
+            // 1.5 km per 0.05 rad step (30 km shapes) by at most 1.5 * 0.05 / 8 km, about 10 m.
+            let clearance = world.static_path_clearance(&route);
+            assert!(
+                clearance >= inflation - 0.02 - 1e-6 * inflation.max(1.0),
+                "{clearance} {inflation} {world:?} {start:?} {goal:?}"
+            );
             assert!(
                 polyline >= length * (1.0 - 1e-9) - 1e-9 && polyline <= length * 1.001 + 1e-9,
                 "{polyline} {length} {world:?} {start:?} {goal:?}"
