@@ -223,8 +223,9 @@ impl Shape {
     }
 }
 
-/// What an oval counts for in `disc_count`: its tangents are root searches, costing about that many
-/// discs' closed forms.
+/// What an oval counts for in `disc_count`. A pair of ovals (root searches) costs about five pairs
+/// of discs (closed forms): 9 ms for jacksboro's 56 ovals, 15 ms for 157 circles; counting an oval
+/// as 4 keeps a graph at the limit (50 ovals) near 7 ms.
 const OVAL_WEIGHT: usize = 4;
 
 /// How large the graph of `world`'s threats is, in discs: one per circle, one per convex vertex of
