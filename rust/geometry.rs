@@ -391,15 +391,15 @@ pub fn segment_ellipse_clearance_estimate(a: &Point, b: &Point, e: &EllipseShape
     (-(1.0 - rho) * e.a.min(e.b)).min(-f64::MIN_POSITIVE)
 }
 
-/// The golden-section search for the smallest signed distance along the segment: exact because the
-/// signed distance to a convex set is a convex function of the point, hence of the parameter.
-fn golden_segment_clearance(a: &Point, b: &Point, e: &EllipseShape) -> f64 {
-    let f = |t: f64| e.signed_distance(&(a + (b - a) * t));
-    let length = (b - a).norm();
-    // Near the minimum the distance is flat to second order, so 1e-7 km along the segment is ample.
-    let tolerance = if length > 0.0 { 1e-7 / length.max(1.0) } else { 1.0 };
+/// Golden-section search for the minimum of `f`, unimodal on [`lo`, `hi`], until the bracket is
+/// narrower than `tolerance`: the last two interior points with their values.
+pub(crate) fn golden_section(
+    f: impl Fn(f64) -> f64,
+    mut lo: f64,
+    mut hi: f64,
+    tolerance: f64,
+) -> ((f64, f64), (f64, f64)) {
     let inv_phi = (5.0_f64.sqrt() - 1.0) / 2.0;
-    let (mut lo, mut hi) = (0.0_f64, 1.0_f64);
     let mut x1 = hi - inv_phi * (hi - lo);
     let mut x2 = lo + inv_phi * (hi - lo);
     let mut f1 = f(x1);
@@ -419,6 +419,17 @@ fn golden_segment_clearance(a: &Point, b: &Point, e: &EllipseShape) -> f64 {
             f2 = f(x2);
         }
     }
+    ((x1, f1), (x2, f2))
+}
+
+/// The golden-section search for the smallest signed distance along the segment: exact because the
+/// signed distance to a convex set is a convex function of the point, hence of the parameter.
+fn golden_segment_clearance(a: &Point, b: &Point, e: &EllipseShape) -> f64 {
+    let f = |t: f64| e.signed_distance(&(a + (b - a) * t));
+    let length = (b - a).norm();
+    // Near the minimum the distance is flat to second order, so 1e-7 km along the segment is ample.
+    let tolerance = if length > 0.0 { 1e-7 / length.max(1.0) } else { 1.0 };
+    let ((_, f1), (_, f2)) = golden_section(f, 0.0, 1.0, tolerance);
     f1.min(f2).min(f(0.0)).min(f(1.0))
 }
 

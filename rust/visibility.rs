@@ -16,7 +16,7 @@ use std::collections::BinaryHeap;
 use std::f64::consts::{PI, TAU};
 use std::ops::ControlFlow;
 
-use crate::geometry::{EllipseShape, Point, point_segment_distance};
+use crate::geometry::{EllipseShape, Point, golden_section, point_segment_distance};
 use crate::world::{Bounds, Threat, World};
 
 #[derive(Clone, Copy, Debug)]
@@ -866,26 +866,9 @@ fn illinois(f: &impl Fn(f64) -> f64, mut lo: f64, mut hi: f64, mut flo: f64, mut
 }
 
 /// The minimiser of `f` on [`lo`, `hi`] by golden-section search (to about 1e-10 of the interval).
-fn golden_min(f: impl Fn(f64) -> f64, mut lo: f64, mut hi: f64) -> f64 {
-    let g = 0.5 * (5f64.sqrt() - 1.0);
-    let (mut c, mut d) = (hi - g * (hi - lo), lo + g * (hi - lo));
-    let (mut fc, mut fd) = (f(c), f(d));
-    for _ in 0..48 {
-        if fc < fd {
-            hi = d;
-            d = c;
-            fd = fc;
-            c = hi - g * (hi - lo);
-            fc = f(c);
-        } else {
-            lo = c;
-            c = d;
-            fc = fd;
-            d = lo + g * (hi - lo);
-            fd = f(d);
-        }
-    }
-    0.5 * (lo + hi)
+fn golden_min(f: impl Fn(f64) -> f64, lo: f64, hi: f64) -> f64 {
+    let ((x1, f1), (x2, f2)) = golden_section(f, lo, hi, 1e-10 * (hi - lo));
+    if f1 <= f2 { x1 } else { x2 }
 }
 
 #[cfg(test)]
