@@ -169,6 +169,18 @@ impl PolygonShape {
         if d > 0.0 && self.contains(p) { -d } else { d }
     }
 
+    /// Signed distance from `p` to the edges other than the two that meet at `vertex` (negative
+    /// inside the polygon): whether another part of the polygon (across a non-convex pocket) comes
+    /// nearer to a point close to that vertex than the vertex does.
+    pub fn clearance_beyond_vertex(&self, p: &Point, vertex: &Point) -> f64 {
+        let d = self
+            .edges()
+            .filter(|(a, b)| a != vertex && b != vertex)
+            .map(|(a, b)| point_segment_distance(p, &a, &b))
+            .fold(f64::INFINITY, f64::min);
+        if self.contains(p) { -d } else { d }
+    }
+
     /// The convex vertices, each with the outward normals of its incoming and outgoing edges: the
     /// only vertices a shortest path around the polygon bends at.
     pub fn convex_vertices(&self) -> impl Iterator<Item = (Point, Point, Point)> + '_ {

@@ -522,7 +522,21 @@ impl<'w> TangentGraph<'w> {
             .index()
             .near_point(p, self.inflation + reach, |k| {
                 let t = &self.world.threats()[k];
-                if k == own || (disc_arc && matches!(t, Threat::Circle { .. })) {
+                if k == own {
+                    // On its own shape's boundary by construction; a polygon's vertex disc may still
+                    // meet the polygon's other edges across a pocket.
+                    if let (Threat::Polygon(poly), Shape::Disc(Disc { c, cone: Some(_), .. })) = (t, &self.shapes[i]) {
+                        let clearance = poly.clearance_beyond_vertex(p, c);
+                        if clearance < self.inflation - tol {
+                            return ControlFlow::Break(());
+                        }
+                        if clearance < self.inflation - tol + reach {
+                            slack = Slack::Unsure;
+                        }
+                    }
+                    return ControlFlow::Continue(());
+                }
+                if disc_arc && matches!(t, Threat::Circle { .. }) {
                     return ControlFlow::Continue(());
                 }
                 if !t.point_clear(p, self.inflation - tol) {
@@ -1199,5 +1213,32 @@ mod tests {
                 assert!(c >= 0.0, "{c} {t:?}");
             }
         }
+    }
+    #[test]
+    fn a_vertex_arc_meeting_its_own_polygon_across_a_pocket_is_blocked() {
+        // A spike's tip at (15, 6) inside a C-shaped zone whose top bar's lower edge (y = 20) lies
+        // 14 km above it: at an inflation of 7.5 the tip's circle meets the bar's band between 60
+        // and 120 degrees, the middle of the tip's cone, while 30-55 degrees are free.
+        let p = Point::new;
+        let v = [
+            p(0.0, 0.0),
+            p(30.0, 0.0),
+            p(30.0, 2.0),
+            p(16.0, 2.0),
+            p(15.0, 6.0),
+            p(14.0, 2.0),
+            p(3.0, 2.0),
+            p(3.0, 20.0),
+            p(30.0, 20.0),
+            p(30.0, 23.0),
+            p(0.0, 23.0),
+        ];
+        let map = world(vec![Threat::polygon(0, &v).unwrap()]);
+        let g = TangentGraph::build(&map, 7.5, p(50.0, 50.0), p(60.0, 60.0));
+        let tip = g.shapes.iter().position(|s| matches!(s, Shape::Disc(d) if d.c == p(15.0, 6.0))).unwrap();
+        let deg = std::f64::consts::PI / 180.0;
+        assert!(g.arc_clear(tip, 30.0 * deg, 25.0 * deg, &map.bounds));
+        assert!(!g.arc_clear(tip, 40.0 * deg, 85.0 * deg, &map.bounds));
+        assert!(!g.arc_clear(tip, 125.0 * deg, -85.0 * deg, &map.bounds));
     }
 }
