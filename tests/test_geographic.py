@@ -98,6 +98,19 @@ def test_geojson_refusals_name_the_feature():
     }
     with pytest.raises(up.InvalidScenarioError, match=r"features\[3\].geometry.type = 'LineString'"):
         up.Scenario.from_geojson(bad, start=START, goal=GOAL)
+    # Members of the wrong JSON type (found by the scenario-file fuzzer: an AttributeError escaped).
+    for key, value in (("properties", "Feature"), ("geometry", [1, 2])):
+        odd = json.loads(json.dumps(ZONES))
+        odd["features"][1][key] = value
+        with pytest.raises(up.InvalidScenarioError, match=rf"features\[1\].{key} = .*must be an object or null"):
+            up.Scenario.from_geojson(odd, start=START, goal=GOAL)
+        with pytest.raises(up.InvalidScenarioError, match=rf"features\[1\].{key}"):
+            up.Scenario.from_geojson(odd)  # the origin's search reads every feature too
+    nulls = json.loads(json.dumps(ZONES))
+    nulls["features"].append({"type": "Feature", "properties": None, "geometry": None})
+    assert up.Scenario.from_geojson(nulls, start=START, goal=GOAL).threats == up.Scenario.from_geojson(
+        ZONES, start=START, goal=GOAL
+    ).threats
     bowtie = {
         "type": "Polygon",
         "coordinates": [[[8.6, 47.3], [8.7, 47.4], [8.7, 47.3], [8.6, 47.35], [8.6, 47.3]]],

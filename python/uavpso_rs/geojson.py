@@ -58,8 +58,25 @@ def read(source: object) -> dict[str, Any]:
     return doc
 
 
+def _member(where: str, feature: dict[str, Any], key: str) -> dict[str, Any] | None:
+    """A Feature's ``geometry`` or ``properties``: an object, or None where it is null or missing
+    (RFC 7946 sec. 3.2 allows null); anything else is refused."""
+    value = feature.get(key)
+    if value is not None and not isinstance(value, dict):
+        raise InvalidScenarioError(f"geojson.{where}.{key} = {value!r}: must be an object or null")
+    return value
+
+
+def _feature(where: str, f: dict[str, Any]) -> list[tuple[str, dict[str, Any], dict[str, Any]]]:
+    """The feature as ``[(where, geometry, properties)]``, or none for one without a geometry (an
+    unlocated feature: no zone, no point)."""
+    geometry, props = _member(where, f, "geometry"), _member(where, f, "properties")
+    return [] if geometry is None else [(where, geometry, props or {})]
+
+
 def features(doc: dict[str, Any]) -> list[tuple[str, dict[str, Any], dict[str, Any]]]:
-    """``(where, geometry, properties)`` of every feature (a bare geometry or Feature counts as one)."""
+    """``(where, geometry, properties)`` of every feature (a bare geometry or Feature counts as one;
+    a feature whose geometry is null is skipped)."""
     kind = doc.get("type")
     if kind == "FeatureCollection":
         found = doc.get("features")
@@ -70,10 +87,10 @@ def features(doc: dict[str, Any]) -> list[tuple[str, dict[str, Any], dict[str, A
             where = f"features[{i}]"
             if not isinstance(f, dict) or f.get("type") != "Feature":
                 raise InvalidScenarioError(f"geojson.{where}: must be a Feature")
-            out.append((where, f.get("geometry") or {}, f.get("properties") or {}))
+            out += _feature(where, f)
         return out
     if kind == "Feature":
-        return [("feature", doc.get("geometry") or {}, doc.get("properties") or {})]
+        return _feature("feature", doc)
     if kind in ("Polygon", "MultiPolygon", "Point", "GeometryCollection"):
         return [("geometry", doc, {})]
     raise InvalidScenarioError(
