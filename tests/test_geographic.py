@@ -102,7 +102,8 @@ def test_geojson_refusals_name_the_feature():
     for key, value in (("properties", "Feature"), ("geometry", [1, 2])):
         odd = json.loads(json.dumps(ZONES))
         odd["features"][1][key] = value
-        with pytest.raises(up.InvalidScenarioError, match=rf"features\[1\].{key} = .*must be an object or null"):
+        refused = rf"features\[1\].{key} = .*must be an object or null"
+        with pytest.raises(up.InvalidScenarioError, match=refused):
             up.Scenario.from_geojson(odd, start=START, goal=GOAL)
         with pytest.raises(up.InvalidScenarioError, match=rf"features\[1\].{key}"):
             up.Scenario.from_geojson(odd)  # the origin's search reads every feature too
