@@ -109,9 +109,10 @@ def test_geojson_refusals_name_the_feature():
             up.Scenario.from_geojson(odd)  # the origin's search reads every feature too
     nulls = json.loads(json.dumps(ZONES))
     nulls["features"].append({"type": "Feature", "properties": None, "geometry": None})
-    assert up.Scenario.from_geojson(nulls, start=START, goal=GOAL).threats == up.Scenario.from_geojson(
-        ZONES, start=START, goal=GOAL
-    ).threats
+    assert (
+        up.Scenario.from_geojson(nulls, start=START, goal=GOAL).threats
+        == up.Scenario.from_geojson(ZONES, start=START, goal=GOAL).threats
+    )
     bowtie = {
         "type": "Polygon",
         "coordinates": [[[8.6, 47.3], [8.7, 47.4], [8.7, 47.3], [8.6, 47.35], [8.6, 47.3]]],
