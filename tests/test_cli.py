@@ -41,3 +41,16 @@ def test_scenarios_lists_paper(capsys):
 def test_bad_input_exits_2_with_the_field(capsys):
     assert main(["plan", "--particles", "0"]) == 2
     assert "particles = 0" in capsys.readouterr().err
+
+
+def test_plan_on_ellipses_reports_the_gap_to_the_exact_route_graph(capsys):
+    # Elliptic threats: the reference planner's 96-gons are too slow for a DEM's dozens, and the
+    # core's graph takes ellipses exactly (tests/test_polygons.py bounds it by polygons).
+    import uavpso_rs as up
+
+    assert main(["plan", "--scenario", "jacksboro", "--seed", "1", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    sc = up.named_scenario("jacksboro")
+    assert out["reference_source"] == "route graph"
+    assert out["reference_length_km"] == sc.world.shortest_distance(sc.start, sc.goal, 0.0)
+    assert out["feasible"] is True and 0 <= out["gap"] < 0.05

@@ -46,9 +46,15 @@ def _plan_command(args: argparse.Namespace) -> int:
     config = make(**overrides)
     result = plan(scenario, config)
     if any(isinstance(t, EllipseThreat) for t in scenario.threats):
-        # The reference handles ellipses as 96-gons, quadratic in their vertices: too slow for DEMs.
-        ref_length, ref_path = math.nan, None
+        # The reference planner takes ellipses as 96-gons, quadratic in their vertices: too slow for
+        # DEMs. The core's route graph takes them exactly (tested between inscribed and
+        # circumscribed polygons), in milliseconds.
+        ref_source = "route graph"
+        world, margin = scenario.world, config.safety_margin
+        ref_length = world.shortest_distance(scenario.start, scenario.goal, margin)
+        ref_path = world.shortest_route(scenario.start, scenario.goal, margin, 0.05)
     else:
+        ref_source = "reference planner"
         ref_length, ref_path = reference.shortest_path(scenario, config.safety_margin)
     gap = result.gap(ref_length) if math.isfinite(ref_length) else math.nan
     summary = {
@@ -57,6 +63,7 @@ def _plan_command(args: argparse.Namespace) -> int:
         "mode": args.mode,
         **result.summary(),
         "reference_length_km": ref_length,
+        "reference_source": ref_source,
         "gap": gap,
     }
     if args.out:
@@ -87,7 +94,7 @@ def _plan_command(args: argparse.Namespace) -> int:
         if math.isfinite(ref_length):
             reference_text = f"exact shortest {ref_length:.3f} km, gap {gap * 100:+.2f}%"
         else:
-            reference_text = "no exact reference for elliptical threats"
+            reference_text = "no route around the threats exists"
         print(f"length       {result.length_km:.3f} km ({reference_text})")
         print(f"clearance    {result.min_clearance_km:.3f} km (safety margin {config.safety_margin:g} km)")
         print(f"turn radius  {_radius_text(result.min_turn_radius_km, result.turn_radius_limit_km)}")
