@@ -1,5 +1,7 @@
 //! criterion benchmarks of the hot path: one cost evaluation, the distance field, one block search
-//! and full plans of the paper's scenario at the default configuration and in the paper's mode.
+//! and full plans of the paper's scenario at the default configuration and in the paper's mode; and
+//! the same map with each circle an ellipse of equal area (aspect 4): one cost evaluation and the
+//! tangent graph, where ellipses are exact ovals.
 //! `cargo bench --bench planner`
 
 use std::hint::black_box;
@@ -11,7 +13,7 @@ use uavpso_rs::field::DistanceField;
 use uavpso_rs::swarm::{BlockSearch, NoOperator};
 use uavpso_rs::termination::BlockBudget;
 use uavpso_rs::world::CorridorThreats;
-use uavpso_rs::{CostToGo, Encoding, Evaluator, Frame, PlannerConfig, Point, plan};
+use uavpso_rs::{CostToGo, Encoding, Evaluator, Frame, PlannerConfig, Point, Problem, Threat, World, plan};
 
 fn benches(c: &mut Criterion) {
     let problem = uavpso_rs::scenarios::paper_problem().expect("the paper's scenario is valid");
@@ -94,5 +96,41 @@ fn benches(c: &mut Criterion) {
     });
 }
 
-criterion_group!(planner, benches);
+/// The paper's map with each circle of radius r an ellipse of semi-axes 2r and r/2 (equal area),
+/// turned by 0.4 rad per threat.
+fn elliptic_paper(problem: &Problem) -> Problem {
+    let threats: Vec<Threat> = problem
+        .world
+        .threats()
+        .iter()
+        .enumerate()
+        .map(|(i, t)| {
+            let (c, r) = (t.center(), t.bounding_radius());
+            Threat::ellipse(i, c.x, c.y, 2.0 * r, 0.5 * r, 0.4 * i as f64).expect("a valid ellipse")
+        })
+        .collect();
+    let world = World::new(problem.world.bounds, threats, vec![]);
+    Problem::new(world, problem.start, problem.goal, 0.0, problem.speed, 0.0, problem.weights).expect("valid")
+}
+
+fn ellipse_benches(c: &mut Criterion) {
+    let circles = uavpso_rs::scenarios::paper_problem().expect("the paper's scenario is valid");
+    let problem = elliptic_paper(&circles);
+    let config = PlannerConfig::default();
+    let frame = Frame::straight(problem.start, problem.goal, config.control_points, &problem.world.bounds)
+        .expect("valid frame");
+    let offsets: Vec<f64> = (0..config.control_points).map(|i| 10.0 * ((i as f64) * 0.7).sin()).collect();
+    let path = frame.polyline(&offsets);
+    let evaluator = Evaluator::new(&problem, path.len() - 1, 0.0);
+    c.bench_function("ellipses/cost, full path (21 segments, 8 ellipses of aspect 4)", |b| {
+        b.iter(|| evaluator.path_cost(black_box(&path)))
+    });
+    c.bench_function("ellipses/tangent graph (8 ovals)", |b| {
+        b.iter(|| {
+            uavpso_rs::visibility::TangentGraph::build(black_box(&problem.world), 1e-6, problem.start, problem.goal)
+        })
+    });
+}
+
+criterion_group!(planner, benches, ellipse_benches);
 criterion_main!(planner);
