@@ -15,13 +15,21 @@ use uavpso_rs::termination::BlockBudget;
 use uavpso_rs::world::CorridorThreats;
 use uavpso_rs::{CostToGo, Encoding, Evaluator, Frame, PlannerConfig, Point, Problem, Threat, World, plan};
 
-fn benches(c: &mut Criterion) {
-    let problem = uavpso_rs::scenarios::paper_problem().expect("the paper's scenario is valid");
+/// The straight frame of `problem` at the default configuration, and a fixed wavy path on it (its
+/// 20 control points offset by 10 sin(0.7 i) km).
+fn fixed_path(problem: &Problem) -> (Frame, Vec<Point>) {
     let config = PlannerConfig::default();
     let frame = Frame::straight(problem.start, problem.goal, config.control_points, &problem.world.bounds)
         .expect("valid frame");
     let offsets: Vec<f64> = (0..config.control_points).map(|i| 10.0 * ((i as f64) * 0.7).sin()).collect();
     let path = frame.polyline(&offsets);
+    (frame, path)
+}
+
+fn benches(c: &mut Criterion) {
+    let problem = uavpso_rs::scenarios::paper_problem().expect("the paper's scenario is valid");
+    let config = PlannerConfig::default();
+    let (frame, path) = fixed_path(&problem);
     let evaluator = Evaluator::new(&problem, path.len() - 1, 0.0);
 
     c.bench_function("cost/full path (21 segments, 8 threats)", |b| b.iter(|| evaluator.path_cost(black_box(&path))));
@@ -116,11 +124,7 @@ fn elliptic_paper(problem: &Problem) -> Problem {
 fn ellipse_benches(c: &mut Criterion) {
     let circles = uavpso_rs::scenarios::paper_problem().expect("the paper's scenario is valid");
     let problem = elliptic_paper(&circles);
-    let config = PlannerConfig::default();
-    let frame = Frame::straight(problem.start, problem.goal, config.control_points, &problem.world.bounds)
-        .expect("valid frame");
-    let offsets: Vec<f64> = (0..config.control_points).map(|i| 10.0 * ((i as f64) * 0.7).sin()).collect();
-    let path = frame.polyline(&offsets);
+    let (_, path) = fixed_path(&problem);
     let evaluator = Evaluator::new(&problem, path.len() - 1, 0.0);
     c.bench_function("ellipses/cost, full path (21 segments, 8 ellipses of aspect 4)", |b| {
         b.iter(|| evaluator.path_cost(black_box(&path)))

@@ -17,7 +17,7 @@ use std::f64::consts::{PI, TAU};
 use std::ops::ControlFlow;
 
 use crate::geometry::{EllipseShape, Point, golden_section, point_segment_distance};
-use crate::world::{Bounds, Threat, World};
+use crate::world::{Threat, World};
 
 #[derive(Clone, Copy, Debug)]
 struct Disc {
@@ -70,18 +70,24 @@ impl Oval {
         Self { e, r, cos: e.angle.cos(), sin: e.angle.sin() }
     }
 
+    /// The unit direction `(c, s)` in the ellipse's frame.
+    #[inline]
+    fn in_frame(&self, c: f64, s: f64) -> (f64, f64) {
+        (c * self.cos + s * self.sin, s * self.cos - c * self.sin)
+    }
+
     /// `cos` and `sin` of the normal angle `th` measured in the ellipse's frame.
     #[inline]
     fn local(&self, th: f64) -> (f64, f64) {
         let (s, c) = th.sin_cos();
-        (c * self.cos + s * self.sin, s * self.cos - c * self.sin)
+        self.in_frame(c, s)
     }
 
     /// The support function: the largest `n . x` over the inflated ellipse, `n = (c, s)` a unit
     /// vector.
     #[inline]
     fn support(&self, c: f64, s: f64) -> f64 {
-        let (u, v) = (c * self.cos + s * self.sin, s * self.cos - c * self.sin);
+        let (u, v) = self.in_frame(c, s);
         let (a, b) = (self.e.a, self.e.b);
         c * self.e.center.x + s * self.e.center.y + (a * a * u * u + b * b * v * v).sqrt() + self.r
     }
@@ -286,8 +292,6 @@ pub struct TangentGraph<'w> {
     shapes: Vec<Shape>,
     /// The threat each shape belongs to.
     owner: Vec<usize>,
-    /// The shape of each circle (`usize::MAX` for other threats).
-    circle_shape: Vec<usize>,
     /// Whether any threat is not a circle (a circle's arcs need only the map's edges otherwise).
     any_non_circle: bool,
     nodes: Vec<Point>,
@@ -334,20 +338,12 @@ impl<'w> TangentGraph<'w> {
     ) -> Option<Self> {
         let bounds = &world.bounds;
         let mut shapes: Vec<(Shape, usize)> = Vec::new();
-        let mut circle_shape = Vec::with_capacity(world.threats().len());
         for (k, t) in world.threats().iter().enumerate() {
             match t {
-                Threat::Polygon(p) => {
-                    circle_shape.push(usize::MAX);
-                    vertex_discs(p.convex_vertices(), inflation, k, &mut shapes);
-                }
-                Threat::Ellipse(e) => {
-                    circle_shape.push(usize::MAX);
-                    shapes.push((Shape::Oval(Oval::new(*e, inflation)), k));
-                }
+                Threat::Polygon(p) => vertex_discs(p.convex_vertices(), inflation, k, &mut shapes),
+                Threat::Ellipse(e) => shapes.push((Shape::Oval(Oval::new(*e, inflation)), k)),
                 Threat::Circle { center, r } => {
-                    circle_shape.push(shapes.len());
-                    shapes.push((Shape::Disc(Disc { c: *center, r: r + inflation, cone: None }), k));
+                    shapes.push((Shape::Disc(Disc { c: *center, r: r + inflation, cone: None }), k))
                 }
             }
         }
@@ -358,7 +354,6 @@ impl<'w> TangentGraph<'w> {
             shapes,
             owner,
             any_non_circle: world.threats().iter().any(|t| !matches!(t, Threat::Circle { .. })),
-            circle_shape,
             nodes: vec![],
             adjacency: vec![],
             distance: vec![],
@@ -400,7 +395,7 @@ impl<'w> TangentGraph<'w> {
             }
         }
         for (i, members) in on_shape.iter_mut().enumerate() {
-            g.add_arcs(i, members, bounds);
+            g.add_arcs(i, members);
         }
         g.search_from_goal();
         Some(g)
@@ -437,23 +432,34 @@ impl<'w> TangentGraph<'w> {
         self.world
             .index()
             .near_segment(a, b, self.inflation, |i| {
-                let blocked = match (&self.world.threats()[i], self.circle_shape[i]) {
-                    (Threat::Circle { .. }, k) => {
-                        let Shape::Disc(d) = &self.shapes[k] else { unreachable!("a circle's shape is a disc") };
-                        point_segment_distance(&d.c, a, b) < d.r - EPS * d.r.max(1.0)
+                let blocked = match &self.world.threats()[i] {
+                    Threat::Circle { center, r } => {
+                        let r = r + self.inflation;
+                        point_segment_distance(center, a, b) < r - EPS * r.max(1.0)
                     }
-                    (t, _) => !t.segment_clear(a, b, self.inflation - tol),
+                    t => !t.segment_clear(a, b, self.inflation - tol),
                 };
                 if blocked { ControlFlow::Break(()) } else { ControlFlow::Continue(()) }
             })
             .is_continue()
     }
 
+    /// Whether `p` keeps the inflation plus `extra` from threat `t`, less the rounding tolerance
+    /// (a circle's relative to its inflated radius).
+    fn keeps(&self, t: &Threat, p: &Point, extra: f64) -> bool {
+        match t {
+            Threat::Circle { center, r } => {
+                let r = r + self.inflation;
+                (p - center).norm() >= r + extra - EPS * r.max(1.0)
+            }
+            t => t.point_clear(p, self.inflation + extra - self.tolerance()),
+        }
+    }
+
     /// Whether `p` is outside every inflated threat; `skip` is the shape it lies on (a circle's or
     /// an oval's is not asked again; a polygon's own distance test settles its vertices' tangent
     /// points).
     fn point_free(&self, p: &Point, skip: usize) -> bool {
-        let tol = self.tolerance();
         let own = match self.shapes[skip] {
             Shape::Disc(Disc { cone: Some(_), .. }) => usize::MAX,
             _ => self.owner[skip],
@@ -461,14 +467,7 @@ impl<'w> TangentGraph<'w> {
         self.world
             .index()
             .near_point(p, self.inflation, |i| {
-                let blocked = i != own
-                    && match &self.world.threats()[i] {
-                        Threat::Circle { center, r } => {
-                            let r = r + self.inflation;
-                            (p - center).norm() < r - EPS * r.max(1.0)
-                        }
-                        t => !t.point_clear(p, self.inflation - tol),
-                    };
+                let blocked = i != own && !self.keeps(&self.world.threats()[i], p, 0.0);
                 if blocked { ControlFlow::Break(()) } else { ControlFlow::Continue(()) }
             })
             .is_continue()
@@ -481,14 +480,14 @@ impl<'w> TangentGraph<'w> {
     /// a piece of length `L` whose midpoint clears by `L / 2` clears throughout, one whose midpoint
     /// fails is blocked, and any other is halved. Past `ARC_PIECES` pieces (boundaries that
     /// coincide along the arc) the midpoints seen decide.
-    fn arc_clear(&self, i: usize, from: f64, sweep: f64, bounds: &Bounds) -> bool {
+    fn arc_clear(&self, i: usize, from: f64, sweep: f64) -> bool {
         let shape = self.shapes[i];
         let mut pieces = vec![(from, sweep, shape.arc_length(from, sweep))];
         let mut seen = 0;
         while let Some((from, sweep, length)) = pieces.pop() {
             seen += 1;
             let half = 0.5 * length;
-            match self.arc_point_slack(i, &shape.point(from + 0.5 * sweep), half, bounds) {
+            match self.arc_point_slack(i, &shape.point(from + 0.5 * sweep), half) {
                 Slack::Blocked => return false,
                 Slack::Clear => {}
                 Slack::Unsure if half <= ARC_RESOLUTION || seen > ARC_PIECES => {}
@@ -505,8 +504,8 @@ impl<'w> TangentGraph<'w> {
 
     /// Whether the point `p` of an arc of shape `i` is blocked, or clears the map's edges and every
     /// other threat by more than `reach` beyond the inflation, or neither.
-    fn arc_point_slack(&self, i: usize, p: &Point, reach: f64, bounds: &Bounds) -> Slack {
-        let inside = bounds.inside_margin(p);
+    fn arc_point_slack(&self, i: usize, p: &Point, reach: f64) -> Slack {
+        let inside = self.world.bounds.inside_margin(p);
         if inside < 0.0 {
             return Slack::Blocked;
         }
@@ -539,10 +538,10 @@ impl<'w> TangentGraph<'w> {
                 if disc_arc && matches!(t, Threat::Circle { .. }) {
                     return ControlFlow::Continue(());
                 }
-                if !t.point_clear(p, self.inflation - tol) {
+                if !self.keeps(t, p, 0.0) {
                     return ControlFlow::Break(());
                 }
-                if !t.point_clear(p, self.inflation - tol + reach) {
+                if !self.keeps(t, p, reach) {
                     slack = Slack::Unsure;
                 }
                 ControlFlow::Continue(())
@@ -553,7 +552,7 @@ impl<'w> TangentGraph<'w> {
 
     /// Arcs between angularly consecutive nodes on shape `i` that no other threat overlaps and that
     /// stay in the map.
-    fn add_arcs(&mut self, i: usize, members: &mut [(f64, usize)], bounds: &Bounds) {
+    fn add_arcs(&mut self, i: usize, members: &mut [(f64, usize)]) {
         if members.len() < 2 {
             return;
         }
@@ -574,7 +573,7 @@ impl<'w> TangentGraph<'w> {
             if !free {
                 continue;
             }
-            if self.arc_clear(i, a0, sweep, bounds) {
+            if self.arc_clear(i, a0, sweep) {
                 let length = self.shapes[i].arc_length(a0, sweep);
                 self.link(k0, k1, length, Edge::Arc { shape: i, from: a0, sweep });
             }
@@ -888,7 +887,7 @@ fn golden_min(f: impl Fn(f64) -> f64, lo: f64, hi: f64) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::world::Threat;
+    use crate::world::{Bounds, Threat};
 
     fn bounds() -> Bounds {
         Bounds::new(0.0, 100.0, 0.0, 100.0).unwrap()
@@ -1237,8 +1236,8 @@ mod tests {
         let g = TangentGraph::build(&map, 7.5, p(50.0, 50.0), p(60.0, 60.0));
         let tip = g.shapes.iter().position(|s| matches!(s, Shape::Disc(d) if d.c == p(15.0, 6.0))).unwrap();
         let deg = std::f64::consts::PI / 180.0;
-        assert!(g.arc_clear(tip, 30.0 * deg, 25.0 * deg, &map.bounds));
-        assert!(!g.arc_clear(tip, 40.0 * deg, 85.0 * deg, &map.bounds));
-        assert!(!g.arc_clear(tip, 125.0 * deg, -85.0 * deg, &map.bounds));
+        assert!(g.arc_clear(tip, 30.0 * deg, 25.0 * deg,));
+        assert!(!g.arc_clear(tip, 40.0 * deg, 85.0 * deg,));
+        assert!(!g.arc_clear(tip, 125.0 * deg, -85.0 * deg,));
     }
 }
