@@ -40,7 +40,7 @@ import uavpso_rs as up
         (lambda: up.Scenario(start=(0, 0), goal=(1, 1), uav_speed=-2), "uav_speed = -2"),
         (lambda: up.Scenario(start=(0, 0), goal=(1, 1), bounds=(0, -1, 0, 1)), "bounds.xmax"),
         (lambda: up.Scenario(start=(0, 0), goal=(1, 1), bounds=(0, 1)), "bounds"),
-        (lambda: up.MovingObstacle(np.zeros((3, 3)), 1.0), "moving.positions"),
+        (lambda: up.MovingObstacle(np.zeros((3, 4)), 1.0), "moving.positions"),
         (lambda: up.MovingObstacle(np.zeros((0, 2)), 1.0), "moving.positions"),
         (
             lambda: up.Scenario(start=(0, 0), goal=(1, 1), moving=[up.MovingObstacle([[5, 5]], -1.0)]),

@@ -30,7 +30,7 @@ import numpy.typing as npt
 
 from . import _core
 from .avoidance import segment_approaches
-from .flown import FlownTrack
+from .flown import AltitudeProfile, FlownTrack
 from .polyline import polyline_length
 from .prediction import INFLATION_HORIZON_S, Stacked
 
@@ -60,6 +60,8 @@ class Candidate:
     length: float
     near_sigmas: float = math.inf
     full_sigmas: float = math.inf
+    #: The altitude profile it flies (a 2-D flight at an altitude; None: level 2-D flight).
+    altitude: AltitudeProfile | None = None
 
     @property
     def enters_static(self) -> bool:
@@ -93,7 +95,11 @@ def rank(candidate: Candidate, margin: float, scale: float) -> tuple[float, ...]
 class Assessor:
     """Assesses tracks flown from ``t`` at ``speed`` against every prediction at once (``margin`` the
     separation the policy asks) and against the static world (threats, and the map ``bounds``),
-    exactly."""
+    exactly. In a flight at an altitude among 3-D traffic, ``altitude`` is the flight's profile (the
+    one a track keeps unless it says otherwise): the UAV keeps the margin from a cylinder by the
+    larger of its horizontal and vertical margins, each in standard deviations of the predicted
+    position (:meth:`~uavpso_rs.prediction.Stacked.vertical_sigmas`), and an interval spent outside
+    the vertical reach with the loop's confidence has no horizontal separation to keep."""
 
     def __init__(
         self,
@@ -103,9 +109,11 @@ class Assessor:
         t: float,
         speed: float,
         margin: float,
+        altitude: AltitudeProfile | None = None,
     ) -> None:
         self.world, self.bounds, self.stacked = static_world, bounds, stacked
         self.t, self.speed, self.margin = t, speed, margin
+        self.altitude = altitude
 
     def rank(self, candidate: Candidate) -> tuple[float, ...]:
         """The policy's key of ``candidate`` (:func:`rank`)."""
@@ -125,12 +133,16 @@ class Assessor:
         return min(static, edge) if edge < 0.0 else static
 
     def intervals(
-        self, positions: FloatArray, which: npt.NDArray[np.bool_] | None = None
+        self,
+        positions: FloatArray,
+        which: npt.NDArray[np.bool_] | None = None,
+        altitudes: FloatArray | None = None,
     ) -> tuple[FloatArray, FloatArray]:
         """Over every prediction interval (E, K - 1), for tracks whose positions at the predictions'
         times are ``positions`` (E, K, 2): the smallest predicted separation (km) and the fewest
         standard deviations by which the margin is kept, over the predictions ``which`` (all when
-        None). Exact between samples; each interval counts the larger radius of its ends."""
+        None). Exact between samples; each interval counts the larger radius of its ends. With the
+        tracks' ``altitudes`` (E, K) at those times, the vertical margin counts too (see the class)."""
         s = self.stacked
         centres, radii, sizes, sigmas = s.centres, s.radii, s.sizes, s.sigmas
         if which is not None:
@@ -139,15 +151,30 @@ class Assessor:
         sep = d - np.maximum(radii[:, :-1], radii[:, 1:])[None]
         sigma = np.maximum(np.maximum(sigmas[:, :-1], sigmas[:, 1:]), 1e-12)[None]
         kept = (d - sizes[None, :, None] - self.margin) / sigma
+        if altitudes is not None and s.altitudes is not None:
+            # Outside a cylinder is outside its radius or its height: the larger of the margins.
+            vertical = s.vertical_sigmas(altitudes)
+            if which is not None:
+                vertical = vertical[:, which]
+            kept = np.maximum(kept, vertical)
+            sep = np.where(vertical >= s.scale, math.inf, sep)
         return sep.min(axis=1, initial=math.inf), kept.min(axis=1, initial=math.inf)
+
+    def altitudes(self, count: int, altitude: AltitudeProfile | None = None) -> FloatArray | None:
+        """The altitudes (count, K) at the predictions' times of ``count`` tracks flying ``altitude``
+        (default: the flight's profile); None in a level 2-D flight."""
+        profile = altitude or self.altitude
+        if profile is None:
+            return None
+        return np.broadcast_to(profile.at(self.stacked.times), (count, len(self.stacked.times)))
 
     def positions(self, path: FloatArray) -> FloatArray:
         """Where a track flown from now is at the predictions' times (K, 2)."""
         return FlownTrack(path, self.t, self.speed).at(self.stacked.times)
 
-    def assess(self, kind: str, path: FloatArray) -> Candidate:
-        """One track, exactly."""
-        sep, kept = self.intervals(self.positions(path)[None])
+    def assess(self, kind: str, path: FloatArray, altitude: AltitudeProfile | None = None) -> Candidate:
+        """One track, exactly; flown at ``altitude`` (default: the flight's profile)."""
+        sep, kept = self.intervals(self.positions(path)[None], None, self.altitudes(1, altitude))
         soon = self.stacked.times[1:] <= self.t + INFLATION_HORIZON_S
         near = float(sep[0, soon].min(initial=math.inf))
         near_k = float(kept[0, soon].min(initial=math.inf))
@@ -160,6 +187,7 @@ class Assessor:
             polyline_length(path),
             near_k,
             float(kept[0].min(initial=math.inf)),
+            altitude,
         )
 
 

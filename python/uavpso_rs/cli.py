@@ -313,7 +313,7 @@ def _simulate_command(args: argparse.Namespace) -> int:
             out / "uav_trajectory.csv",
             result.uav_trajectory,
             delimiter=",",
-            header="t_s,x_km,y_km",
+            header="t_s,x_km,y_km,altitude_m" if result.three_d else "t_s,x_km,y_km",
             comments="",
         )
         (out / "summary.json").write_text(strict_json(summary, indent=2) + "\n")
@@ -511,6 +511,23 @@ def build_parser() -> argparse.ArgumentParser:
     f.add_argument("--out", help="folder for flight.png, flown.csv and summary.json")
     _vehicle_arguments(f)
     f.set_defaults(func=_fly_command)
+    e = sub.add_parser(
+        "encounters", help="risk ratios over encounters sampled from an MIT LL encounter model"
+    )
+    e.add_argument("--model", default="fwse", help="a model file, or a vendored model: fwse, 1200code")
+    e.add_argument(
+        "--count", type=int, default=1000, help="encounters to fly (each with and without avoidance)"
+    )
+    e.add_argument("--seed", type=int, default=0)
+    e.add_argument("--backend", choices=("local", "dask", "ray"), default="local")
+    e.add_argument("--workers", type=int, help="worker processes (local default 1, dask and ray 2)")
+    e.add_argument("--scheduler", help="a running Dask scheduler's address (--backend dask)")
+    e.add_argument("--address", help="a running Ray cluster's address (--backend ray)")
+    e.add_argument("--out", help="folder for summary.json, results.npy, encounters.png and the worst")
+    e.add_argument("--worst", type=int, default=5, help="how many worst encounters to write (with --out)")
+    e.add_argument("--json", action="store_true", help="print the summary as JSON")
+    e.add_argument("--quiet", action="store_true", help="no progress line")
+    e.set_defaults(func=_encounters_command)
     s = sub.add_parser("scenarios", help="list the shipped scenarios")
     s.set_defaults(func=_scenarios_command)
     return parser
@@ -549,6 +566,49 @@ def _fly_command(args: argparse.Namespace) -> int:
         if args.out:
             print(f"wrote        {Path(args.out) / 'flight.png'}, flown.csv, summary.json")
     return 0 if check.reached_goal and check.min_clearance_km >= 0 else 3
+
+
+def _encounters_command(args: argparse.Namespace) -> int:
+    from .encounters import run
+
+    address = args.scheduler if args.backend == "dask" else args.address
+    if args.scheduler and args.backend != "dask":
+        raise InvalidConfigError("--scheduler: a Dask scheduler's address (with --backend dask)")
+    study = run(
+        args.model,
+        args.count,
+        seed=args.seed,
+        backend=args.backend,
+        workers=args.workers,
+        address=address,
+        show_progress=not args.quiet,
+    )
+    summary = study.summary()
+    if args.out:
+        from .plots import save
+
+        out = Path(args.out)
+        out.mkdir(parents=True, exist_ok=True)
+        np.save(out / "results.npy", study.results)
+        save(study.plot(), out / "encounters.png")
+        worst = [str(p) for p in study.write_worst(out / "worst", args.worst)]
+        summary["worst"] = worst
+        (out / "summary.json").write_text(strict_json(summary, indent=2) + "\n")
+    if args.json:
+        print(strict_json(summary, indent=2))
+        return 0
+    print(study.table())
+    rate_s = summary["encounters_per_s_per_core"]
+    print(
+        f"{len(study.results)} encounters in {study.elapsed_s:.1f} s on {study.workers} worker(s) "
+        f"({args.backend}): {rate_s:.2f} encounters/s per core"
+    )
+    if args.out:
+        print(
+            f"wrote {out / 'summary.json'}, results.npy, encounters.png and {len(worst)} worst "
+            f"encounters in {out / 'worst'} (replay: uavpso simulate FILE --seed SEED)"
+        )
+    return 0
 
 
 def _vehicle_arguments(p: argparse.ArgumentParser) -> None:

@@ -14,16 +14,16 @@ large).
 from __future__ import annotations
 
 import math
-import sys
 import time
 from collections.abc import Sequence
-from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
 
 import numpy as np
 from scipy.stats import mannwhitneyu
 
 from .config import PlannerConfig
+from .distributed import completed
+from .distributed import progress as show
 from .errors import InvalidConfigError
 from .planner import plan
 from .realtime import simulate
@@ -187,18 +187,13 @@ def compare(
     tasks = [
         Task(name, scenario, cfg, seed, reference) for name, cfg in variants.items() for seed in range(runs)
     ]
-    rows: list[dict] = []
-    if backend == "dask":
-        rows = _run_on_dask(tasks, scheduler, jobs, progress)
-    elif jobs > 1:
-        with ProcessPoolExecutor(max_workers=jobs) as pool:
-            for k, row in enumerate(pool.map(run_task, tasks, chunksize=max(1, len(tasks) // (8 * jobs)))):
-                rows.append(row)
-                _progress(progress, k + 1, len(tasks))
-    else:
-        for k, task in enumerate(tasks):
-            rows.append(run_task(task))
-            _progress(progress, k + 1, len(tasks))
+    # Dask keys each run by its content (pure), so a resubmitted sweep reuses its results.
+    found: list[dict | None] = [None] * len(tasks)
+    engine = "dask" if backend == "dask" else "local"
+    for done, (k, row) in enumerate(completed(run_task, tasks, engine, jobs, scheduler, pure=True), start=1):
+        found[k] = row
+        show(progress, done, len(tasks))
+    rows = [r for r in found if r is not None]
     by_name = {name: [r for r in rows if r["algorithm"] == name] for name in variants}
     summaries = {name: _summary(rs) for name, rs in by_name.items()}
     tests = []
@@ -227,38 +222,6 @@ def compare(
         "tests": tests,
         "rows": rows,
     }
-
-
-def _run_on_dask(tasks: list[Task], scheduler: str | None, jobs: int, progress: bool) -> list[dict]:
-    """Each run as a pure Dask task (keyed by its content, so a resubmitted sweep reuses results);
-    rows come back in task order whatever order the workers finish in."""
-    try:
-        from dask.distributed import Client, LocalCluster, as_completed
-    except ImportError:
-        raise InvalidConfigError(
-            "backend = 'dask': needs dask.distributed (pip install 'uavpso_rs[dask]')"
-        ) from None
-    cluster = LocalCluster(n_workers=jobs, threads_per_worker=1) if scheduler is None else None
-    with Client(scheduler if cluster is None else cluster) as client:
-        futures = client.map(run_task, tasks, pure=True)
-        index = {f.key: k for k, f in enumerate(futures)}
-        rows: list[dict | None] = [None] * len(tasks)
-        for done, future in enumerate(as_completed(futures), start=1):
-            rows[index[future.key]] = future.result()
-            _progress(progress, done, len(tasks))
-    if cluster is not None:
-        cluster.close()
-    return [r for r in rows if r is not None]
-
-
-def _progress(enabled: bool, done: int, total: int) -> None:
-    if enabled:
-        width = 30
-        filled = int(width * done / total)
-        sys.stderr.write(f"\r[{'#' * filled}{'.' * (width - filled)}] {done}/{total}")
-        if done == total:
-            sys.stderr.write("\n")
-        sys.stderr.flush()
 
 
 def plot_comparison(result: dict[str, object], folder: str) -> list[str]:

@@ -28,7 +28,7 @@ import numpy.typing as npt
 from . import _core
 from .adoption import Assessor, Candidate
 from .polyline import arc_lengths
-from .prediction import INFLATION_HORIZON_S, Stacked
+from .prediction import INFLATION_HORIZON_S
 
 FloatArray = npt.NDArray[np.float64]
 
@@ -153,6 +153,29 @@ def search(
     return done
 
 
+#: The vertical escapes' altitude changes (m), each way from the altitude now.
+VERTICAL_STEPS_M = (40.0, 80.0, 120.0)
+
+
+def vertical(
+    assessor: Assessor, current: FloatArray, limits: tuple[float, float], rate_m_s: float
+) -> list[Candidate]:
+    """The climbs and descents that keep the current track: from the flight's altitude now by each
+    of :data:`VERTICAL_STEPS_M` up and down (clipped to ``limits``, m), at ``rate_m_s``, then held;
+    smallest change first (the policy keeps the first of equals). None in a level 2-D flight."""
+    profile = assessor.altitude
+    if profile is None:
+        return []
+    now = float(profile.at(assessor.t))
+    lo, hi = limits
+    targets = {min(max(now + sign * step, lo), hi) for step in VERTICAL_STEPS_M for sign in (1.0, -1.0)}
+    targets.discard(now)
+    return [
+        assessor.assess("escape", current, profile.then(assessor.t, target, rate_m_s))
+        for target in sorted(targets, key=lambda a: (abs(a - now), a))
+    ]
+
+
 def _within_reach(assessor: Assessor, position: FloatArray) -> npt.NDArray[np.bool_]:
     """The predictions that some track from ``position`` could bring within the margin: the UAV is
     within its speed times the time elapsed of where it is now, so a region that stays farther
@@ -181,12 +204,21 @@ def _bounds(
     # are assessed exactly), and a manoeuvre turns by 10 degrees at most in 3 s.
     s = assessor.stacked
     k = np.r_[np.arange(0, len(s.times) - 1, stride), len(s.times) - 1]
-    coarse = Stacked(s.times[k], s.centres[:, k], s.radii[:, k], s.sizes, s.sigmas[:, k], s.scale)
-    bound = Assessor(assessor.world, assessor.bounds, coarse, assessor.t, assessor.speed, assessor.margin)
+    coarse = s.at_samples(k)
+    bound = Assessor(
+        assessor.world,
+        assessor.bounds,
+        coarse,
+        assessor.t,
+        assessor.speed,
+        assessor.margin,
+        assessor.altitude,
+    )
     times = coarse.times
     turns, which = np.unique(np.column_stack([side, steps]), axis=0, return_inverse=True)
     flown = (times - assessor.t) * assessor.speed
-    sep, kept = bound.intervals(fan.positions(turns[:, 0], turns[:, 1], flown), near_ones)  # (T, K - 1)
+    positions = fan.positions(turns[:, 0], turns[:, 1], flown)
+    sep, kept = bound.intervals(positions, near_ones, bound.altitudes(len(turns)))  # (T, K - 1)
     soon = times[1:] <= assessor.t + INFLATION_HORIZON_S
     # The intervals each manoeuvre lasts: those ending by its end (a tiny allowance for rounding).
     last = np.searchsorted(times[1:], assessor.t + duration_s + 1e-9, side="right") - 1

@@ -13,6 +13,34 @@ from .scenario import Scenario
 FloatArray = npt.NDArray[np.float64]
 
 
+class AltitudeProfile:
+    """A 2-D flight's altitude (m AMSL) over time: linear between knots ``(times, altitudes)``, held
+    before the first and after the last. A vertical manoeuvre is a new profile that keeps the past
+    (:meth:`then`), so the final profile is the whole flight's."""
+
+    def __init__(self, times: npt.ArrayLike, altitudes: npt.ArrayLike) -> None:
+        self.times = np.asarray(times, dtype=np.float64)
+        self.altitudes = np.asarray(altitudes, dtype=np.float64)
+
+    @classmethod
+    def level(cls, t: float, altitude_m: float) -> AltitudeProfile:
+        """Level flight at ``altitude_m`` from ``t``."""
+        return cls([t], [altitude_m])
+
+    def at(self, t: npt.ArrayLike) -> FloatArray:
+        """Altitudes at the times ``t``."""
+        return np.interp(np.asarray(t, dtype=np.float64), self.times, self.altitudes)
+
+    def then(self, t: float, target_m: float, rate_m_s: float) -> AltitudeProfile:
+        """This profile up to ``t``, then a climb or descent at ``rate_m_s`` to ``target_m``, held."""
+        now = float(self.at(t))
+        keep = self.times < t
+        end = t + abs(target_m - now) / rate_m_s
+        times = [*self.times[keep], t, *([end] if end > t else [])]
+        altitudes = [*self.altitudes[keep], now, *([target_m] if end > t else [])]
+        return AltitudeProfile(times, altitudes)
+
+
 class FlownTrack:
     """A polyline flown at constant ``speed`` from time ``t0``."""
 
@@ -56,6 +84,39 @@ class FlownTrack:
         return d / n if n > 0 else np.array([1.0, 0.0])
 
 
+def cylinder_clearances(
+    uav: FloatArray, obstacle: FloatArray, radius: float, half_height_m: float | None
+) -> FloatArray:
+    """Per segment between consecutive rows (K - 1,), the horizontal clearance from an obstacle's
+    cylinder at the instants the UAV is within its vertical reach, exact: rows ``(t, x, y,
+    altitude_m)`` (km, m) at common times, both moving linearly between rows. The smallest
+    ``distance - radius`` over the part of the segment where ``|altitude difference| < half_height_m``
+    (``inf`` where there is none; the whole segment for ``half_height_m`` None or a NaN altitude,
+    2-D traffic): negative exactly where the UAV is inside the cylinder."""
+    a, b = uav[:, 1:3], obstacle[:, 1:3]
+    x, y = a[:, 0] - b[:, 0], a[:, 1] - b[:, 1]
+    x0, y0, dx, dy = x[:-1], y[:-1], np.diff(x), np.diff(y)
+    lo, hi = np.zeros(len(x0)), np.ones(len(x0))
+    if half_height_m is not None and uav.shape[1] > 3 and obstacle.shape[1] > 3:
+        z = uav[:, 3] - obstacle[:, 3]
+        z0, dz = z[:-1], np.diff(z)
+        known = np.isfinite(z0) & np.isfinite(dz)
+        flat = known & (dz == 0)
+        moving = known & ~flat
+        with np.errstate(divide="ignore", invalid="ignore"):
+            s1 = (-half_height_m - z0) / dz
+            s2 = (half_height_m - z0) / dz
+        lo = np.where(moving, np.maximum(0.0, np.minimum(s1, s2)), lo)
+        hi = np.where(moving, np.minimum(1.0, np.maximum(s1, s2)), hi)
+        outside = flat & (np.abs(z0) >= half_height_m)
+        lo, hi = np.where(outside, 1.0, lo), np.where(outside, 0.0, hi)
+    den = dx * dx + dy * dy
+    s = np.where(den > 0, -(x0 * dx + y0 * dy) / np.where(den > 0, den, 1.0), 0.0)
+    s = np.clip(s, lo, np.maximum(lo, hi))  # distance is convex in s: its least on [lo, hi]
+    d = np.hypot(x0 + s * dx, y0 + s * dy) - radius
+    return np.where(lo <= hi, d, np.inf)
+
+
 def separation(uav: FloatArray, obstacle: FloatArray, radius: float) -> float:
     """Smallest distance between the UAV and an obstacle's boundary, both ``(t, x, y)`` rows at common
     times, moving linearly between them."""
@@ -63,11 +124,13 @@ def separation(uav: FloatArray, obstacle: FloatArray, radius: float) -> float:
     return float(d.min()) - radius
 
 
-def union_rows(rows: FloatArray, scenario: Scenario) -> FloatArray:
-    """The flown rows with the obstacles' sample times inserted (positions interpolated on the
-    flown polyline), so that both motions are linear between consecutive rows."""
+def union_rows(rows: FloatArray, scenario: Scenario, times: npt.ArrayLike = ()) -> FloatArray:
+    """The flown rows with the obstacles' sample times (and ``times``: an altitude profile's knots)
+    inserted (positions interpolated on the flown polyline), so that both motions are linear
+    between consecutive rows."""
     t = rows[:, 0]
-    extra = [t]
+    knots = np.asarray(times, dtype=np.float64)
+    extra = [t, knots[(knots > t[0]) & (knots < t[-1])]]
     for o in scenario.moving:
         k = np.arange(len(o.positions))
         ts = o.t0 + k * o.dt

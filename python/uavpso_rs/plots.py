@@ -164,14 +164,14 @@ def plot_simulation(result: SimulationResult, sample_every_s: float = 60.0) -> F
         samples = _arrow_samples(obstacle, every)
         uav_samples = _arrow_samples(uav, every)
         for j, (row, u) in enumerate(zip(samples, uav_samples, strict=True)):
-            ax.add_patch(Circle(row[1:], radius, fill=False, color="tab:purple", lw=0.6, alpha=0.6))
-            ax.plot(*u[1:], "o", ms=2.5, color="tab:blue")
+            ax.add_patch(Circle(row[1:3], radius, fill=False, color="tab:purple", lw=0.6, alpha=0.6))
+            ax.plot(*u[1:3], "o", ms=2.5, color="tab:blue")
             if j + 1 < len(samples):
                 nxt = samples[j + 1]
                 ax.annotate(
                     "",
-                    xy=nxt[1:],
-                    xytext=row[1:],
+                    xy=nxt[1:3],
+                    xytext=row[1:3],
                     arrowprops={"arrowstyle": "->", "color": "tab:purple", "lw": 0.8},
                 )
         ax.plot([], [], color="tab:purple", label=f"obstacle {k} every {sample_every_s:.0f} s")
@@ -273,7 +273,7 @@ def animate(result: SimulationResult, path: str | Path, frames: int = 80, fps: i
         plan = current[-1].flown_path if current else result.initial_plan.path
         track.set_data(plan[:, 0], plan[:, 1])
         for disc, obstacle in zip(discs, result.obstacle_trajectories, strict=True):
-            disc.center = tuple(obstacle[i, 1:])
+            disc.center = tuple(obstacle[i, 1:3])
         title.set_text(f"t = {t:.0f} s, re-plans so far: {len(current)}")
         return [flown, track, dot, title, *discs]
 

@@ -10,6 +10,7 @@ decimated centres (:func:`planner_obstacle`). See docs/avoidance.md.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -54,6 +55,7 @@ def make_tracker(settings: SimulationSettings) -> Tracker:
         timeout_s=settings.track_timeout_s,
         min_updates=MIN_TRACK_UPDATES,
         max_velocity_sigma=MAX_VELOCITY_SIGMA,
+        altitude_noise_m=settings.sensor_altitude_noise_m,
     )
 
 
@@ -90,10 +92,32 @@ class Prediction:
     size: float
     sigmas: FloatArray
     scale: float
+    #: 3-D traffic in a flight at an altitude: the predicted altitudes (m) at ``times``, their
+    #: standard deviations (growth held as the horizontal one's), and the reach ``clearance_m`` (its
+    #: half-height plus the vertical margin) within which the UAV conflicts with it; None in 2-D.
+    altitudes: FloatArray | None = None
+    altitude_sigmas: FloatArray | None = None
+    clearance_m: float | None = None
+
+    def vertical_gaps(self, flight_altitudes: FloatArray) -> FloatArray:
+        """How far (m) the UAV at ``flight_altitudes`` (..., K) stays outside this traffic's vertical
+        reach at each time with the loop's confidence (negative: within it); inf for 2-D traffic."""
+        if self.altitudes is None or self.altitude_sigmas is None or self.clearance_m is None:
+            return np.full(np.shape(flight_altitudes), math.inf)
+        spread = np.abs(flight_altitudes - self.altitudes) - self.scale * self.altitude_sigmas
+        return spread - self.clearance_m
 
 
-def predict(tracker: Tracker, t: float, settings: SimulationSettings) -> list[Prediction]:
-    """Every confirmed track's prediction over the horizon, at every period from ``t``."""
+def predict(
+    tracker: Tracker,
+    t: float,
+    settings: SimulationSettings,
+    flight_altitude: Callable[[FloatArray], FloatArray] | None = None,
+) -> list[Prediction]:
+    """Every confirmed track's prediction over the horizon, at every period from ``t``. With the
+    flight's altitude profile (``flight_altitude(times)``, m), 3-D traffic carries its vertical
+    forecast, and traffic that stays outside the UAV's vertical reach at every time of the horizon
+    (:meth:`Prediction.vertical_gaps` all positive) is left out: it is no conflict."""
     period = settings.period_s
     steps = max(1, round(settings.horizon_s / period))
     times = t + period * np.arange(0, steps + 1)
@@ -101,11 +125,23 @@ def predict(tracker: Tracker, t: float, settings: SimulationSettings) -> list[Pr
     out = []
     scale = inflation_scale(settings)
     for track in tracker.confirmed():
+        vertical: dict[str, object] = {}
+        if flight_altitude is not None and track.vertical is not None and track.half_height_m is not None:
+            altitudes, altitude_sigmas = track.vertical.forecast(times)
+            altitude_sigmas[hold + 1 :] = altitude_sigmas[hold]
+            vertical = {
+                "altitudes": altitudes,
+                "altitude_sigmas": altitude_sigmas,
+                "clearance_m": track.half_height_m + settings.vertical_margin_m,
+            }
         centres, reach = forecast_region(track.predictor, steps, settings)
         reach[hold + 1 :] = reach[hold]
-        out.append(
-            Prediction(track.id, times, centres, track.radius + reach, track.radius, reach / scale, scale)
+        prediction = Prediction(
+            track.id, times, centres, track.radius + reach, track.radius, reach / scale, scale, **vertical
         )
+        if vertical and np.all(prediction.vertical_gaps(flight_altitude(times)) > 0):  # type: ignore[misc]
+            continue
+        out.append(prediction)
     return out
 
 
@@ -121,10 +157,27 @@ class Stacked:
     sizes: FloatArray
     sigmas: FloatArray
     scale: float
+    #: 3-D traffic (None when there is none): predicted altitudes and their deviations (P, K) and
+    #: each prediction's vertical reach (P,); 2-D traffic among them has NaN altitudes.
+    altitudes: FloatArray | None = None
+    altitude_sigmas: FloatArray | None = None
+    clearances_m: FloatArray | None = None
 
     @classmethod
     def of(cls, predictions: list[Prediction]) -> Stacked:
         """The predictions (all sampled at the same times) stacked."""
+        vertical: dict[str, FloatArray] = {}
+        if any(p.altitudes is not None for p in predictions):
+            nan = np.full(len(predictions[0].times), math.nan)
+            vertical = {
+                "altitudes": np.stack([nan if p.altitudes is None else p.altitudes for p in predictions]),
+                "altitude_sigmas": np.stack(
+                    [nan if p.altitude_sigmas is None else p.altitude_sigmas for p in predictions]
+                ),
+                "clearances_m": np.array(
+                    [math.nan if p.clearance_m is None else p.clearance_m for p in predictions]
+                ),
+            }
         return cls(
             predictions[0].times,
             np.stack([p.centres for p in predictions]),
@@ -132,7 +185,43 @@ class Stacked:
             np.array([p.size for p in predictions]),
             np.stack([p.sigmas for p in predictions]),
             predictions[0].scale,
+            **vertical,
         )
+
+    def at_samples(self, k: npt.NDArray[np.intp]) -> Stacked:
+        """The same predictions read at the samples ``k`` only."""
+
+        def pick(a: FloatArray | None) -> FloatArray | None:
+            return None if a is None else a[:, k]
+
+        return Stacked(
+            self.times[k],
+            self.centres[:, k],
+            self.radii[:, k],
+            self.sizes,
+            self.sigmas[:, k],
+            self.scale,
+            pick(self.altitudes),
+            pick(self.altitude_sigmas),
+            self.clearances_m,
+        )
+
+    def vertical_sigmas(self, flight_altitudes: FloatArray) -> FloatArray:
+        """For tracks at ``flight_altitudes`` (E, K) at these times: per track, prediction and
+        interval (E, P, K - 1), the fewest standard deviations of predicted altitude by which the UAV
+        stays outside the traffic's vertical reach over the interval (both motions linear: the
+        nearer end, or minus the reach where the interval crosses the traffic's altitude; the
+        deviations taken at the larger end). -inf for 2-D traffic and without 3-D traffic."""
+        shape = (flight_altitudes.shape[0], len(self.centres), len(self.times) - 1)
+        if self.altitudes is None or self.altitude_sigmas is None or self.clearances_m is None:
+            return np.full(shape, -math.inf)
+        rel = flight_altitudes[:, None, :] - self.altitudes[None]  # (E, P, K); NaN for 2-D traffic
+        sigma = np.maximum(np.maximum(self.altitude_sigmas[:, :-1], self.altitude_sigmas[:, 1:]), 1e-9)[None]
+        reach = self.clearances_m[None, :, None]
+        a, b = rel[..., :-1], rel[..., 1:]
+        with np.errstate(invalid="ignore"):
+            gap = np.where(a * b > 0, np.minimum(np.abs(a), np.abs(b)), 0.0) - reach
+        return np.where(np.isnan(gap), -math.inf, gap / sigma)
 
 
 def planner_obstacle(

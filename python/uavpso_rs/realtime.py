@@ -26,8 +26,8 @@ from .avoidance import Encounter, detect
 from .budget import Budget, Clock
 from .config import PlannerConfig, check_seed
 from .errors import InvalidConfigError, InvalidScenarioError
-from .escapes import search, static_route
-from .flown import FlownTrack, separation, union_rows
+from .escapes import search, static_route, vertical
+from .flown import AltitudeProfile, FlownTrack, cylinder_clearances, separation, union_rows
 from .flyable import RADIUS_SLACK, check, fillet, rounded_route
 from .planner import PlanResult, guidance_in_world, plan_in_world
 from .prediction import Prediction, Stacked, make_tracker, planner_obstacle, predict
@@ -90,6 +90,10 @@ class RealtimePlanner:
         self.last_replan = -math.inf
         self.reached = False
         self.sides: dict[int, str] = {}
+        # A 2-D flight at an altitude meets 3-D traffic in three dimensions (and may climb or
+        # descend to escape it); otherwise all is 2-D.
+        cruise = None if scenario.is_3d else scenario.altitude_amsl_m
+        self.altitude = None if cruise is None else AltitudeProfile.level(self.t, cruise)
 
     def _initial_track(self) -> FloatArray:
         """The initial plan when it is clear of the static threats; otherwise the exact route around
@@ -139,7 +143,13 @@ class RealtimePlanner:
             if np.linalg.norm(true - self.position) > s.sensor_range_km:
                 continue
             z = true + self.rng.normal(0.0, s.sensor_noise_km, size=2)
-            returns.append(Measurement((float(z[0]), float(z[1])), obstacle.radius, i))
+            altitude = None
+            if self.altitude is not None and obstacle.altitudes_m is not None:
+                true_altitude = float(obstacle.altitudes_at([self.t])[0])
+                altitude = true_altitude + float(self.rng.normal(0.0, s.sensor_altitude_noise_m))
+            returns.append(
+                Measurement((float(z[0]), float(z[1])), obstacle.radius, i, altitude, obstacle.half_height_m)
+            )
         # The sensor reports in no particular order: the tracker must associate, not read labels.
         order = self.rng.permutation(len(returns))
         for m, track, prior in self.tracker.step(self.t, [returns[k] for k in order]):
@@ -149,7 +159,9 @@ class RealtimePlanner:
 
     def predictions(self) -> list[Prediction]:
         """The confirmed tracks' predictions over the horizon, at every period from now."""
-        return predict(self.tracker, self.t, self.settings)
+        return predict(
+            self.tracker, self.t, self.settings, None if self.altitude is None else self.altitude.at
+        )
 
     def _check_and_replan(self) -> None:
         predictions = self.predictions()
@@ -255,7 +267,7 @@ class RealtimePlanner:
             return path if limit is None else fillet(path, limit * (1 + RADIUS_SLACK), h0)
 
         horizon_km = self.scenario.uav_speed * self.settings.horizon_s
-        return search(
+        turns = search(
             assessor,
             self.position,
             heading,
@@ -265,6 +277,11 @@ class RealtimePlanner:
             horizon_km,
             finish,
         )
+        limits = self.settings.escape_altitudes_m
+        if limits is None or self.altitude is None:
+            return turns
+        rate = self.settings.escape_vertical_rate_m_s
+        return turns + vertical(assessor, self.track.remainder(self.t), limits, rate)
 
     def _replan(self, predictions: list[Prediction], encounters: list[Encounter]) -> None:
         s = self.settings
@@ -279,6 +296,7 @@ class RealtimePlanner:
             self.t,
             self.scenario.uav_speed,
             margin,
+            self.altitude,
         )
         current = assessor.assess("current", self.track.remainder(self.t))
         plans = [assessor.assess("plan", r.path) for _, r in results]
@@ -288,6 +306,8 @@ class RealtimePlanner:
             candidates += self._escapes(assessor)
         chosen = choose(current, candidates[1:], margin, assessor.stacked.scale)
         self.track = FlownTrack(chosen.path, self.t, self.scenario.uav_speed)
+        if chosen.altitude is not None:
+            self.altitude = chosen.altitude  # a vertical escape
         self.last_replan = self.t
         best = max(range(len(results)), key=lambda k: assessor.rank(plans[k]), default=None)
         strategy, result = results[best] if best is not None else ("unrestricted", None)
@@ -321,14 +341,32 @@ class RealtimePlanner:
 
     def result(self) -> SimulationResult:
         """The flight so far."""
-        uav = union_rows(np.vstack(self.flown), self.scenario)
-        obstacles = [np.column_stack([uav[:, 0], o.positions_at(uav[:, 0])]) for o in self.scenario.moving]
-        radii = [o.radius for o in self.scenario.moving]
+        knots = () if self.altitude is None else self.altitude.times
+        uav = union_rows(np.vstack(self.flown), self.scenario, knots)
+        moving = self.scenario.moving
+        obstacles = [np.column_stack([uav[:, 0], o.positions_at(uav[:, 0])]) for o in moving]
+        radii = [o.radius for o in moving]
         static = (
             float(self.static_world.path_clearance(np.ascontiguousarray(uav[:, 1:]), 0.0, 1.0))
             if len(uav) > 1
             else math.inf
         )
+        half_heights = None
+        if self.altitude is not None and any(o.has_altitude for o in moving):
+            # Among 3-D traffic: rows carry altitudes and separations are from the cylinders.
+            t = uav[:, 0]
+            uav = np.column_stack([uav, self.altitude.at(t)])
+            obstacles = [
+                np.column_stack([rows, o.altitudes_at(t) if o.has_altitude else np.full(len(t), np.nan)])
+                for rows, o in zip(obstacles, moving, strict=True)
+            ]
+            half_heights = [o.half_height_m for o in moving]
+            separations = [
+                float(cylinder_clearances(uav, rows, r, h).min(initial=math.inf))
+                for rows, r, h in zip(obstacles, radii, half_heights, strict=True)
+            ]
+        else:
+            separations = [separation(uav, o, r) for o, r in zip(obstacles, radii, strict=True)]
         return SimulationResult(
             scenario=self.scenario,
             uav_trajectory=uav,
@@ -339,10 +377,10 @@ class RealtimePlanner:
             initial_plan=self.initial,
             tracking=[np.array(rows).reshape(-1, 7) for rows in self.tracking],
             min_static_clearance_km=static,
-            separation_per_obstacle_km=[separation(uav, o, r) for o, r in zip(obstacles, radii, strict=True)],
+            separation_per_obstacle_km=separations,
             clock=self.clock,
             track_sources={tr.id: max(set(tr.sources), key=tr.sources.count) for tr in self.tracker.history},
-            losses=losses_of(uav, obstacles, radii, self.static_world, self.scenario.bounds),
+            losses=losses_of(uav, obstacles, radii, self.static_world, self.scenario.bounds, half_heights),
         )
 
 

@@ -45,6 +45,8 @@ radius = 3.0
 positions = [[10.0, 50.0], [12.0, 50.0]]
 t0 = 0.0
 dt = 10.0
+altitudes_m = [300.0, 320.0]  # optional: 3-D traffic, m AMSL at each position
+half_height_m = 76.0          # optional: the half-height of its cylinder (with altitudes)
 
 [[moving]]                    # ... or a constant velocity, optionally turning
 radius = 2.0
@@ -178,7 +180,7 @@ def _moving(i: int, m: object) -> MovingObstacle:
 def _make_moving(where: str, m: object) -> MovingObstacle:
     detectable = m.get("detectable_from_s") if isinstance(m, dict) else None
     detectable = None if detectable is None else _num(f"{where}.detectable_from_s", detectable)
-    sampled = {"radius", "positions", "t0", "dt", "detectable_from_s"}
+    sampled = {"radius", "positions", "t0", "dt", "detectable_from_s", "altitudes_m", "half_height_m"}
     kinematic = {"radius", "start", "velocity", "turn_rate", "duration", "t0", "detectable_from_s"}
     if isinstance(m, dict) and "positions" in m:
         m = _check_keys(where, m, sampled, {"radius", "positions"})
@@ -186,12 +188,20 @@ def _make_moving(where: str, m: object) -> MovingObstacle:
         if not isinstance(pos, list) or not pos or len(pos) > MAX_POSITIONS:
             raise InvalidScenarioError(f"{where}.positions: must be a list of 1 to {MAX_POSITIONS} pairs")
         rows = [_pair(f"{where}.positions[{k}]", p) for k, p in enumerate(pos)]
+        altitudes = m.get("altitudes_m")
+        if altitudes is not None:
+            if not isinstance(altitudes, list):
+                raise InvalidScenarioError(f"{where}.altitudes_m = {altitudes!r}: must be a list of numbers")
+            altitudes = [_num(f"{where}.altitudes_m[{k}]", a) for k, a in enumerate(altitudes)]
+        half_height = m.get("half_height_m")
         return MovingObstacle(
             rows,
             _num(f"{where}.radius", m["radius"]),
             _num(f"{where}.t0", m.get("t0", 0.0)),
             _num(f"{where}.dt", m.get("dt", 1.0)),
             detectable,
+            altitudes,
+            None if half_height is None else _num(f"{where}.half_height_m", half_height),
         )
     m = _check_keys(where, m, kinematic, {"radius", "start", "velocity"})
     start = np.array(_pair(f"{where}.start", m["start"]))
@@ -386,6 +396,10 @@ def text_of(scenario: Scenario, terrain_file: str | None = None) -> str:
         ]
         if m.detectable_from_s is not None:
             lines.append(f"detectable_from_s = {m.detectable_from_s!r}")
+        if m.altitudes_m is not None:
+            lines.append(f"altitudes_m = {_fmt([float(a) for a in m.altitudes_m])}")
+        if m.half_height_m is not None:
+            lines.append(f"half_height_m = {m.half_height_m!r}")
     lines.append("\n[simulation]")
     for f in dataclasses.fields(SimulationSettings):
         value = getattr(scenario.simulation, f.name)

@@ -54,6 +54,10 @@ class SimulationSettings:
     confidence: float = 0.95
     track_timeout_s: float = 10.0
     escape_turn_radius_km: float = 1.8
+    sensor_altitude_noise_m: float = 15.0
+    vertical_margin_m: float = 30.0
+    escape_altitudes_m: tuple[float, float] | None = None
+    escape_vertical_rate_m_s: float = 5.0
 
     def __post_init__(self) -> None:
         if self.predictor not in PREDICTORS:
@@ -83,12 +87,13 @@ class SimulationSettings:
             "sensor_range_km",
             "horizon_s",
             "replan_interval_s",
+            "escape_vertical_rate_m_s",
         ):
             v = number(f"simulation.{name}", getattr(self, name))
             if not (math.isfinite(v) and v > 0):
                 raise InvalidScenarioError(f"simulation.{name} = {v!r}: must be finite and > 0")
             object.__setattr__(self, name, v)
-        for name in ("sensor_noise_km", "safety_margin_km"):
+        for name in ("sensor_noise_km", "safety_margin_km", "sensor_altitude_noise_m", "vertical_margin_m"):
             v = number(f"simulation.{name}", getattr(self, name))
             if not (math.isfinite(v) and v >= 0):
                 raise InvalidScenarioError(f"simulation.{name} = {v!r}: must be finite and >= 0")
@@ -107,5 +112,18 @@ class SimulationSettings:
             raise InvalidScenarioError(
                 f"simulation.max_evaluations = {self.max_evaluations!r}: must be an integer >= 1"
             )
+        if self.escape_altitudes_m is not None:
+            limits = items("simulation.escape_altitudes_m", self.escape_altitudes_m)
+            if len(limits) != 2:
+                raise InvalidScenarioError(
+                    f"simulation.escape_altitudes_m = {self.escape_altitudes_m!r}: must be (lowest, highest)"
+                )
+            lo, hi = (number(f"simulation.escape_altitudes_m[{i}]", v) for i, v in enumerate(limits))
+            if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
+                raise InvalidScenarioError(
+                    f"simulation.escape_altitudes_m = {self.escape_altitudes_m!r}: "
+                    "must be finite, the lowest first"
+                )
+            object.__setattr__(self, "escape_altitudes_m", (lo, hi))
         if not isinstance(self.avoidance, bool):
             raise InvalidScenarioError(f"simulation.avoidance = {self.avoidance!r}: must be true or false")

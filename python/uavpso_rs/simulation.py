@@ -11,6 +11,7 @@ import numpy.typing as npt
 
 from . import _core
 from .avoidance import Encounter, segment_approaches
+from .flown import cylinder_clearances
 from .flyable import min_turn_radius
 from .planner import PlanResult
 from .polyline import polyline_length
@@ -113,18 +114,24 @@ def losses_of(
     radii: list[float],
     static_world: _core.World,
     bounds: tuple[float, float, float, float],
+    half_heights_m: list[float | None] | None = None,
 ) -> list[Loss]:
     """Every loss in the flown rows ``uav`` (t, x, y), exact: both motions are linear between rows
     (:func:`uavpso_rs.flown.union_rows`), static clearances are the core's exact segment clearances.
-    Consecutive losing segments are one loss."""
+    Consecutive losing segments are one loss. In a flight among 3-D traffic (rows ``(t, x, y,
+    altitude_m)``, ``half_heights_m`` given) a separation loss is an entry into the obstacle's
+    cylinder (:func:`uavpso_rs.flown.cylinder_clearances`)."""
     out: list[Loss] = []
     if len(uav) < 2:
         return out
     t = uav[:, 0]
     for j, (o, r) in enumerate(zip(obstacles, radii, strict=True)):
-        _, d = segment_approaches(t, uav[:, 1:], o[:, 1:])
-        out += _runs("separation", t, d - r, j)
-    pts = np.ascontiguousarray(uav[:, 1:])
+        if half_heights_m is None:
+            _, d = segment_approaches(t, uav[:, 1:3], o[:, 1:3])
+            out += _runs("separation", t, d - r, j)
+        else:
+            out += _runs("separation", t, cylinder_clearances(uav, o, r, half_heights_m[j]), j)
+    pts = np.ascontiguousarray(uav[:, 1:3])
     out += _runs("static", t, np.asarray(static_world.segment_clearances(pts)), None)
     xmin, xmax, ymin, ymax = bounds
     inside = np.minimum.reduce([pts[:, 0] - xmin, xmax - pts[:, 0], pts[:, 1] - ymin, ymax - pts[:, 1]])
@@ -157,7 +164,11 @@ class SimulationResult:
     vertex of the flown tracks (and every obstacle sample time), so that linear interpolation between
     rows is the true motion; ``obstacle_trajectories`` one (K, 3) array per obstacle of its true
     ``(t, x, y)`` at the same times; ``min_separation_km``: the smallest true distance from the UAV to
-    any obstacle's boundary, exact (both move linearly between rows); ``min_static_clearance_km``: the
+    any obstacle's boundary, exact (both move linearly between rows). A flight at an altitude among
+    3-D traffic (``three_d``) has rows ``(t, x, y, altitude_m)`` (NaN for an obstacle without
+    altitudes), and its separations are from the obstacles' cylinders: the horizontal clearance at
+    the instants within an obstacle's half-height (inf if never), negative exactly where the UAV was
+    inside (:func:`uavpso_rs.flown.cylinder_clearances`); ``min_static_clearance_km``: the
     exact clearance of the flown polyline from the static threats; ``losses``: every loss of
     separation, of static clearance and of the map, with its time and depth (:class:`Loss`): a flight
     is ``safe`` only without any (``reached_goal`` alone says nothing of safety); ``tracking``: per
@@ -182,6 +193,11 @@ class SimulationResult:
     losses: list[Loss] = field(default_factory=list)
 
     @property
+    def three_d(self) -> bool:
+        """Whether the flight met traffic in three dimensions (rows carry altitudes)."""
+        return self.uav_trajectory.shape[1] == 4
+
+    @property
     def safe(self) -> bool:
         """Whether the flight lost nothing: separation, static clearance and the map all kept."""
         return not self.losses
@@ -200,12 +216,12 @@ class SimulationResult:
     def min_turn_radius_km(self) -> float:
         """The flown trajectory's smallest turn radius (:func:`uavpso_rs.flyable.min_turn_radius`,
         re-plan junctions included; ``inf`` when it flew straight)."""
-        return min_turn_radius(self.uav_trajectory[:, 1:])
+        return min_turn_radius(self.uav_trajectory[:, 1:3])
 
     @property
     def flown_length_km(self) -> float:
         """Length of the flown trajectory."""
-        return polyline_length(self.uav_trajectory[:, 1:])
+        return polyline_length(self.uav_trajectory[:, 1:3])
 
     def latency_summary(self) -> dict[str, float]:
         """p50, p99 and max re-plan latency (ms), the budget, and how many re-plans overran it."""

@@ -318,10 +318,52 @@ def as_steps(steps: int) -> int:
     return int(steps)
 
 
+#: White vertical acceleration density (m^2/s^3) of the altitude filter: a vertical rate that drifts
+#: by some 2.5 m/s a minute, the predicted altitude 85 m uncertain (1 sigma) a minute ahead.
+VERTICAL_Q = 0.1
+
+
+class VerticalFilter:
+    """A constant-vertical-rate Kalman filter of one track's altitude (m) and vertical rate (m/s),
+    driven by white vertical acceleration of density ``q`` (m^2/s^3), measured with noise of standard
+    deviation ``noise_m``. It keeps its own time, so a track missed for a period is propagated over
+    the whole gap at its next measurement."""
+
+    def __init__(self, t: float, altitude_m: float, noise_m: float, q: float = VERTICAL_Q) -> None:
+        self.r = max(float(noise_m), 1e-3) ** 2  # a perfect sensor still gets a little noise
+        self.q = _positive("q", q)
+        self.t = t
+        self.x = np.array([altitude_m, 0.0])
+        # The rate is unknown at first: a standard deviation of 30 m/s (any light aircraft's climb).
+        self.p = np.diag([self.r, 900.0])
+
+    def _propagate(self, dt: float) -> tuple[FloatArray, FloatArray]:
+        f = constant_velocity(dt)[:2, :2]
+        return f @ self.x, f @ self.p @ f.T + white_acceleration_noise(dt, self.q)[:2, :2]
+
+    def update(self, t: float, altitude_m: float) -> None:
+        """Takes the altitude measured at ``t``."""
+        x, p = self._propagate(max(t - self.t, 0.0))
+        s = p[0, 0] + self.r
+        k = p[:, 0] / s
+        self.x = x + k * (altitude_m - x[0])
+        self.p = p - np.outer(k, p[0, :])
+        self.t = t
+
+    def forecast(self, times: FloatArray) -> tuple[FloatArray, FloatArray]:
+        """The predicted altitude and its standard deviation at each of ``times`` (>= the last
+        update's)."""
+        dt = np.maximum(np.asarray(times, dtype=np.float64) - self.t, 0.0)
+        alt = self.x[0] + self.x[1] * dt
+        var = self.p[0, 0] + 2 * dt * self.p[0, 1] + dt * dt * self.p[1, 1] + self.q * dt**3 / 3.0
+        return alt, np.sqrt(var)
+
+
 @dataclass
 class Track:
     """One tracked obstacle: its predictor, how many measurements it took, when it was last
-    measured, and the radius reported for it."""
+    measured, and the radius reported for it; for traffic measured with its altitude, the
+    ``vertical`` filter and the reported half-height of its cylinder (None: unbounded)."""
 
     id: int
     predictor: Predictor
@@ -330,17 +372,22 @@ class Track:
     last_update_s: float
     updates: int = 1
     sources: list[int] = field(default_factory=list)
+    vertical: VerticalFilter | None = None
+    half_height_m: float | None = None
 
 
 @dataclass(frozen=True)
 class Measurement:
-    """A sensor return: position (km) and the reported size of the obstacle (km). ``source`` is the
+    """A sensor return: position (km) and the reported size of the obstacle (km); for 3-D traffic its
+    measured altitude (m AMSL) and the half-height of its cylinder (m). ``source`` is the
     simulator's ground truth (which obstacle it came from), for the record only: the tracker never
     reads it."""
 
     position: tuple[float, float]
     radius: float
     source: int = -1
+    altitude_m: float | None = None
+    half_height_m: float | None = None
 
 
 class Tracker:
@@ -362,8 +409,10 @@ class Tracker:
         timeout_s: float = 10.0,
         min_updates: int = 3,
         max_velocity_sigma: float = 0.02,
+        altitude_noise_m: float = 15.0,
     ) -> None:
         self.make_predictor = make_predictor
+        self.altitude_noise_m = float(altitude_noise_m)
         self.gate = confidence_scale(gate_probability) ** 2
         self.timeout_s = _positive("timeout_s", timeout_s)
         self.min_updates = int(min_updates)
@@ -387,6 +436,9 @@ class Tracker:
             track = assigned.get(k)
             if track is None:
                 track = Track(self._next_id, self.make_predictor(), m.radius, t, t, 1, [m.source])
+                if m.altitude_m is not None:
+                    track.vertical = VerticalFilter(t, m.altitude_m, self.altitude_noise_m)
+                    track.half_height_m = m.half_height_m
                 self._next_id += 1
                 track.predictor.update(m.position)
                 self.tracks.append(track)
@@ -399,6 +451,13 @@ class Tracker:
             track.last_update_s = t
             track.radius = max(track.radius, m.radius)
             track.sources.append(m.source)
+            if m.altitude_m is not None:
+                if track.vertical is None:
+                    track.vertical = VerticalFilter(t, m.altitude_m, self.altitude_noise_m)
+                else:
+                    track.vertical.update(t, m.altitude_m)
+                if m.half_height_m is not None:
+                    track.half_height_m = max(track.half_height_m or 0.0, m.half_height_m)
             out.append((m, track, prior))
         return out
 
