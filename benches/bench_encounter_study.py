@@ -4,7 +4,7 @@
     python benches/bench_encounter_study.py --count 10000 --workers 2 --out results/encounters
     # the same on a Dask cluster (10^6 on a small one):
     python benches/bench_encounter_study.py --count 1000000 --backend dask --address tcp://HOST:8786
-    # the same seed serially, on a Dask local cluster and on a local Ray, each with 2 workers:
+    # the same seed serially, on a Dask local cluster and on a local Ray of 2 workers each:
     # per-encounter results compared bit for bit, throughput per core with 1 and 2 workers
     python benches/bench_encounter_study.py --identity 1000
 
@@ -34,8 +34,8 @@ def _line(label: str, study: en.EncounterStudy) -> str:
 
 
 def identity(count: int, seed: int, model: str) -> int:
-    """Serial, local pool, Dask and Ray runs of the same encounters; 0 when all are identical."""
-    runs = [("local", 1), ("local", 2), ("dask", 2), ("ray", 2)]
+    """Serial, Dask and Ray runs of the same encounters; 0 when all are identical."""
+    runs = [("local", 1), ("dask", 2), ("ray", 2)]
     studies = {}
     for backend, workers in runs:
         began = time.perf_counter()

@@ -3,6 +3,11 @@ enter a static threat?
 
     .venv/bin/python benches/bench_encounters.py [--runs 20] [--seeds 3] [--jobs 2] [--families a,b]
         [--clock simulated|wall] [--verbose]
+    .venv/bin/python benches/bench_encounters.py --altitudes [--runs 10]   # real flights in 3-D
+
+The real flights keep their ADS-B altitudes (a cylinder 1,000 ft tall each way); the stress flights
+are 2-D (no flight altitude), so they ignore them, and ``--altitudes`` counts how many of the real
+encounters are conflicts in 3-D for a UAV at 120, 1,500, 3,000 and 6,000 m.
 
 Families without static threats (UAV at 0.1 km/s, obstacles of radius 1-3 km, a map large enough to
 escape in):
@@ -61,6 +66,10 @@ from uavpso_rs.avoidance import segment_approaches
 sys.path.insert(0, str(Path(__file__).parent))
 
 SPEED = 0.1
+#: The real flights' cylinders are 1,000 ft tall each way: the vertical separation of IFR traffic.
+WELL_CLEAR_V_M = 304.8
+#: The UAV altitudes (m) the real encounters are checked for conflicts in 3-D at (--altitudes).
+UAV_ALTITUDES_M = (120.0, 1500.0, 3000.0, 6000.0)
 BOUNDS = (-60.0, 160.0, -60.0, 160.0)
 START, GOAL = (0.0, 50.0), (100.0, 50.0)
 
@@ -278,9 +287,17 @@ def paper_real_encounter(rng: np.random.Generator, index: int) -> up.Scenario:
     k = int(rng.choice(ok))
     meet = np.array([50.0, 50.0])
     first = max(0, k - lead)
-    rows = track.positions[first : min(len(track.positions), k + 3 * lead)] - track.positions[k] + meet
+    last = min(len(track.positions), k + 3 * lead)
+    rows = track.positions[first:last] - track.positions[k] + meet
     t0 = float(first - (k - lead))
-    ob = up.MovingObstacle(rows, rng.uniform(1.0, 3.0), t0=t0, dt=1.0)
+    ob = up.MovingObstacle(
+        rows,
+        rng.uniform(1.0, 3.0),
+        t0=t0,
+        dt=1.0,
+        altitudes_m=track.altitudes_m[first:last],
+        half_height_m=WELL_CLEAR_V_M,
+    )
     sc = up.Scenario(
         tuple(start),
         tuple(goal),
@@ -308,9 +325,17 @@ def real_encounter(rng: np.random.Generator, index: int) -> up.Scenario:
     u = np.array([math.cos(theta), math.sin(theta)])
     start, goal = meet - u * SPEED * lead, meet + u * SPEED * lead
     first = max(0, k - lead)
-    rows = track.positions[first : min(len(track.positions), k + 2 * lead)]
+    last = min(len(track.positions), k + 2 * lead)
+    rows = track.positions[first:last]
     t0 = float(first - (k - lead))  # the aircraft's first row's time on the UAV's clock
-    ob = up.MovingObstacle(rows - meet, rng.uniform(1.0, 3.0), t0=t0, dt=1.0)
+    ob = up.MovingObstacle(
+        rows - meet,
+        rng.uniform(1.0, 3.0),
+        t0=t0,
+        dt=1.0,
+        altitudes_m=track.altitudes_m[first:last],
+        half_height_m=WELL_CLEAR_V_M,
+    )
     bounds = (-80.0, 80.0, -80.0, 80.0)
     return _scenario(f"real:{track.name}", [ob], tuple(start - meet), tuple(goal - meet), bounds)
 
@@ -449,6 +474,40 @@ def run_one(args: tuple[str, int, int, str]) -> dict:
     }
 
 
+def conflicts_in_3d(runs: int) -> None:
+    """How many of the real-flight encounters (``real``, ``paper_real``) are conflicts in 3-D: the
+    UAV flying its straight route (0.1 km/s, the gap's axis for ``paper_real``) level at each of
+    :data:`UAV_ALTITUDES_M` and the aircraft's real track, altitude included; a conflict is the UAV
+    inside the aircraft's disc and within its half-height at once, on a 1 s grid of both motions
+    (linear between samples: the exact test on each second)."""
+    from uavpso_rs.flown import cylinder_clearances
+
+    print(
+        "| family | encounters | 2-D conflicts | "
+        + " | ".join(f"3-D at {a:.0f} m" for a in UAV_ALTITUDES_M)
+        + " |"
+    )
+    print("|---|---:|---:|" + "---:|" * len(UAV_ALTITUDES_M))
+    for family in ("real", "paper_real"):
+        counts = np.zeros(len(UAV_ALTITUDES_M), dtype=int)
+        flat = 0
+        n = runs * 6
+        for run in range(n):
+            sc = make(family, run)
+            (ob,) = sc.moving
+            start, goal = np.array(sc.start), np.array(sc.goal)
+            duration = float(np.linalg.norm(goal - start)) / sc.uav_speed
+            t = np.arange(0.0, duration + 1.0)
+            u = (goal - start) / np.linalg.norm(goal - start)
+            uav_xy = start + np.outer(np.minimum(t, duration) * sc.uav_speed, u)
+            them = np.column_stack([t, ob.positions_at(t), ob.altitudes_at(t)])
+            flat += bool(np.any(cylinder_clearances(np.column_stack([t, uav_xy]), them, ob.radius, None) < 0))
+            for j, a in enumerate(UAV_ALTITUDES_M):
+                uav = np.column_stack([t, uav_xy, np.full(len(t), a)])
+                counts[j] += bool(np.any(cylinder_clearances(uav, them, ob.radius, ob.half_height_m) < 0))
+        print(f"| {family} | {n} | {flat} | " + " | ".join(str(c) for c in counts) + " |")
+
+
 def main() -> None:
     """Command-line entry point."""
     parser = argparse.ArgumentParser(
@@ -460,7 +519,13 @@ def main() -> None:
     parser.add_argument("--families", default=",".join(FAMILIES))
     parser.add_argument("--clock", default="simulated", choices=("simulated", "wall"))
     parser.add_argument("--verbose", action="store_true")
+    parser.add_argument(
+        "--altitudes", action="store_true", help="count the real encounters' conflicts in 3-D, then stop"
+    )
     args = parser.parse_args()
+    if args.altitudes:
+        conflicts_in_3d(args.runs)
+        return
     families = args.families.split(",")
     tasks = []
     for f in families:

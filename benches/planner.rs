@@ -71,7 +71,7 @@ fn benches(c: &mut Criterion) {
                 lower: &frame.lower[..5],
                 upper: &frame.upper[..5],
                 seeds: &[],
-                budget: BlockBudget { deadline: None, max_evaluations: None },
+                budget: BlockBudget { deadline: None, max_evaluations: None, cancel: None },
             };
             let mut rng = Xoshiro256PlusPlus::seed_from_u64(1);
             let mut pts = Vec::with_capacity(7);

@@ -30,14 +30,17 @@ FLIGHTS = (
 )
 
 MAX_SPEED_KM_S = 0.4
+FT_M = 0.3048
 
 
 @dataclass(frozen=True)
 class RealTrack:
-    """One flight at 1 s: ``positions`` (K, 2) km east/north, and its name."""
+    """One flight at 1 s: ``positions`` (K, 2) km east/north, ``altitudes_m`` (K,) its barometric
+    altitude in metres (ADS-B reports feet), and its name."""
 
     name: str
     positions: FloatArray
+    altitudes_m: FloatArray
 
     def speeds(self) -> FloatArray:
         """Speed over each second, km/s."""
@@ -63,8 +66,9 @@ def load(name: str) -> RealTrack:
     t = (data["timestamp"] - data["timestamp"].iloc[0]).dt.total_seconds().to_numpy(dtype=np.float64)
     lat = data["latitude"].to_numpy(dtype=np.float64)
     lon = data["longitude"].to_numpy(dtype=np.float64)
-    ok = np.isfinite(lat) & np.isfinite(lon) & np.isfinite(t)
-    t, lat, lon = t[ok], lat[ok], lon[ok]
+    alt = data["altitude"].to_numpy(dtype=np.float64, na_value=np.nan) * FT_M
+    ok = np.isfinite(lat) & np.isfinite(lon) & np.isfinite(t) & np.isfinite(alt)
+    t, lat, lon, alt = t[ok], lat[ok], lon[ok], alt[ok]
     e, n, _ = pymap3d.geodetic2enu(lat, lon, 0.0, lat[0], lon[0], 0.0)
     xy = np.column_stack([e, n]) / 1e3
     keep = [0]
@@ -76,10 +80,10 @@ def load(name: str) -> RealTrack:
         if math.dist(xy[k], xy[last]) / dt > MAX_SPEED_KM_S:
             continue  # mistimed jump
         keep.append(k)
-    t, xy = t[keep], xy[keep]
+    t, xy, alt = t[keep], xy[keep], alt[keep]
     grid = np.arange(math.ceil(t[0]), math.floor(t[-1]) + 1.0)
     resampled = np.column_stack([np.interp(grid, t, xy[:, 0]), np.interp(grid, t, xy[:, 1])])
-    return RealTrack(name, resampled)
+    return RealTrack(name, resampled, np.interp(grid, t, alt))
 
 
 def all_tracks() -> list[RealTrack]:

@@ -16,6 +16,7 @@
 
 use rand::SeedableRng;
 use rand::rngs::Xoshiro256PlusPlus;
+use std::sync::atomic::AtomicBool;
 use std::time::{Duration, Instant};
 
 use crate::config::{Encoding, PlannerConfig};
@@ -26,7 +27,7 @@ use crate::geometry::Point;
 use crate::guidance::{Guidance, offset_on_route, offset_toward};
 use crate::restriction::{SideRestriction, restrict_frame};
 use crate::swarm::BlockSearch;
-use crate::termination::{BlockBudget, Status};
+use crate::termination::{BlockBudget, Cancel, Status};
 use crate::vertical::{DecodeScratch, Profile, Vertical};
 use crate::world::CorridorThreats;
 
@@ -88,11 +89,42 @@ pub fn plan_restricted(
     seed: Option<u64>,
     restrictions: &[SideRestriction],
 ) -> Result<Outcome> {
+    plan_with(problem, config, seed, restrictions, None, None)
+}
+
+/// The planner's one entry with every option: avoidance `restrictions`, `guidance` built already
+/// (`plan_guided`'s) or None, and an external `cancel` (`Cancel`): set from any thread, it stops the
+/// search within one evaluation, and the plan returns its best so far with status `Cancelled`
+/// (guidance being built is not interrupted: a few milliseconds in 2-D). Gives the same plan as the
+/// other entries when nothing cancels it.
+pub fn plan_with(
+    problem: &Problem,
+    config: &PlannerConfig,
+    seed: Option<u64>,
+    restrictions: &[SideRestriction],
+    guidance: Option<&Guidance>,
+    cancel: Option<&Cancel>,
+) -> Result<Outcome> {
     config.validate()?;
     let began = Instant::now();
-    // Guidance may use half of a deadline; the swarm gets the rest (and whatever guidance left).
-    let guidance = Guidance::build(problem, config, config.termination.deadline.map(|d| began + d / 2));
-    guided(problem, config, seed, restrictions, &guidance, began)
+    let stop = cancel.map(Cancel::flag);
+    match guidance {
+        Some(g) => {
+            if !g.fits(problem, config) {
+                return Err(PlanError::config(
+                    "guidance",
+                    "built for another problem",
+                    "must be built for this problem's ends, margin, danger band and guidance settings",
+                ));
+            }
+            guided(problem, config, seed, restrictions, g, began, stop)
+        }
+        None => {
+            // Guidance may use half of a deadline; the swarm gets the rest (and whatever guidance left).
+            let g = Guidance::build(problem, config, config.termination.deadline.map(|d| began + d / 2));
+            guided(problem, config, seed, restrictions, &g, began, stop)
+        }
+    }
 }
 
 /// `plan_restricted` with guidance already built (`Guidance::build`) for the same ends, margin,
@@ -105,15 +137,7 @@ pub fn plan_guided(
     restrictions: &[SideRestriction],
     guidance: &Guidance,
 ) -> Result<Outcome> {
-    config.validate()?;
-    if !guidance.fits(problem, config) {
-        return Err(PlanError::config(
-            "guidance",
-            "built for another problem",
-            "must be built for this problem's ends, margin, danger band and guidance settings",
-        ));
-    }
-    guided(problem, config, seed, restrictions, guidance, Instant::now())
+    plan_with(problem, config, seed, restrictions, Some(guidance), None)
 }
 
 fn guided(
@@ -123,6 +147,7 @@ fn guided(
     restrictions: &[SideRestriction],
     guidance: &Guidance,
     began: Instant,
+    cancel: Option<&AtomicBool>,
 ) -> Result<Outcome> {
     let mut frame = match (&config.encoding, &guidance.guide) {
         (Encoding::Guide { corridor }, Some(g)) => {
@@ -131,7 +156,7 @@ fn guided(
         _ => Frame::straight(problem.start, problem.goal, config.control_points, &problem.world.bounds)?,
     };
     restrict_frame(problem, &mut frame, restrictions)?;
-    let (swarm, effort) = search(problem, &frame, config, seed, guidance, began)?;
+    let (swarm, effort) = search(problem, &frame, config, seed, guidance, began, cancel)?;
     // The guide is a route too: returned when the swarm's path is infeasible or costs more (after
     // the departure, when the path has one).
     let route = guidance.guide.as_ref().map(|g| match &guidance.departure {
@@ -153,7 +178,7 @@ pub fn plan_in_frame(problem: &Problem, frame: &Frame, config: &PlannerConfig, s
     config.validate()?;
     let began = Instant::now();
     let guidance = Guidance::build(problem, config, config.termination.deadline.map(|d| began + d / 2));
-    let (swarm, effort) = search(problem, frame, config, seed, &guidance, began)?;
+    let (swarm, effort) = search(problem, frame, config, seed, &guidance, began, None)?;
     Ok(Outcome::new(problem, swarm, effort, Source::Swarm, guidance.guide, began))
 }
 
@@ -397,6 +422,7 @@ fn search(
     seed: Option<u64>,
     guidance: &Guidance,
     began: Instant,
+    cancel: Option<&AtomicBool>,
 ) -> Result<(Candidate, Effort)> {
     let seed = seed.unwrap_or_else(|| rand::make_rng::<Xoshiro256PlusPlus>().next_u64_value());
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
@@ -439,7 +465,7 @@ fn search(
     for (b, &(lo, hi)) in blocks.iter().enumerate() {
         let is_last = b + 1 == blocks.len();
         let evaluations_left = config.termination.max_evaluations.map(|m| m.saturating_sub(effort.evaluations).max(1));
-        let budget = BlockBudget::share(plan_deadline, evaluations_left, blocks.len() - b, Instant::now());
+        let budget = BlockBudget::share(plan_deadline, evaluations_left, blocks.len() - b, Instant::now(), cancel);
         let mut seeds = block_seeds(problem, frame, config, &chain, guide_offsets.as_deref(), lo, hi);
         // In 3-D each control point also has an altitude preference in [0, 1] (`target_agl`).
         let (mut lower, mut upper) = (frame.lower[lo..hi].to_vec(), frame.upper[lo..hi].to_vec());

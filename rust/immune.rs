@@ -83,7 +83,7 @@ struct ImmuneStep<'a> {
     params: &'a ImmuneParams,
     lower: &'a [f64],
     upper: &'a [f64],
-    budget: &'a BlockBudget,
+    budget: &'a BlockBudget<'a>,
 }
 
 impl ImmuneStep<'_> {

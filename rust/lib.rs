@@ -34,7 +34,7 @@ pub mod world;
 mod python;
 
 pub use algorithm::Algorithm;
-pub use chain::{Outcome, Source, plan, plan_guided, plan_in_frame, plan_restricted};
+pub use chain::{Outcome, Source, plan, plan_guided, plan_in_frame, plan_restricted, plan_with};
 pub use config::{CostToGo, Encoding, PlannerConfig};
 pub use cost::{CostTerms, CostWeights, Evaluator, Problem};
 pub use encoding::Frame;
@@ -43,5 +43,5 @@ pub use geometry::Point;
 pub use guidance::Guidance;
 pub use restriction::{Side, SideRestriction};
 pub use swarm::{BoundaryPolicy, PsoParams};
-pub use termination::{Status, Termination};
+pub use termination::{Cancel, Status, Termination};
 pub use world::{Bounds, MovingObstacle, Threat, World};

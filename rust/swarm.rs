@@ -286,7 +286,7 @@ pub struct BlockSearch<'a> {
     pub upper: &'a [f64],
     /// Positions placed in the initial swarm before the random ones (at most `particles`).
     pub seeds: &'a [Vec<f64>],
-    pub budget: BlockBudget,
+    pub budget: BlockBudget<'a>,
 }
 
 /// The chaos step's logistic map and its candidate buffer, allocated once per block.
@@ -577,7 +577,7 @@ mod tests {
             lower: &lower,
             upper: &upper,
             seeds: &[],
-            budget: BlockBudget { deadline: None, max_evaluations: None },
+            budget: BlockBudget { deadline: None, max_evaluations: None, cancel: None },
         };
         let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
         let mut conv = Vec::new();
@@ -610,7 +610,7 @@ mod tests {
             lower: &lower,
             upper: &upper,
             seeds: &[vec![0.5, 0.5]],
-            budget: BlockBudget { deadline: None, max_evaluations: Some(45) },
+            budget: BlockBudget { deadline: None, max_evaluations: Some(45), cancel: None },
         };
         let mut rng = Xoshiro256PlusPlus::seed_from_u64(1);
         let mut f = |x: &[f64]| x[0] * x[0] + x[1] * x[1];

@@ -1,6 +1,8 @@
 //! Stop conditions (in the spirit of OMPL's termination conditions and argmin's termination reasons)
 //! and the status every result carries.
 
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
 /// Why a search stopped.
@@ -16,6 +18,8 @@ pub enum Status {
     EvaluationBudget,
     /// The wall-clock deadline passed; the result is the best found so far.
     Deadline,
+    /// Cancelled from outside (`Cancel::cancel`); the result is the best found so far.
+    Cancelled,
 }
 
 impl Status {
@@ -26,12 +30,13 @@ impl Status {
             Self::MaxIterations => "max_iterations",
             Self::EvaluationBudget => "evaluation_budget",
             Self::Deadline => "deadline",
+            Self::Cancelled => "cancelled",
         }
     }
 
-    /// True when a budget, not the search itself, ended it.
+    /// True when a budget or a cancel, not the search itself, ended it.
     pub fn is_budget(&self) -> bool {
-        matches!(self, Self::EvaluationBudget | Self::Deadline)
+        matches!(self, Self::EvaluationBudget | Self::Deadline | Self::Cancelled)
     }
 }
 
@@ -62,25 +67,53 @@ impl Default for Termination {
     }
 }
 
-/// The share of the plan's budgets one block may spend.
-#[derive(Clone, Copy, Debug)]
-pub struct BlockBudget {
-    pub deadline: Option<Instant>,
-    pub max_evaluations: Option<u64>,
+/// An external stop for a running plan, shared with the thread that may set it: the search reads it
+/// before every evaluation (a relaxed atomic load, no clock), so a plan stops within one
+/// evaluation of it being set.
+#[derive(Clone, Debug, Default)]
+pub struct Cancel(Arc<AtomicBool>);
+
+impl Cancel {
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// Asks every plan holding this to stop (it returns its best so far, status `Cancelled`).
+    pub fn cancel(&self) {
+        self.0.store(true, Ordering::Relaxed);
+    }
+
+    pub fn is_cancelled(&self) -> bool {
+        self.0.load(Ordering::Relaxed)
+    }
+
+    /// The flag itself, for the budgets of one plan.
+    pub fn flag(&self) -> &AtomicBool {
+        &self.0
+    }
 }
 
-impl BlockBudget {
+/// The share of the plan's budgets one block may spend, and the plan's external stop.
+#[derive(Clone, Copy, Debug)]
+pub struct BlockBudget<'a> {
+    pub deadline: Option<Instant>,
+    pub max_evaluations: Option<u64>,
+    pub cancel: Option<&'a AtomicBool>,
+}
+
+impl<'a> BlockBudget<'a> {
     /// Splits what is left of the plan's budgets evenly over `blocks_left` blocks.
     pub fn share(
         plan_deadline: Option<Instant>,
         evaluations_left: Option<u64>,
         blocks_left: usize,
         now: Instant,
+        cancel: Option<&'a AtomicBool>,
     ) -> Self {
         let k = blocks_left.max(1) as u32;
         let deadline = plan_deadline.map(|d| now + d.saturating_duration_since(now) / k);
         let max_evaluations = evaluations_left.map(|e| e / u64::from(k));
-        Self { deadline, max_evaluations }
+        Self { deadline, max_evaluations, cancel }
     }
 
     /// Whether a budget ran out after `evaluations`; reads the clock only when there is a deadline.
@@ -91,7 +124,9 @@ impl BlockBudget {
 
     /// As `expired`, with the clock given (`now` is called only when there is a deadline).
     pub fn expired_at(&self, now: impl FnOnce() -> Instant, evaluations: u64) -> Option<Status> {
-        if self.deadline.is_some_and(|d| now() >= d) {
+        if self.cancel.is_some_and(|c| c.load(Ordering::Relaxed)) {
+            Some(Status::Cancelled)
+        } else if self.deadline.is_some_and(|d| now() >= d) {
             Some(Status::Deadline)
         } else if self.max_evaluations.is_some_and(|m| evaluations >= m) {
             Some(Status::EvaluationBudget)
@@ -108,11 +143,23 @@ mod tests {
     #[test]
     fn budgets_are_shared_evenly() {
         let now = Instant::now();
-        let b = BlockBudget::share(Some(now + Duration::from_millis(90)), Some(900), 3, now);
+        let b = BlockBudget::share(Some(now + Duration::from_millis(90)), Some(900), 3, now, None);
         assert_eq!(b.max_evaluations, Some(300));
         assert_eq!(b.deadline.map(|d| d - now), Some(Duration::from_millis(30)));
         assert_eq!(b.expired_at(|| now, 299), None);
         assert_eq!(b.expired_at(|| now, 300), Some(Status::EvaluationBudget));
         assert_eq!(b.expired_at(|| now + Duration::from_millis(31), 0), Some(Status::Deadline));
+    }
+
+    #[test]
+    fn a_cancel_stops_before_any_other_budget() {
+        let now = Instant::now();
+        let cancel = Cancel::new();
+        let b = BlockBudget::share(Some(now + Duration::from_secs(9)), Some(900), 1, now, Some(cancel.flag()));
+        assert_eq!(b.expired_at(|| now, 0), None);
+        cancel.clone().cancel(); // a clone shares the flag
+        assert!(cancel.is_cancelled());
+        assert_eq!(b.expired_at(|| now, 0), Some(Status::Cancelled));
+        assert!(Status::Cancelled.is_budget());
     }
 }

@@ -6,7 +6,20 @@
 True
 """
 
-from . import avoidance, export, geodesy, geojson, maps, reference, spline, terrain, threats, tracking
+from . import (
+    avoidance,
+    encounters,
+    export,
+    geodesy,
+    geojson,
+    maps,
+    reference,
+    spline,
+    terrain,
+    threats,
+    tracking,
+)
+from ._core import Cancel
 from .catalogue import named_scenario, paper_case, scenario_names
 from .config import PlannerConfig
 from .errors import InternalError, InvalidConfigError, InvalidScenarioError, UavPsoError
@@ -25,6 +38,7 @@ from .simulation import Loss, Replan, SimulationResult
 from .tracking import ImmPredictor
 
 __all__ = [
+    "Cancel",
     "CircleThreat",
     "EllipseThreat",
     "ImmPredictor",
@@ -45,6 +59,7 @@ __all__ = [
     "SimulationSettings",
     "UavPsoError",
     "avoidance",
+    "encounters",
     "export",
     "geodesy",
     "geojson",

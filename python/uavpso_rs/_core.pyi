@@ -125,7 +125,17 @@ def plan(
     restrictions: list[tuple[int, str, float]] = ...,
     guidance: CoreGuidance | None = None,
     vertical: VerticalLimits | None = None,
+    cancel: Cancel | None = None,
 ) -> CoreOutcome: ...
+
+@final
+class Cancel:
+    """A cancel flag: ``set()`` from any thread stops every plan given it within one evaluation."""
+
+    def __init__(self) -> None: ...
+    def set(self) -> None: ...
+    def is_set(self) -> bool: ...
+
 def guidance(
     world: World,
     start: tuple[float, float],
@@ -183,7 +193,9 @@ class CoreOutcome:
     @property
     def status(
         self,
-    ) -> Literal["max_iterations", "stalled", "target_cost", "evaluation_budget", "deadline"]: ...
+    ) -> Literal[
+        "max_iterations", "stalled", "target_cost", "evaluation_budget", "deadline", "cancelled"
+    ]: ...
     @property
     def block_status(self) -> list[str]: ...
     @property

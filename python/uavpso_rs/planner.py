@@ -3,11 +3,14 @@
 from __future__ import annotations
 
 import dataclasses
+import threading
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass
 from enum import StrEnum
 from functools import cached_property
+from typing import Protocol
 
 import numpy as np
 import numpy.typing as npt
@@ -27,7 +30,8 @@ class PlannerStatus(StrEnum):
     ``EXACT_SOLUTION``: the track meets every constraint (margin, map, turn radius), checked exactly.
     ``APPROXIMATE_SOLUTION``: a track that does not, though a route clear of the static threats is
     known (the search ended in a pocket, or moving obstacles block every track it found).
-    ``TIMEOUT``: the deadline or the evaluation budget ran out before a track met the constraints.
+    ``TIMEOUT``: the deadline or the evaluation budget ran out, or the plan was cancelled, before a
+    track met the constraints.
     ``INFEASIBLE``: no track can: no route clear of the static threats exists (or none was found
     within the deadline past the route graph's limit), or none turns within the vehicle's radius.
     """
@@ -41,10 +45,51 @@ class PlannerStatus(StrEnum):
 #: ``PlanResult.reason`` when a turn radius is set and no track within it keeps the margin.
 TURN_RADIUS_INFEASIBLE = "turn_radius_infeasible"
 #: The core's stop reasons that mean a budget ran out.
-_BUDGET_STOPS = ("deadline", "evaluation_budget")
+_BUDGET_STOPS = ("deadline", "evaluation_budget", "cancelled")
 
 #: The share of ``deadline_ms`` the core's search may use; the rest is for smoothing and its check.
 SEARCH_SHARE = 0.8
+
+#: How often a watcher of a ``threading.Event`` checks that its plan is still running (s); it passes
+#: the event on at once, whatever this is.
+_WATCH_S = 0.05
+
+
+class Event(Protocol):
+    """Anything set like ``threading.Event``: ``plan(..., cancel=)`` accepts one."""
+
+    def is_set(self) -> bool: ...
+    def wait(self, timeout: float | None = None) -> bool: ...
+
+
+@contextmanager
+def cancel_flag(cancel: _core.Cancel | Event | None) -> Iterator[_core.Cancel | None]:
+    """The core's cancel flag for ``cancel``: itself if it is one (:class:`uavpso_rs.Cancel`); for a
+    ``threading.Event`` (or anything with ``wait`` and ``is_set``), a flag that a watcher thread sets
+    the moment the event is (the core never takes the GIL to look), until the plan returns."""
+    if cancel is None or isinstance(cancel, _core.Cancel):
+        yield cancel
+        return
+    if not (callable(getattr(cancel, "wait", None)) and callable(getattr(cancel, "is_set", None))):
+        raise TypeError(
+            f"cancel: expected uavpso_rs.Cancel or a threading.Event, got {type(cancel).__name__}"
+        )
+    flag = _core.Cancel()
+    done = threading.Event()
+
+    def watch() -> None:
+        while not done.is_set():
+            if cancel.wait(_WATCH_S):
+                flag.set()
+                return
+
+    watcher = threading.Thread(target=watch, name="uavpso-cancel", daemon=True)
+    watcher.start()
+    try:
+        yield flag
+    finally:
+        done.set()
+
 
 FloatArray = npt.NDArray[np.float64]
 
@@ -61,10 +106,10 @@ class PlanResult:
     moving obstacle (negative inside one); ``feasible`` means it stays in the map and never comes
     closer than the safety margin to anything, checked exactly (and, with a turn radius, turns no
     tighter). ``status`` (:class:`PlannerStatus`) says what the plan achieved and ``reason`` why:
-    the search's stop (``max_iterations``, ``stalled``, ``target_cost``, ``evaluation_budget`` or
-    ``deadline``; the last two return the best path found so far), followed by ``guide_fallback``
-    when the swarm's path was infeasible and the guide route (the exact route graph's, or the
-    distance field's), feasible, is returned instead (``source`` says which path came back:
+    the search's stop (``max_iterations``, ``stalled``, ``target_cost``, ``evaluation_budget``,
+    ``deadline`` or ``cancelled``; the last three return the best path found so far), followed by
+    ``guide_fallback`` when the swarm's path was infeasible and the guide route (the exact route
+    graph's, or the distance field's), feasible, is returned instead (``source`` says which path came back:
     ``swarm``, ``guide`` or ``guide_fallback``), or ``turn_radius_infeasible``.
     ``route_known`` is False when no guide route clear of the static threats was found: up to the
     route graph's limit (200 discs) that means none exists; past it the field's grid looked first and
@@ -194,8 +239,13 @@ def plan(
     config: PlannerConfig | None = None,
     restrictions: list[tuple[int, str, float]] | None = None,
     smooth: bool = True,
+    cancel: _core.Cancel | Event | None = None,
 ) -> PlanResult:
     """Plans a path across ``scenario`` with ``config`` (defaults if ``None``).
+
+    ``cancel``: a :class:`uavpso_rs.Cancel` or a ``threading.Event``; set from another thread, it
+    stops the search within one cost evaluation and the plan returns its best so far (``reason``
+    ``cancelled``, ``status`` ``timeout`` unless that track meets every constraint).
 
     ``restrictions``: avoidance manoeuvres ``(moving obstacle index, "left" | "right", extra km)`` that
     narrow the search (see :mod:`uavpso_rs.avoidance`). ``smooth=False`` returns the control polygon as
@@ -228,6 +278,7 @@ def plan(
         else (lambda: rounded_route(scenario, radius, margin)),
         guidance=guidance,
         vertical=vertical,
+        cancel=cancel,
     )
     return dataclasses.replace(result, elapsed_ms=(time.perf_counter() - began) * 1e3)
 
@@ -282,6 +333,7 @@ def plan_in_world(
     route_around: Callable[[], FloatArray | None] | None = None,
     guidance: _core.CoreGuidance | None = None,
     vertical: _core.VerticalLimits | None = None,
+    cancel: _core.Cancel | Event | None = None,
 ) -> PlanResult:
     """:func:`plan` in a core world that is already built and validated: the real-time loop adds
     its predicted obstacles to the static world (``World.with_moving``) instead of building a new
@@ -300,7 +352,8 @@ def plan_in_world(
         # the rest (and they give up for the checked control polygon when it runs out).
         core["deadline_ms"] = SEARCH_SHARE * config.deadline_ms
     problem = (world, start, goal, start_time, speed, config.safety_margin, config.weights())
-    out = _core.plan(*problem, core, config.seed, list(restrictions or []), guidance, vertical)
+    with cancel_flag(cancel) as flag:
+        out = _core.plan(*problem, core, config.seed, list(restrictions or []), guidance, vertical, flag)
     points = out.control_points
     points.setflags(write=False)
     if smooth:

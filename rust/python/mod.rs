@@ -2,8 +2,8 @@
 //! with the GIL released, and maps core errors to the package's exception classes. No algorithm here.
 //!
 //! One concept a module: `errors` (the exception classes and the panic guard), `convert` (values in
-//! and out), `world`, `config`, `vertical` (terrain and the band) and `problem` (the entry points);
-//! this one only registers them.
+//! and out), `world`, `config`, `vertical` (terrain and the band), `termination` (the cancel flag)
+//! and `problem` (the entry points); this one only registers them.
 
 use pyo3::prelude::*;
 
@@ -11,6 +11,7 @@ mod config;
 mod convert;
 mod errors;
 mod problem;
+mod termination;
 mod vertical;
 mod world;
 
@@ -18,6 +19,7 @@ use config::{check_config, config_choices, default_config};
 #[cfg(feature = "panic-probe")]
 use errors::guarded;
 use problem::{CoreGuidance, CoreOutcome, check_problem, guidance, path_cost, plan};
+pub use termination::CancelFlag;
 pub use vertical::{Terrain, VerticalLimits};
 pub use world::World;
 use world::{check_polygon, moving_positions, paper_threats, scattered_threats};
@@ -39,6 +41,7 @@ fn core_module(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<CoreGuidance>()?;
     m.add_class::<Terrain>()?;
     m.add_class::<VerticalLimits>()?;
+    m.add_class::<CancelFlag>()?;
     m.add_function(wrap_pyfunction!(guidance, m)?)?;
     m.add_function(wrap_pyfunction!(path_cost, m)?)?;
     m.add_function(wrap_pyfunction!(default_config, m)?)?;

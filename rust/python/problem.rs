@@ -9,6 +9,7 @@ use std::time::Instant;
 use super::config::config_from;
 use super::convert::{milliseconds, points_from, points_to};
 use super::errors::{guarded, to_py};
+use super::termination::CancelFlag;
 use super::vertical::VerticalLimits;
 use super::world::World;
 use crate::chain::Source;
@@ -132,7 +133,7 @@ pub(super) fn guidance(
 /// Plans a path; returns a dict of plain values and numpy arrays (the Python layer wraps it).
 /// `guidance` (from `guidance(...)` for the same problem) skips building it.
 #[pyfunction]
-#[pyo3(signature = (world, start, goal, start_time, speed, safety_margin, weights, config, seed=None, restrictions=vec![], guidance=None, vertical=None))]
+#[pyo3(signature = (world, start, goal, start_time, speed, safety_margin, weights, config, seed=None, restrictions=vec![], guidance=None, vertical=None, cancel=None))]
 #[allow(clippy::too_many_arguments)]
 pub(super) fn plan<'py>(
     py: Python<'py>,
@@ -148,6 +149,7 @@ pub(super) fn plan<'py>(
     restrictions: Vec<(usize, String, f64)>,
     guidance: Option<PyRef<'py, CoreGuidance>>,
     vertical: Option<PyRef<'py, VerticalLimits>>,
+    cancel: Option<PyRef<'py, CancelFlag>>,
 ) -> PyResult<CoreOutcome> {
     let problem = problem_from(py, world, start, goal, start_time, speed, safety_margin, weights)?;
     let problem = with_vertical(py, problem, vertical)?;
@@ -167,9 +169,9 @@ pub(super) fn plan<'py>(
         sides.push(SideRestriction { obstacle, side, extra });
     }
     let prebuilt = guidance.map(|g| std::sync::Arc::clone(&g.inner));
-    let out = guarded(py, move || match prebuilt {
-        Some(g) => crate::chain::plan_guided(&problem, &config, seed, &sides, &g),
-        None => crate::chain::plan_restricted(&problem, &config, seed, &sides),
+    let stop = cancel.map(|c| c.inner.clone());
+    let out = guarded(py, move || {
+        crate::chain::plan_with(&problem, &config, seed, &sides, prebuilt.as_deref(), stop.as_ref())
     })?
     .map_err(|e| to_py(py, e))?;
     Ok(CoreOutcome {
