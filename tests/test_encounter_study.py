@@ -151,6 +151,10 @@ def test_unknown_models_and_bad_setups_are_refused():
         en.EncounterSetup(t_cpa_s=200.0)
     with pytest.raises(InvalidConfigError, match=r"setup\.uav_speed_m_s"):
         en.EncounterSetup(uav_speed_m_s=-1.0)
+    with pytest.raises(InvalidConfigError, match=r"setup\.escape_altitudes_m"):
+        en.EncounterSetup(escape_altitudes_m=(200.0, 40.0))
+    with pytest.raises(InvalidConfigError, match=r"setup\.predictor"):
+        en.EncounterSetup(predictor="crystal ball")
 
 
 def test_the_command_writes_the_study_and_replayable_worst(tmp_path, capsys):

@@ -28,7 +28,7 @@ from .flown import FlownTrack, cylinder_clearances
 from .moving import MovingObstacle
 from .realtime import RealtimePlanner, simulate
 from .scenario import Scenario
-from .settings import SimulationSettings
+from .settings import PREDICTORS, SimulationSettings
 from .simulation import SimulationResult
 from .validation import number
 
@@ -126,6 +126,25 @@ class EncounterSetup:
             if not (math.isfinite(v) and v >= 0):
                 raise InvalidConfigError(f"setup.{name} = {v!r}: must be finite and >= 0")
             object.__setattr__(self, name, v)
+        if self.predictor not in PREDICTORS:
+            raise InvalidConfigError(
+                f"setup.predictor = {self.predictor!r}: must be one of {', '.join(PREDICTORS)}"
+            )
+        given = self.escape_altitudes_m
+        if given is not None:
+            try:
+                lo, hi = (
+                    number(f"setup.escape_altitudes_m[{i}]", v) for i, v in enumerate(self.escape_altitudes_m)
+                )
+            except (TypeError, ValueError):
+                raise InvalidConfigError(
+                    f"setup.escape_altitudes_m = {given!r}: must be (lowest, highest) or None"
+                ) from None
+            if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
+                raise InvalidConfigError(
+                    f"setup.escape_altitudes_m = {given!r}: must be finite, the lowest first"
+                )
+            object.__setattr__(self, "escape_altitudes_m", (lo, hi))
         if self.t_cpa_s >= self.duration_s:
             raise InvalidConfigError(
                 f"setup.t_cpa_s = {self.t_cpa_s!r}: must be before duration_s = {self.duration_s!r}"
