@@ -586,10 +586,12 @@ class EncounterStudy:
                 values.append(ratio)
                 lows.append(ci[0])
                 highs.append(min(ci[1], 10.0))
-            ax_rr.plot(marks, values, color=colour, label=f"{name.upper()} risk ratio")
+            label = "NMAC" if name == "nmac" else "loss of well clear"
+            ax_rr.plot(marks, values, color=colour, label=f"{label} risk ratio")
             ax_rr.fill_between(marks, lows, highs, color=colour, alpha=0.2)
         ax_rr.set_xscale("log")
         ax_rr.set_yscale("symlog", linthresh=1e-3)
+        ax_rr.set_ylim(0.0, 10.0)  # upper limits past 10 are drawn at 10
         ax_rr.set_xlabel("encounters")
         ax_rr.set_ylabel("risk ratio (95% interval)")
         ax_rr.legend()

@@ -244,8 +244,9 @@ def plan(
     """Plans a path across ``scenario`` with ``config`` (defaults if ``None``).
 
     ``cancel``: a :class:`uavpso_rs.Cancel` or a ``threading.Event``; set from another thread, it
-    stops the search within one cost evaluation and the plan returns its best so far (``reason``
-    ``cancelled``, ``status`` ``timeout`` unless that track meets every constraint).
+    stops the search within one cost evaluation and the plan returns its best so far, unsmoothed
+    (the checked control polygon; ``reason`` ``cancelled``, ``status`` ``timeout`` unless that
+    track meets every constraint).
 
     ``restrictions``: avoidance manoeuvres ``(moving obstacle index, "left" | "right", extra km)`` that
     narrow the search (see :mod:`uavpso_rs.avoidance`). ``smooth=False`` returns the control polygon as
@@ -356,7 +357,8 @@ def plan_in_world(
         out = _core.plan(*problem, core, config.seed, list(restrictions or []), guidance, vertical, flag)
     points = out.control_points
     points.setflags(write=False)
-    if smooth:
+    # A cancelled plan returns at once: its checked control polygon, not a smoothed track.
+    if smooth and out.status != "cancelled":
         path, smoothing, clearance = smooth_checked(
             world,
             points,
