@@ -81,6 +81,7 @@ __all__ = [
     "build_encounter",
     "load_model",
     "model_names",
+    "model_path",
     "place_intruder",
     "sample_geometry",
 ]
@@ -1146,15 +1147,21 @@ def _load_cached(path: str) -> EncounterModel:
     return EncounterModel.load(path)
 
 
-def load_model(name_or_path: str | Path) -> EncounterModel:
-    """Load a vendored model by name (``"fwse"``, ``"1200code"``) or any model file by path (cached)."""
+def model_path(name_or_path: str | Path) -> Path:
+    """The file of a vendored model named ``name_or_path`` (``"fwse"``, ``"1200code"``, or a vendored
+    file's name), else of the model file at that path; ValueError when there is neither."""
     key = str(name_or_path)
     if key in _MODEL_FILES:
-        return _load_cached(str(_DATA_DIR / _MODEL_FILES[key]))
+        return _DATA_DIR / _MODEL_FILES[key]
     stem = key[:-4] if key.endswith(".txt") else key
     if (_DATA_DIR / f"{stem}.txt").is_file() and not Path(key).is_file():
-        return _load_cached(str(_DATA_DIR / f"{stem}.txt"))
+        return _DATA_DIR / f"{stem}.txt"
     path = Path(name_or_path)
     if not path.is_file():
         raise ValueError(f"no model named {key!r} (known: {', '.join(_MODEL_FILES)}) and no such file")
-    return _load_cached(str(path.resolve()))
+    return path.resolve()
+
+
+def load_model(name_or_path: str | Path) -> EncounterModel:
+    """Load a vendored model by name (``"fwse"``, ``"1200code"``) or any model file by path (cached)."""
+    return _load_cached(str(model_path(name_or_path)))

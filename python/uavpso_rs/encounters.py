@@ -20,17 +20,26 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 import numpy.typing as npt
 
+from .avoidance import segment_approaches
 from .config import PlannerConfig
 from .distributed import Backend, check_backend, completed, progress
-from .encounter_model import FT_M, Encounter, EncounterModel, build_encounter, load_model, sample_geometry
-from .errors import InvalidConfigError
+from .encounter_model import (
+    FT_M,
+    Encounter,
+    EncounterModel,
+    build_encounter,
+    load_model,
+    model_path,
+    sample_geometry,
+)
+from .errors import InvalidConfigError, InvalidScenarioError
 from .flown import FlownTrack, cylinder_clearances
 from .moving import MovingObstacle
 from .realtime import RealtimePlanner, simulate
 from .scenario import Scenario
 from .settings import PREDICTORS, SimulationSettings
 from .simulation import SimulationResult
-from .validation import number
+from .validation import band, number
 
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
@@ -130,21 +139,12 @@ class EncounterSetup:
             raise InvalidConfigError(
                 f"setup.predictor = {self.predictor!r}: must be one of {', '.join(PREDICTORS)}"
             )
-        given = self.escape_altitudes_m
-        if given is not None:
+        if self.escape_altitudes_m is not None:
             try:
-                lo, hi = (
-                    number(f"setup.escape_altitudes_m[{i}]", v) for i, v in enumerate(self.escape_altitudes_m)
-                )
-            except (TypeError, ValueError):
-                raise InvalidConfigError(
-                    f"setup.escape_altitudes_m = {given!r}: must be (lowest, highest) or None"
-                ) from None
-            if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
-                raise InvalidConfigError(
-                    f"setup.escape_altitudes_m = {given!r}: must be finite, the lowest first"
-                )
-            object.__setattr__(self, "escape_altitudes_m", (lo, hi))
+                limits = band("setup.escape_altitudes_m", self.escape_altitudes_m)
+            except InvalidScenarioError as exc:
+                raise InvalidConfigError(str(exc)) from None
+            object.__setattr__(self, "escape_altitudes_m", limits)
         if self.t_cpa_s >= self.duration_s:
             raise InvalidConfigError(
                 f"setup.t_cpa_s = {self.t_cpa_s!r}: must be before duration_s = {self.duration_s!r}"
@@ -242,15 +242,9 @@ class Approach:
 def approach(uav: FloatArray, intruder: FloatArray) -> Approach:
     """The closest approach of rows ``(t, x_km, y_km, altitude_m)`` at common times (both linear
     between rows): NMAC and loss of well clear are exact (the cylinders entered at some instant)."""
-    rel = uav[:, 1:3] - intruder[:, 1:3]
-    x0, y0 = rel[:-1, 0], rel[:-1, 1]
-    dx, dy = np.diff(rel[:, 0]), np.diff(rel[:, 1])
-    den = dx * dx + dy * dy
-    s = np.clip(np.where(den > 0, -(x0 * dx + y0 * dy) / np.where(den > 0, den, 1.0), 0.0), 0.0, 1.0)
-    d = np.hypot(x0 + s * dx, y0 + s * dy)
+    times, d = segment_approaches(uav[:, 0], uav[:, 1:3], intruder[:, 1:3])
     k = int(np.argmin(d))
-    dz = uav[:, 3] - intruder[:, 3]
-    v = abs(float(dz[k] + s[k] * (dz[k + 1] - dz[k])))
+    v = abs(float(np.interp(times[k], uav[:, 0], uav[:, 3] - intruder[:, 3])))
     nmac = bool(np.any(cylinder_clearances(uav, intruder, NMAC_H_M / 1000.0, NMAC_V_M) < 0))
     lowc = bool(np.any(cylinder_clearances(uav, intruder, WELL_CLEAR_H_M / 1000.0, WELL_CLEAR_V_M) < 0))
     return Approach(float(d[k]) * 1000.0, v, nmac, lowc)
@@ -649,20 +643,14 @@ class _Task:
 
 
 def _model_path(model: str | Path) -> str:
+    """The model's file, checked here (an unknown name or a missing file is refused before any
+    worker starts)."""
     try:
-        load_model(model)  # refuses an unknown name or a missing file here, before any worker starts
+        path = model_path(model)
+        load_model(path)
     except ValueError as exc:
         raise InvalidConfigError(f"model_path = {str(model)!r}: {exc}") from None
-    from .encounter_model import _DATA_DIR, _MODEL_FILES
-
-    key = str(model)
-    if key in _MODEL_FILES:
-        return str(_DATA_DIR / _MODEL_FILES[key])
-    return (
-        str(Path(model).resolve())
-        if Path(model).is_file()
-        else str(_DATA_DIR / f"{key.removesuffix('.txt')}.txt")
-    )
+    return str(path)
 
 
 def run(

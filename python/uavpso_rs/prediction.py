@@ -139,7 +139,11 @@ def predict(
         prediction = Prediction(
             track.id, times, centres, track.radius + reach, track.radius, reach / scale, scale, **vertical
         )
-        if vertical and np.all(prediction.vertical_gaps(flight_altitude(times)) > 0):  # type: ignore[misc]
+        if (
+            flight_altitude is not None
+            and vertical
+            and np.all(prediction.vertical_gaps(flight_altitude(times)) > 0)
+        ):
             continue
         out.append(prediction)
     return out

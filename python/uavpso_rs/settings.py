@@ -6,7 +6,7 @@ import math
 from dataclasses import dataclass
 
 from .errors import InvalidScenarioError
-from .validation import items, number
+from .validation import band, items, number
 
 #: The real-time loop's predictors: the interacting multiple model and the paper's Kalman filter.
 PREDICTORS = ("imm", "kalman")
@@ -113,17 +113,7 @@ class SimulationSettings:
                 f"simulation.max_evaluations = {self.max_evaluations!r}: must be an integer >= 1"
             )
         if self.escape_altitudes_m is not None:
-            limits = items("simulation.escape_altitudes_m", self.escape_altitudes_m)
-            if len(limits) != 2:
-                raise InvalidScenarioError(
-                    f"simulation.escape_altitudes_m = {self.escape_altitudes_m!r}: must be (lowest, highest)"
-                )
-            lo, hi = (number(f"simulation.escape_altitudes_m[{i}]", v) for i, v in enumerate(limits))
-            if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
-                raise InvalidScenarioError(
-                    f"simulation.escape_altitudes_m = {self.escape_altitudes_m!r}: "
-                    "must be finite, the lowest first"
-                )
-            object.__setattr__(self, "escape_altitudes_m", (lo, hi))
+            limits = band("simulation.escape_altitudes_m", self.escape_altitudes_m)
+            object.__setattr__(self, "escape_altitudes_m", limits)
         if not isinstance(self.avoidance, bool):
             raise InvalidScenarioError(f"simulation.avoidance = {self.avoidance!r}: must be true or false")

@@ -3,6 +3,7 @@
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 import numpy as np
@@ -61,3 +62,15 @@ def point(field_name: str, value: object) -> tuple[float, float]:
     except (TypeError, ValueError):
         raise InvalidScenarioError(f"{field_name} = {value!r}: must be a pair (x, y)") from None
     return (number(f"{field_name}[0]", x), number(f"{field_name}[1]", y))
+
+
+def band(field_name: str, value: object) -> tuple[float, float]:
+    """``value`` as a pair of finite floats ``(lowest, highest)``, the lowest first, or an error
+    naming ``field_name``."""
+    limits = items(field_name, value)
+    if len(limits) != 2:
+        raise InvalidScenarioError(f"{field_name} = {value!r}: must be (lowest, highest)")
+    lo, hi = (number(f"{field_name}[{i}]", v) for i, v in enumerate(limits))
+    if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
+        raise InvalidScenarioError(f"{field_name} = {value!r}: must be finite, the lowest first")
+    return lo, hi
