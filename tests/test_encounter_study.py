@@ -193,3 +193,47 @@ def test_the_escape_oracle_knows_when_one_existed():
     assert en.confirmed_at(flight) is None
     assert en.escape_existed(flight, setup, t_from=0.0)
     assert not en.escape_existed(flight, setup, t_from=t_hit - 1.0)
+
+
+# Encounters of the 10,000-encounter study (seed 0) that the build before the depth-counting policy
+# lost to an NMAC although the escape oracle found an escape at confirmation: slow, side-by-side
+# intruders first seen inside well clear (277, 1122, 3228: 8-17 m/s of relative speed) and a level
+# intruder 29 m above at 160 m (7190). Each is avoidable, and is now avoided.
+@pytest.mark.parametrize("index", [277, 1122, 3228, 7190])
+def test_slow_encounters_first_seen_inside_well_clear_avoid_the_nmac(index):
+    model = load_model("fwse")
+    setup = en.EncounterSetup()
+    scenario, _, track = en.build(model, setup, None, 0, index)
+    unequipped = en.unequipped_approach(track, scenario.moving[0], setup.altitude_m, setup.duration_s)
+    assert unequipped.lowc  # a real conflict: flown as planned, it loses well clear
+    flight = up.simulate(scenario, seed=en.encounter_seed(0, index))
+    assert en.escape_existed(flight, setup)  # and there was a way out once the track was trusted
+    assert not en.equipped_approach(flight, setup.duration_s).nmac
+
+
+def test_the_loop_confirms_a_track_before_it_replans_for_it():
+    model = load_model("fwse")
+    setup = en.EncounterSetup()
+    scenario, _, _ = en.build(model, setup, None, 0, 277)
+    flight = up.simulate(scenario, seed=en.encounter_seed(0, 277))
+    confirmed = en.confirmed_at(flight)
+    # A track is trusted from its third measurement at the earliest (one per period from t = 0 here,
+    # the intruder in range from the start).
+    assert confirmed is not None and confirmed >= 2.0 * setup.period_s
+    assert flight.replans and all(r.time_s >= confirmed for r in flight.replans)
+
+
+def test_the_vertical_rate_prior_is_the_models_spread():
+    model = load_model("fwse")
+    rng = np.random.default_rng(3)
+    _, values = model.sample_initial(rng, 200_000)
+    rates = values[:, model.labels_initial.index(r"\dot h")] * FT_M / 60.0
+    rms = float(np.sqrt(np.mean(rates**2)))
+    # The exact root mean square within the sampling error of 200,000 draws (a few tenths of a %).
+    assert model.vertical_rate_sigma_m_s() == pytest.approx(rms, rel=0.01)
+    scenario, _, _ = en.build(model, en.EncounterSetup(), None, 0, 0)
+    assert scenario.simulation.vertical_rate_sigma_m_s == model.vertical_rate_sigma_m_s()
+    fixed = en.EncounterSetup(vertical_rate_sigma_m_s=4.0)
+    assert en.build(model, fixed, None, 0, 0)[0].simulation.vertical_rate_sigma_m_s == 4.0
+    with pytest.raises(InvalidConfigError, match=r"setup\.vertical_rate_sigma_m_s"):
+        en.EncounterSetup(vertical_rate_sigma_m_s=0.0)

@@ -10,9 +10,11 @@ import numpy as np
 import pytest
 
 import uavpso_rs as up
+from uavpso_rs.adoption import Candidate, choose
 from uavpso_rs.errors import InvalidScenarioError
 from uavpso_rs.flown import AltitudeProfile, cylinder_clearances
 from uavpso_rs.moving import MovingObstacle
+from uavpso_rs.prediction import depth_or_sigmas
 from uavpso_rs.scenario_file import write
 from uavpso_rs.tracking import VerticalFilter
 
@@ -107,6 +109,44 @@ def test_the_altitude_filter_learns_a_climb():
     # True altitude 190 m now and 280 m in 30 s: within three standard deviations.
     assert abs(alt[0] - 190.0) < 3 * sigma[0] and abs(alt[1] - 280.0) < 3 * sigma[1]
     assert sigma[1] > sigma[0]
+
+
+def test_the_vertical_rate_prior_is_the_filters_first_rate_uncertainty():
+    # Two altitudes, the second 10 m higher a second later, measured with 10 m of noise: the rate's
+    # posterior by hand (prior rate 0 with variance s^2; the altitude's prior is the first
+    # measurement, variance r) is a Kalman gain of s^2 / (s^2 + 2r) on the 10 m/s the data say.
+    r = 100.0
+    for s in (30.0, 1.65):
+        f = VerticalFilter(0.0, 100.0, 10.0, q=1e-12, rate_sigma_m_s=s)
+        f.update(1.0, 110.0)
+        assert f.x[1] == pytest.approx(10.0 * s * s / (s * s + 2 * r), rel=1e-6)
+    with pytest.raises(ValueError, match="rate_sigma_m_s"):
+        VerticalFilter(0.0, 100.0, 10.0, rate_sigma_m_s=0.0)
+    with pytest.raises(up.InvalidScenarioError, match=r"simulation\.vertical_rate_sigma_m_s"):
+        up.SimulationSettings(vertical_rate_sigma_m_s=-1.0)
+
+
+def test_inside_a_volume_the_depth_counts_not_the_deviations():
+    gap = np.array([0.3, 0.0, -0.2, -0.7])
+    sigma = np.array([0.1, 0.1, 0.01, 10.0])
+    # Outside: deviations (3); on the boundary 0; inside: the share of the 0.7 extent, whatever sigma.
+    np.testing.assert_allclose(depth_or_sigmas(gap, sigma, 0.7), [3.0, 0.0, -0.2 / 0.7, -1.0])
+
+
+def test_a_track_already_inside_leaves_rather_than_going_deeper():
+    def inside(kind, worst, intrusion):
+        return Candidate(kind, np.zeros((2, 2)), -1.0, -1.0, math.inf, 1.0, worst, worst, None, intrusion)
+
+    # Every track is as deep now (-0.6 of the volume); the current one stays inside twice as long.
+    current = inside("current", -0.6, -20.0)
+    leaving = inside("escape", -0.6, -8.0)
+    assert choose(current, [leaving], 0.1, 2.0) is leaving
+    # A small gain in time inside is not worth a swing; a deeper escape never is.
+    assert choose(current, [inside("escape", -0.6, -19.8)], 0.1, 2.0) is current
+    assert choose(current, [inside("escape", -0.7, -1.0)], 0.1, 2.0) is current
+    # Shallower at its worst by 2% of the volume: flown (deviations would have asked for 0.1).
+    shallower = inside("escape", -0.58, -25.0)
+    assert choose(current, [shallower], 0.1, 2.0) is shallower
 
 
 def test_traffic_far_above_is_no_conflict_and_level_traffic_is_avoided():

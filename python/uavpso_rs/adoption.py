@@ -12,12 +12,19 @@ flies. The order is fixed (docs/avoidance.md):
    same confidence, so eating into the static margin is weighed against eating into the traffic's.
    Counting deviations rather than kilometres keeps the choice meaningful when no track clears the
    inflated regions (a fast or pop-up obstacle's region grows kilometres a second): it still prefers
-   the escape that is clear of the likely positions.
-3. **Length**, among equals.
+   the escape that is clear of the likely positions. Inside a volume (the predicted position
+   within the obstacle and the margin) its depth counts instead, which no deviation measures.
+3. **Time inside**, among equals: the one that spends the least time, and the least deep, inside the
+   predicted volumes (a track already inside them is as deep now whatever it does: the one that
+   leaves soonest is safer).
+4. **Length**, among equals.
 
 A track already flown without the margin is given up only for one at least
 :data:`SWITCH_GAIN_SIGMA` deviations safer (or for one that leaves a static threat it enters), so
-successive re-plans do not swing between escapes of nearly equal merit.
+successive re-plans do not swing between escapes of nearly equal merit; inside the volumes (the
+depth counted, not deviations: :func:`~uavpso_rs.prediction.depth_or_sigmas`) the gain asked is
+:data:`SWITCH_GAIN_DEPTH` of the volume, or :data:`SWITCH_GAIN_INTRUSION` less time inside at no
+worse a depth.
 """
 
 from __future__ import annotations
@@ -32,13 +39,22 @@ from . import _core
 from .avoidance import segment_approaches
 from .flown import AltitudeProfile, FlownTrack
 from .polyline import polyline_length
-from .prediction import INFLATION_HORIZON_S, Stacked
+from .prediction import INFLATION_HORIZON_S, Stacked, depth_or_sigmas
 
 FloatArray = npt.NDArray[np.float64]
 
 #: A track already flown without the margin is given up only for one safer by this many standard
 #: deviations of predicted position.
 SWITCH_GAIN_SIGMA = 0.1
+
+#: Inside the volume (the depth counted, see :func:`~uavpso_rs.prediction.depth_or_sigmas`), the
+#: share of it by which a track must be shallower: every metre counts there, and swinging between
+#: near equals matters less than staying on a track that goes deeper.
+SWITCH_GAIN_DEPTH = 0.02
+
+#: A track no shallower at its worst than the current one is flown instead of it only when it spends
+#: this much less inside the volumes (shares of the volume times seconds, :attr:`Candidate.intrusion`).
+SWITCH_GAIN_INTRUSION = 0.5
 
 #: Escapes that keep the margin are compared up to this many more deviations (`choose`).
 ESCAPE_BUFFER_SIGMA = 1.0
@@ -62,6 +78,10 @@ class Candidate:
     full_sigmas: float = math.inf
     #: The altitude profile it flies (a 2-D flight at an altitude; None: level 2-D flight).
     altitude: AltitudeProfile | None = None
+    #: How long and how deep it stays inside the predicted volumes with their margin: the depth
+    #: (:func:`~uavpso_rs.prediction.depth_or_sigmas`) integrated over the horizon, in shares of the
+    #: volume times seconds (0: never inside, the means' view; negative otherwise).
+    intrusion: float = 0.0
 
     @property
     def enters_static(self) -> bool:
@@ -89,7 +109,7 @@ def rank(candidate: Candidate, margin: float, scale: float) -> tuple[float, ...]
     if candidate.enters_static:
         return (0.0, round(candidate.static_clearance, 6), round(candidate.near_sigmas, 6), -candidate.length)
     near, full = candidate.confidence(margin, scale)
-    return (1.0, round(near, 6), round(full, 6), -candidate.length)
+    return (1.0, round(near, 6), round(full, 6), round(candidate.intrusion, 6), -candidate.length)
 
 
 class Assessor:
@@ -150,7 +170,8 @@ class Assessor:
         _, d = segment_approaches(s.times, positions[:, None], centres[None])
         sep = d - np.maximum(radii[:, :-1], radii[:, 1:])[None]
         sigma = np.maximum(np.maximum(sigmas[:, :-1], sigmas[:, 1:]), 1e-12)[None]
-        kept = (d - sizes[None, :, None] - self.margin) / sigma
+        extent = (sizes + self.margin)[None, :, None]
+        kept = depth_or_sigmas(d - extent, sigma, extent)
         if altitudes is not None and s.altitudes is not None:
             # Outside a cylinder is outside its radius or its height: the larger of the margins.
             vertical = s.vertical_sigmas(altitudes)
@@ -175,9 +196,11 @@ class Assessor:
     def assess(self, kind: str, path: FloatArray, altitude: AltitudeProfile | None = None) -> Candidate:
         """One track, exactly; flown at ``altitude`` (default: the flight's profile)."""
         sep, kept = self.intervals(self.positions(path)[None], None, self.altitudes(1, altitude))
-        soon = self.stacked.times[1:] <= self.t + INFLATION_HORIZON_S
+        times = self.stacked.times
+        soon = times[1:] <= self.t + INFLATION_HORIZON_S
         near = float(sep[0, soon].min(initial=math.inf))
         near_k = float(kept[0, soon].min(initial=math.inf))
+        intrusion = float(np.sum(np.minimum(kept[0], 0.0) * np.diff(times)))
         return Candidate(
             kind,
             path,
@@ -188,6 +211,7 @@ class Assessor:
             near_k,
             float(kept[0].min(initial=math.inf)),
             altitude,
+            intrusion,
         )
 
 
@@ -205,8 +229,14 @@ def choose(current: Candidate, others: list[Candidate], margin: float, scale: fl
         return chosen
     if current.enters_static and not chosen.enters_static:
         return chosen
-    gain = np.subtract(chosen.confidence(margin, scale), current.confidence(margin, scale))
-    return current if np.all(gain < SWITCH_GAIN_SIGMA) else chosen
+    now = np.asarray(current.confidence(margin, scale))
+    gain = np.subtract(chosen.confidence(margin, scale), now)
+    needed = np.where(now < 0.0, SWITCH_GAIN_DEPTH, SWITCH_GAIN_SIGMA)
+    if np.any(gain >= needed):
+        return chosen
+    # As deep at its worst (inside now, every track is): leave for one that gets out sooner.
+    sooner = chosen.intrusion - current.intrusion >= SWITCH_GAIN_INTRUSION
+    return chosen if sooner and np.all(gain >= 0.0) else current
 
 
 def reason(chosen: Candidate, candidates: list[Candidate], margin: float) -> str:

@@ -641,6 +641,23 @@ class EncounterModel:
         v_edges = self.boundaries[self._kinematic_indices()[1]]
         return _MIN_SPEED_M_S, float(v_edges[-1]) * KNOT_M_S
 
+    def vertical_rate_sigma_m_s(self) -> float:
+        """The root mean square of the initial vertical rate (m/s), exactly: its marginal, uniform
+        within each bin and exactly 0 in the zero bin (:meth:`dediscretize`). The spread about level
+        flight of the model's traffic: a tracker's prior for a new track's unknown vertical rate."""
+
+        def make() -> float:
+            i = self._kinematic_indices()[3]
+            p = self.marginal(i)
+            lo, hi = self.boundaries[i][:-1], self.boundaries[i][1:]
+            square = (lo * lo + lo * hi + hi * hi) / 3.0  # E[x^2] of a uniform on [lo, hi]
+            zero = self.zero_bins[i]
+            if zero is not None:
+                square[zero] = 0.0
+            return math.sqrt(float(p @ square)) * FT_PER_MIN_M_S
+
+        return float(self._memo("vertical_rate_sigma", make))
+
     def altitude_scope_m(self) -> tuple[float, float]:
         """The model's altitude scope (lowest and highest edge of the L layers), metres AGL."""
         edges = self.boundaries[self._kinematic_indices()[0]]

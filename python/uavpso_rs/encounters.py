@@ -93,7 +93,10 @@ class EncounterSetup:
     any turn of a 30 m/s UAV can clear, so that no re-plan is ever feasible; a turning intruder is
     caught by the next re-plan instead. Escapes may also climb or descend at ``vertical_rate_m_s``
     (5 m/s: a 30 m/s UAV climbing at 10 degrees) between ``escape_altitudes_m`` (None: level only).
-    ``avoidance`` False flies the loop without its four-case restrictions.
+    ``avoidance`` False flies the loop without its four-case restrictions. A new track's unknown
+    vertical rate is spread by ``vertical_rate_sigma_m_s`` about level flight (None: the model's own
+    spread, :meth:`~uavpso_rs.encounter_model.EncounterModel.vertical_rate_sigma_m_s`; a few noisy
+    altitudes alone would read a level intruder as climbing at metres a second).
     """
 
     uav_speed_m_s: float = 30.0
@@ -112,6 +115,7 @@ class EncounterSetup:
     escape_altitudes_m: tuple[float, float] | None = (40.0, 200.0)
     vertical_rate_m_s: float = 5.0
     avoidance: bool = True
+    vertical_rate_sigma_m_s: float | None = None
 
     def __post_init__(self) -> None:
         for name in (
@@ -135,6 +139,11 @@ class EncounterSetup:
             if not (math.isfinite(v) and v >= 0):
                 raise InvalidConfigError(f"setup.{name} = {v!r}: must be finite and >= 0")
             object.__setattr__(self, name, v)
+        if self.vertical_rate_sigma_m_s is not None:
+            v = number("setup.vertical_rate_sigma_m_s", self.vertical_rate_sigma_m_s)
+            if not (math.isfinite(v) and v > 0):
+                raise InvalidConfigError(f"setup.vertical_rate_sigma_m_s = {v!r}: must be finite and > 0")
+            object.__setattr__(self, "vertical_rate_sigma_m_s", v)
         if self.predictor not in PREDICTORS:
             raise InvalidConfigError(
                 f"setup.predictor = {self.predictor!r}: must be one of {', '.join(PREDICTORS)}"
@@ -150,9 +159,17 @@ class EncounterSetup:
                 f"setup.t_cpa_s = {self.t_cpa_s!r}: must be before duration_s = {self.duration_s!r}"
             )
 
-    def ownship_scenario(self) -> Scenario:
+    def ownship_scenario(self, model: EncounterModel | None = None) -> Scenario:
         """The encounter's scenario without its intruder: a straight flight east that outlasts the
-        encounter, over an empty map wide enough for any escape."""
+        encounter, over an empty map wide enough for any escape; the traffic's vertical-rate spread
+        is ``model``'s where the setup leaves it to the model (without one: the loop's default)."""
+        rate_sigma = self.vertical_rate_sigma_m_s
+        if rate_sigma is None:
+            rate_sigma = (
+                SimulationSettings.vertical_rate_sigma_m_s
+                if model is None
+                else model.vertical_rate_sigma_m_s()
+            )
         speed = self.uav_speed_m_s / 1000.0
         reach = speed * (self.duration_s + 60.0)
         half = max(5.0, self.sensor_range_km)
@@ -179,6 +196,7 @@ class EncounterSetup:
                 imm_q=self.imm_q,
                 escape_altitudes_m=self.escape_altitudes_m,
                 escape_vertical_rate_m_s=self.vertical_rate_m_s,
+                vertical_rate_sigma_m_s=rate_sigma,
                 avoidance=self.avoidance,
                 max_time_s=self.duration_s,
             ),
@@ -195,9 +213,9 @@ def encounter_seed(seed: int, index: int) -> int:
 
 
 def _ownship(
-    setup: EncounterSetup, config: PlannerConfig | None, flight_seed: int
+    model: EncounterModel, setup: EncounterSetup, config: PlannerConfig | None, flight_seed: int
 ) -> tuple[Scenario, FlownTrack]:
-    base = setup.ownship_scenario()
+    base = setup.ownship_scenario(model)
     # The loop plans its initial track before it senses anything: the same plan the flight starts on.
     loop = RealtimePlanner(base, config, flight_seed)
     return base, loop.track
@@ -208,7 +226,7 @@ def build(
 ) -> tuple[Scenario, Encounter, FlownTrack]:
     """Encounter ``index`` of a study: its scenario (the ownship's with the intruder), the sampled
     encounter and the unequipped ownship's track (its planned track, flown as is)."""
-    base, track = _ownship(setup, config, encounter_seed(seed, index))
+    base, track = _ownship(model, setup, config, encounter_seed(seed, index))
     geometry = sample_geometry(_rng(seed, index, _GEOMETRY), 1, t_cpa_s=setup.t_cpa_s)[0]
 
     def ownship(t: float) -> tuple[float, float, float]:
@@ -277,11 +295,9 @@ def unequipped_approach(
 
 
 def confirmed_at(result: SimulationResult) -> float | None:
-    """When the loop first had the intruder's track confirmed (its third measurement; the loop
-    trusts a track no sooner), or None if it never did."""
-    rows = result.tracking[0] if result.tracking else np.empty((0, 7))
-    # Rows start at a track's second measurement: the second row is its third.
-    return float(rows[1, 0]) if len(rows) >= 2 else None
+    """When the loop first trusted a track of the intruder (``SimulationResult.confirmed_s``: its
+    prediction counts from then on, and no conflict is known sooner), or None if it never did."""
+    return result.confirmed_s.get(0)
 
 
 def escape_existed(result: SimulationResult, setup: EncounterSetup, t_from: float | None = None) -> bool:

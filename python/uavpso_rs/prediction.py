@@ -56,6 +56,7 @@ def make_tracker(settings: SimulationSettings) -> Tracker:
         min_updates=MIN_TRACK_UPDATES,
         max_velocity_sigma=MAX_VELOCITY_SIGMA,
         altitude_noise_m=settings.sensor_altitude_noise_m,
+        vertical_rate_sigma_m_s=settings.vertical_rate_sigma_m_s,
     )
 
 
@@ -225,7 +226,18 @@ class Stacked:
         a, b = rel[..., :-1], rel[..., 1:]
         with np.errstate(invalid="ignore"):
             gap = np.where(a * b > 0, np.minimum(np.abs(a), np.abs(b)), 0.0) - reach
-        return np.where(np.isnan(gap), -math.inf, gap / sigma)
+        return np.where(np.isnan(gap), -math.inf, depth_or_sigmas(gap, sigma, reach))
+
+
+def depth_or_sigmas(gap: FloatArray, sigma: FloatArray, extent: FloatArray | float) -> FloatArray:
+    """How far a track keeps out of a volume whose ``gap`` (the distance from its predicted boundary,
+    the margin included; negative inside) is uncertain by ``sigma``: outside, in standard deviations;
+    inside, as the depth, a share of the volume's ``extent`` (its size with the margin: -1 at the
+    centre). A depth counts what no deviation can: a track already inside the volume (a slow intruder
+    first seen within well clear) is as deep now whatever it does, and deviations, growing with the
+    horizon, would make a deeper intrusion later look shallower than the one now; the depth tells an
+    escape that leaves from a track that goes deeper. Both are 0 on the boundary."""
+    return np.where(gap >= 0.0, gap / sigma, gap / np.maximum(extent, 1e-12))
 
 
 def planner_obstacle(

@@ -86,6 +86,7 @@ class RealtimePlanner:
         self.tracker = make_tracker(self.settings)
         self.flown: list[FloatArray] = [np.array([[self.t, *self.position]])]
         self.tracking: list[list[tuple[float, ...]]] = [[] for _ in scenario.moving]
+        self.confirmed_s: dict[int, float] = {}  # obstacle -> when a track of it was first trusted
         self.replans: list[Replan] = []
         self.last_replan = -math.inf
         self.reached = False
@@ -156,6 +157,9 @@ class RealtimePlanner:
             if track.updates > 1:
                 true = self.scenario.moving[m.source].position_at(self.t)
                 self.tracking[m.source].append((self.t, *true, *m.position, *prior))
+        for track in self.tracker.confirmed():
+            if track.last_update_s == self.t:
+                self.confirmed_s.setdefault(track.sources[-1], self.t)
 
     def predictions(self) -> list[Prediction]:
         """The confirmed tracks' predictions over the horizon, at every period from now."""
@@ -380,6 +384,7 @@ class RealtimePlanner:
             separation_per_obstacle_km=separations,
             clock=self.clock,
             track_sources={tr.id: max(set(tr.sources), key=tr.sources.count) for tr in self.tracker.history},
+            confirmed_s=dict(self.confirmed_s),
             losses=losses_of(uav, obstacles, radii, self.static_world, self.scenario.bounds, half_heights),
         )
 

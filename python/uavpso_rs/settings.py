@@ -34,6 +34,13 @@ class SimulationSettings:
     confidence circle at the time of closest approach) holds the obstacle; ``track_timeout_s`` drops a
     track not measured for that long; ``escape_turn_radius_km`` is the turn radius of the emergency
     escape manoeuvres (100 m/s at 30 degrees of bank turns on 1.77 km).
+
+    Traffic in three dimensions: the sensor measures altitude with ``sensor_altitude_noise_m``; a new
+    track's vertical rate is unknown, of standard deviation ``vertical_rate_sigma_m_s`` about level
+    flight (30 m/s by default: any light aircraft's climb; a study of known traffic takes its own
+    spread, see :meth:`~uavpso_rs.encounter_model.EncounterModel.vertical_rate_sigma_m_s`);
+    ``vertical_margin_m`` is kept above and below a cylinder; escapes may climb or descend within
+    ``escape_altitudes_m`` (None: level only) at ``escape_vertical_rate_m_s``.
     """
 
     period_s: float = 1.0
@@ -58,6 +65,7 @@ class SimulationSettings:
     vertical_margin_m: float = 30.0
     escape_altitudes_m: tuple[float, float] | None = None
     escape_vertical_rate_m_s: float = 5.0
+    vertical_rate_sigma_m_s: float = 30.0
 
     def __post_init__(self) -> None:
         if self.predictor not in PREDICTORS:
@@ -88,6 +96,7 @@ class SimulationSettings:
             "horizon_s",
             "replan_interval_s",
             "escape_vertical_rate_m_s",
+            "vertical_rate_sigma_m_s",
         ):
             v = number(f"simulation.{name}", getattr(self, name))
             if not (math.isfinite(v) and v > 0):

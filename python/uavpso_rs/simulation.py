@@ -175,7 +175,9 @@ class SimulationResult:
     obstacle, rows ``(t, true x, true y, measured x, measured y, predicted x, predicted y)`` where the
     prediction is the one-step-ahead estimate of the track that took the measurement, made a period
     earlier; ``track_sources``: for each track id, the obstacle most of its measurements came from
-    (ground truth the loop never reads, for evaluating it).
+    (ground truth the loop never reads, for evaluating it); ``confirmed_s``: for each obstacle, when
+    the loop first trusted a track measured from it (its prediction then counts), the same ground
+    truth.
     """
 
     scenario: Scenario
@@ -191,6 +193,7 @@ class SimulationResult:
     clock: str = "simulated"
     track_sources: dict[int, int] = field(default_factory=dict)
     losses: list[Loss] = field(default_factory=list)
+    confirmed_s: dict[int, float] = field(default_factory=dict)
 
     @property
     def three_d(self) -> bool:

@@ -322,6 +322,10 @@ def as_steps(steps: int) -> int:
 #: by some 2.5 m/s a minute, the predicted altitude 85 m uncertain (1 sigma) a minute ahead.
 VERTICAL_Q = 0.1
 
+#: A new track's vertical rate, unknown: its standard deviation (m/s) about level flight (any light
+#: aircraft's climb).
+VERTICAL_RATE_SIGMA_M_S = 30.0
+
 
 class VerticalFilter:
     """A constant-vertical-rate Kalman filter of one track's altitude (m) and vertical rate (m/s),
@@ -329,13 +333,20 @@ class VerticalFilter:
     deviation ``noise_m``. It keeps its own time, so a track missed for a period is propagated over
     the whole gap at its next measurement."""
 
-    def __init__(self, t: float, altitude_m: float, noise_m: float, q: float = VERTICAL_Q) -> None:
+    def __init__(
+        self,
+        t: float,
+        altitude_m: float,
+        noise_m: float,
+        q: float = VERTICAL_Q,
+        rate_sigma_m_s: float = VERTICAL_RATE_SIGMA_M_S,
+    ) -> None:
         self.r = max(float(noise_m), 1e-3) ** 2  # a perfect sensor still gets a little noise
         self.q = _positive("q", q)
         self.t = t
         self.x = np.array([altitude_m, 0.0])
-        # The rate is unknown at first: a standard deviation of 30 m/s (any light aircraft's climb).
-        self.p = np.diag([self.r, 900.0])
+        # The rate is unknown at first: level on average, spread by ``rate_sigma_m_s``.
+        self.p = np.diag([self.r, _positive("rate_sigma_m_s", rate_sigma_m_s) ** 2])
 
     def _propagate(self, dt: float) -> tuple[FloatArray, FloatArray]:
         f = constant_velocity(dt)[:2, :2]
@@ -399,7 +410,9 @@ class Tracker:
     covariance) inside a chi-square gate of ``gate_probability``; a measurement no track takes starts a
     new track. A track not measured for ``timeout_s`` is dropped (its next measurement starts afresh).
     A track is *confirmed*, and its prediction trusted, once it has ``min_updates`` measurements and its
-    velocity's standard deviation is below ``max_velocity_sigma`` (km/s).
+    velocity's standard deviation is below ``max_velocity_sigma`` (km/s). Measured altitudes are
+    filtered per track (:class:`VerticalFilter`, with ``altitude_noise_m`` and a new track's vertical
+    rate spread by ``vertical_rate_sigma_m_s``).
     """
 
     def __init__(
@@ -410,9 +423,11 @@ class Tracker:
         min_updates: int = 3,
         max_velocity_sigma: float = 0.02,
         altitude_noise_m: float = 15.0,
+        vertical_rate_sigma_m_s: float = VERTICAL_RATE_SIGMA_M_S,
     ) -> None:
         self.make_predictor = make_predictor
         self.altitude_noise_m = float(altitude_noise_m)
+        self.vertical_rate_sigma_m_s = _positive("vertical_rate_sigma_m_s", vertical_rate_sigma_m_s)
         self.gate = confidence_scale(gate_probability) ** 2
         self.timeout_s = _positive("timeout_s", timeout_s)
         self.min_updates = int(min_updates)
@@ -437,7 +452,7 @@ class Tracker:
             if track is None:
                 track = Track(self._next_id, self.make_predictor(), m.radius, t, t, 1, [m.source])
                 if m.altitude_m is not None:
-                    track.vertical = VerticalFilter(t, m.altitude_m, self.altitude_noise_m)
+                    track.vertical = self._vertical(t, m.altitude_m)
                     track.half_height_m = m.half_height_m
                 self._next_id += 1
                 track.predictor.update(m.position)
@@ -453,13 +468,18 @@ class Tracker:
             track.sources.append(m.source)
             if m.altitude_m is not None:
                 if track.vertical is None:
-                    track.vertical = VerticalFilter(t, m.altitude_m, self.altitude_noise_m)
+                    track.vertical = self._vertical(t, m.altitude_m)
                 else:
                     track.vertical.update(t, m.altitude_m)
                 if m.half_height_m is not None:
                     track.half_height_m = max(track.half_height_m or 0.0, m.half_height_m)
             out.append((m, track, prior))
         return out
+
+    def _vertical(self, t: float, altitude_m: float) -> VerticalFilter:
+        return VerticalFilter(
+            t, altitude_m, self.altitude_noise_m, rate_sigma_m_s=self.vertical_rate_sigma_m_s
+        )
 
     def _associate(self, measurements: Sequence[Measurement]) -> dict[int, Track]:
         if not self.tracks or not measurements:
