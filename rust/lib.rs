@@ -13,6 +13,7 @@ pub mod cost;
 pub mod encoding;
 pub mod error;
 pub mod field;
+pub mod fillet;
 pub mod geometry;
 pub mod guidance;
 pub mod immune;

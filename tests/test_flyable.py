@@ -9,9 +9,11 @@ import statistics
 
 import numpy as np
 import pytest
+import reference_fillet
 
 import uavpso_rs as up
 from uavpso_rs import flyable, maps, reference
+from uavpso_rs.polyline import douglas_peucker_levels
 
 R = 1.8
 
@@ -179,3 +181,57 @@ def test_turn_radius_fields_are_values(tmp_path):
     ]:
         with pytest.raises(up.InvalidScenarioError, match=field):
             up.Scenario.paper().replace(**kwargs)
+
+
+def _random_polylines(rng: np.random.Generator, count: int) -> list[np.ndarray]:
+    out = []
+    for _ in range(count):
+        k = int(rng.integers(2, 12))
+        pts = np.cumsum(rng.normal(size=(k, 2)) * rng.choice([0.05, 0.5, 3.0]), axis=0)
+        if rng.random() < 0.2:
+            pts[rng.integers(0, k)] = pts[rng.integers(0, k)]  # repeats, some not consecutive
+        out.append(pts)
+    return out
+
+
+def test_the_core_fillet_is_the_python_reference_bit_for_bit():
+    rng = np.random.default_rng(7)
+    flown = 0
+    for pts in _random_polylines(rng, 600):
+        radius = float(rng.choice([0.01, 0.16, 0.5, 1.8, 5.0]))
+        heading = None if rng.random() < 0.3 else float(rng.uniform(-4.0, 4.0))
+        expected = reference_fillet.fillet(pts, radius, heading)
+        got = flyable.fillet(pts, radius, heading)
+        assert (expected is None) == (got is None)
+        if got is not None:
+            flown += 1
+            assert got.shape == expected.shape and np.array_equal(got, expected)
+    assert flown > 400
+
+
+def test_the_core_curvature_is_the_python_reference_bit_for_bit():
+    rng = np.random.default_rng(8)
+    for pts in _random_polylines(rng, 300):
+        assert np.array_equal(flyable.curvature_radii(pts), reference_fillet.curvature_radii(pts))
+    for k in (3, 10, 60):
+        a = np.linspace(0.0, rng.uniform(0.1, 6.0), k)
+        circle = 1.7 * np.column_stack([np.cos(a), np.sin(a)])
+        assert np.array_equal(flyable.curvature_radii(circle), reference_fillet.curvature_radii(circle))
+
+
+def test_fillet_refuses_bad_input_naming_the_field():
+    with pytest.raises(up.InvalidScenarioError, match=r"polyline\[1\]\[0\]"):
+        flyable.fillet([[0.0, 0.0], [math.nan, 1.0]], 1.0)
+    with pytest.raises(up.InvalidScenarioError, match="radius"):
+        flyable.fillet([[0.0, 0.0], [1.0, 1.0]], 0.0)
+    with pytest.raises(up.InvalidScenarioError, match="start_heading"):
+        flyable.fillet([[0.0, 0.0], [1.0, 1.0]], 1.0, math.inf)
+
+
+def test_thinning_at_several_tolerances_is_thinning_at_each():
+    rng = np.random.default_rng(9)
+    tolerances = (0.01, 0.03, 0.1, 0.3, 1.0)
+    for _ in range(200):
+        pts = np.cumsum(rng.normal(size=(int(rng.integers(1, 80)), 2)) * 0.1, axis=0)
+        levels = douglas_peucker_levels(pts, tolerances)
+        assert levels == [reference_fillet.douglas_peucker(pts, tol) for tol in tolerances]

@@ -3,7 +3,8 @@
 //!
 //! One concept a module: `errors` (the exception classes and the panic guard), `convert` (values in
 //! and out), `world`, `config`, `vertical` (terrain and the band), `termination` (the cancel flag)
-//! and `problem` (the entry points); this one only registers them.
+//! `problem` (the entry points) and `track` (the fillet to a turn radius); this one only registers
+//! them.
 
 use pyo3::prelude::*;
 
@@ -12,6 +13,7 @@ mod convert;
 mod errors;
 mod problem;
 mod termination;
+mod track;
 mod vertical;
 mod world;
 
@@ -52,6 +54,12 @@ fn core_module(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(check_problem, m)?)?;
     m.add_function(wrap_pyfunction!(check_polygon, m)?)?;
     m.add_function(wrap_pyfunction!(scattered_threats, m)?)?;
+    m.add_function(wrap_pyfunction!(track::fillet, m)?)?;
+    m.add_function(wrap_pyfunction!(track::curvature_radii, m)?)?;
+    m.add("STRAIGHT_RAD", crate::fillet::STRAIGHT_RAD)?;
+    m.add("MAX_CURVE_TURN_RAD", crate::fillet::MAX_CURVE_TURN_RAD)?;
+    m.add("FILLET_ARC_STEP_RAD", crate::fillet::ARC_STEP_RAD)?;
+    m.add("FILLET_SPACING_KM", crate::fillet::SPACING_KM)?;
     #[cfg(feature = "panic-probe")]
     m.add_function(wrap_pyfunction!(_panic_probe, m)?)?;
     Ok(())
