@@ -349,8 +349,10 @@ class VerticalFilter:
         self.p = np.diag([self.r, _positive("rate_sigma_m_s", rate_sigma_m_s) ** 2])
 
     def _propagate(self, dt: float) -> tuple[FloatArray, FloatArray]:
-        f = constant_velocity(dt)[:2, :2]
-        return f @ self.x, f @ self.p @ f.T + white_acceleration_noise(dt, self.q)[:2, :2]
+        # One axis of constant_velocity and white_acceleration_noise (their 4x4 forms' first block).
+        f = np.array([[1.0, dt], [0.0, 1.0]])
+        noise = self.q * np.array([[dt**3 / 3.0, dt**2 / 2.0], [dt**2 / 2.0, dt]])
+        return f @ self.x, f @ self.p @ f.T + noise
 
     def update(self, t: float, altitude_m: float) -> None:
         """Takes the altitude measured at ``t``."""
