@@ -39,6 +39,7 @@ from .realtime import RealtimePlanner, simulate
 from .scenario import Scenario
 from .settings import PREDICTORS, SimulationSettings
 from .simulation import SimulationResult
+from .threats import Threat
 from .validation import band, number
 
 if TYPE_CHECKING:
@@ -65,6 +66,7 @@ RESULT_DTYPE = np.dtype(
         ("min_v_unequipped_m", np.float64),
         ("weight", np.float64),
         ("nmac_avoidable", bool),  # an NMAC with avoidance where an escape existed (escape_existed)
+        ("static_entry_m", np.float64),  # the deepest the flight with avoidance went into a static threat
     ]
 )
 
@@ -96,7 +98,9 @@ class EncounterSetup:
     ``avoidance`` False flies the loop without its four-case restrictions. A new track's unknown
     vertical rate is spread by ``vertical_rate_sigma_m_s`` about level flight (None: the model's own
     spread, :meth:`~uavpso_rs.encounter_model.EncounterModel.vertical_rate_sigma_m_s`; a few noisy
-    altitudes alone would read a level intruder as climbing at metres a second).
+    altitudes alone would read a level intruder as climbing at metres a second). ``threats`` are
+    static threats (terrain, no-fly zones) in the ownship's frame: km, the UAV starting at (0, 0) and
+    heading east along y = 0; the initial plan, every re-plan and every escape keep clear of them.
     """
 
     uav_speed_m_s: float = 30.0
@@ -116,6 +120,7 @@ class EncounterSetup:
     vertical_rate_m_s: float = 5.0
     avoidance: bool = True
     vertical_rate_sigma_m_s: float | None = None
+    threats: tuple[Threat, ...] = ()
 
     def __post_init__(self) -> None:
         for name in (
@@ -158,6 +163,11 @@ class EncounterSetup:
             raise InvalidConfigError(
                 f"setup.t_cpa_s = {self.t_cpa_s!r}: must be before duration_s = {self.duration_s!r}"
             )
+        object.__setattr__(self, "threats", tuple(self.threats))
+        try:
+            self.ownship_scenario()  # the threats, checked as the scenario checks them
+        except InvalidScenarioError as exc:
+            raise InvalidConfigError(f"setup.{exc}") from None
 
     def ownship_scenario(self, model: EncounterModel | None = None) -> Scenario:
         """The encounter's scenario without its intruder: a straight flight east that outlasts the
@@ -176,7 +186,7 @@ class EncounterSetup:
         return Scenario(
             (0.0, 0.0),
             (reach, 0.0),
-            [],
+            list(self.threats),
             bounds=(-half, reach + half, -half, half),
             uav_speed=speed,
             name="encounter",
@@ -365,6 +375,7 @@ def run_encounter(
     row["min_h_unequipped_m"], row["min_v_unequipped_m"] = without.min_h_m, without.min_v_m
     row["weight"] = encounter.weight
     row["nmac_avoidable"] = with_avoidance.nmac and escape_existed(flight, setup)
+    row["static_entry_m"] = flight.deepest_static_entry_km * 1000.0
     return row[()]
 
 
@@ -574,6 +585,8 @@ class EncounterStudy:
             "lowc_risk_ratio": self.lowc_risk_ratio,
             "lowc_risk_ratio_ci95": list(self.lowc_risk_ratio_ci),
             "nmac_where_an_escape_existed": int(self.results["nmac_avoidable"].sum()),
+            "static_entries": int(np.count_nonzero(self.results["static_entry_m"] > 0)),
+            "deepest_static_entry_m": float(self.results["static_entry_m"].max(initial=0.0)),
         }
 
     def plot(self) -> Figure:
@@ -638,6 +651,11 @@ class EncounterStudy:
             lines.append(f"{label:<22}{'':>21}{value:>12.4g}   [{ci[0]:.4g}, {ci[1]:.4g}]")
         avoidable = int(self.results["nmac_avoidable"].sum())
         lines.append(f"NMACs with avoidance where an escape existed at confirmation: {avoidable}")
+        entries = self.results["static_entry_m"]
+        lines.append(
+            f"flights with avoidance that entered a static threat or left the map: "
+            f"{int(np.count_nonzero(entries > 0))} (deepest {float(entries.max(initial=0.0)):.0f} m)"
+        )
         return "\n".join(lines)
 
 
