@@ -4,6 +4,8 @@
     python benches/bench_encounter_study.py --count 10000 --workers 2 --out results/encounters
     # the same on a Dask cluster (10^6 on a small one):
     python benches/bench_encounter_study.py --count 1000000 --backend dask --address tcp://HOST:8786
+    # beside a no-fly zone (terrain always wins: no flight may enter it, whatever the traffic):
+    python benches/bench_encounter_study.py --count 1000 --workers 2 --zone 1.2,0.5,0.3
     # the same seed serially, on a Dask local cluster and on a local Ray of 2 workers each:
     # per-encounter results compared bit for bit, throughput per core with 1 and 2 workers
     python benches/bench_encounter_study.py --identity 1000
@@ -21,7 +23,7 @@ import time
 from pathlib import Path
 
 from uavpso_rs import encounters as en
-from uavpso_rs.cli import strict_json
+from uavpso_rs.cli import encounter_zones, strict_json
 from uavpso_rs.plots import save
 
 
@@ -61,6 +63,9 @@ def main() -> int:
     p.add_argument("--address", help="a Dask scheduler or Ray cluster to run on")
     p.add_argument("--out", help="folder for summary.json, results.npy, encounters.png and the worst")
     p.add_argument("--identity", type=int, metavar="N", help="compare backends on N encounters instead")
+    p.add_argument(
+        "--zone", action="append", default=[], metavar="X,Y,R", help="a circular no-fly zone (km); repeatable"
+    )
     args = p.parse_args()
     if args.identity:
         return identity(args.identity, args.seed, args.model)
@@ -72,6 +77,7 @@ def main() -> int:
         workers=args.workers,
         address=args.address,
         show_progress=True,
+        setup=en.EncounterSetup(threats=encounter_zones(args.zone)),
     )
     print(study.table())
     print("\n| backend | workers | encounters | wall s | encounters/s | per core |")

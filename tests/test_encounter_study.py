@@ -4,11 +4,13 @@ without avoidance, NMAC and loss-of-well-clear counts, their intervals, and the 
 from __future__ import annotations
 
 import dataclasses
+import itertools
 import json
 import math
 
 import numpy as np
 import pytest
+from independent_cost import seg_point_distance
 from scipy.stats import binomtest
 
 import uavpso_rs as up
@@ -237,3 +239,38 @@ def test_the_vertical_rate_prior_is_the_models_spread():
     assert en.build(model, fixed, None, 0, 0)[0].simulation.vertical_rate_sigma_m_s == 4.0
     with pytest.raises(InvalidConfigError, match=r"setup\.vertical_rate_sigma_m_s"):
         en.EncounterSetup(vertical_rate_sigma_m_s=0.0)
+
+
+def test_encounters_beside_a_no_fly_zone_never_enter_it(tmp_path, capsys):
+    assert (
+        main(
+            [
+                "encounters",
+                "--count",
+                "4",
+                "--seed",
+                "2",
+                "--zone",
+                "1.2,0.5,0.3",
+                "--out",
+                str(tmp_path),
+                "--json",
+            ]
+        )
+        == 0
+    )
+    summary = json.loads(capsys.readouterr().out)
+    assert summary["static_entries"] == 0 and summary["deepest_static_entry_m"] == 0.0
+    setup = en.EncounterSetup(threats=(up.CircleThreat(1.2, 0.5, 0.3),))
+    model = load_model("fwse")
+    for i in range(4):
+        scenario, _, _ = en.build(model, setup, None, 2, i)
+        flight = up.simulate(scenario, seed=en.encounter_seed(2, i))
+        # Every flown segment clears the zone, by closed-form segment-to-centre distances.
+        xy = flight.uav_trajectory[:, 1:3]
+        d = [seg_point_distance(a, b, np.array([1.2, 0.5])) for a, b in itertools.pairwise(xy)]
+        assert min(d) >= 0.3
+    assert main(["encounters", "--count", "1", "--zone", "1.2,0.5"]) == 2
+    assert "--zone[0] = '1.2,0.5': must be X,Y,R" in capsys.readouterr().err
+    with pytest.raises(InvalidConfigError, match=r"setup\.start"):
+        en.EncounterSetup(threats=(up.CircleThreat(0.0, 0.0, 0.2),))

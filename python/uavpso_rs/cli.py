@@ -20,7 +20,7 @@ from .config import PlannerConfig
 from .errors import InvalidConfigError, InvalidScenarioError, UavPsoError
 from .planner import plan
 from .realtime import simulate
-from .scenario import EllipseThreat, Scenario
+from .scenario import CircleThreat, EllipseThreat, Scenario
 
 if TYPE_CHECKING:
     from .terrain import Dem
@@ -527,6 +527,13 @@ def build_parser() -> argparse.ArgumentParser:
     e.add_argument("--worst", type=int, default=5, help="how many worst encounters to write (with --out)")
     e.add_argument("--json", action="store_true", help="print the summary as JSON")
     e.add_argument("--quiet", action="store_true", help="no progress line")
+    e.add_argument(
+        "--zone",
+        action="append",
+        default=[],
+        metavar="X,Y,R",
+        help="a circular no-fly zone (km, the UAV starting at 0,0 heading east); repeatable",
+    )
     e.set_defaults(func=_encounters_command)
     s = sub.add_parser("scenarios", help="list the shipped scenarios")
     s.set_defaults(func=_scenarios_command)
@@ -568,8 +575,21 @@ def _fly_command(args: argparse.Namespace) -> int:
     return 0 if check.reached_goal and check.min_clearance_km >= 0 else 3
 
 
+def encounter_zones(values: list[str]) -> tuple[CircleThreat, ...]:
+    """``--zone X,Y,R`` values as circular static threats in the ownship's frame."""
+    zones = []
+    for k, value in enumerate(values):
+        parts = value.split(",")
+        try:
+            x, y, r = (float(p) for p in parts)
+        except ValueError:
+            raise InvalidConfigError(f"--zone[{k}] = {value!r}: must be X,Y,R (three numbers, km)") from None
+        zones.append(CircleThreat(x, y, r))
+    return tuple(zones)
+
+
 def _encounters_command(args: argparse.Namespace) -> int:
-    from .encounters import run
+    from .encounters import EncounterSetup, run
 
     address = args.scheduler if args.backend == "dask" else args.address
     if args.scheduler and args.backend != "dask":
@@ -582,6 +602,7 @@ def _encounters_command(args: argparse.Namespace) -> int:
         workers=args.workers,
         address=address,
         show_progress=not args.quiet,
+        setup=EncounterSetup(threats=encounter_zones(args.zone)),
     )
     summary = study.summary()
     if args.out:
