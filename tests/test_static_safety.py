@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 import uavpso_rs as up
-from uavpso_rs import escapes
+from uavpso_rs import escapes, routes
 from uavpso_rs.adoption import Assessor, Candidate, choose, rank
 from uavpso_rs.flown import FlownTrack
 from uavpso_rs.prediction import Stacked
@@ -84,7 +84,7 @@ def brute_force_best(assessor, position, heading, current, goal, radius, horizon
     out = []
     for k in range(len(side)):
         move = fan.polyline(int(side[k]), int(steps[k]), float(hold[k]))
-        out.append(assessor.assess("escape", escapes._with_tail(assessor, move, current, goal, MARGIN)))
+        out.append(assessor.assess("escape", routes.with_tail(assessor, move, current, goal, MARGIN)))
     return max(out, key=assessor.escape_rank)
 
 
@@ -114,7 +114,7 @@ def test_the_bounded_escape_search_finds_the_best_completed_escape(seed):
     goal = np.array(sc.goal)
     # The track flown now: clear of the static threats, as the loop's always is.
     current = world.shortest_route(
-        tuple(position), sc.goal, MARGIN + escapes.TAIL_SLACK_KM, escapes.ROUTE_STEP_RAD
+        tuple(position), sc.goal, MARGIN + routes.TAIL_SLACK_KM, routes.ROUTE_STEP_RAD
     )
     best = brute_force_best(assessor, position, heading, current, goal, 1.8, 30.0)
     # With a bound from every sample the search finds the best exactly ...
@@ -198,10 +198,10 @@ def test_an_initial_plan_into_a_static_threat_is_not_flown():
         for s in range(300)
         if not up.plan(sc, config.replace(seed=s, safety_margin=sc.simulation.safety_margin_km)).feasible
     )
-    loop = up.RealtimePlanner(sc, up.PlannerConfig.paper(), seed=None)
-    loop.initial = up.plan(sc, config.replace(seed=bad, safety_margin=sc.simulation.safety_margin_km))
-    path = loop._initial_track()
-    assert not loop.initial.feasible
+    margin = sc.simulation.safety_margin_km
+    initial = up.plan(sc, config.replace(seed=bad, safety_margin=margin))
+    path = routes.initial_track(sc, sc.world.with_moving([]), initial, margin)
+    assert not initial.feasible
     clearance = sc.world.with_moving([]).path_clearance(np.ascontiguousarray(path), 0.0, 1.0)
     assert clearance >= sc.simulation.safety_margin_km * (1 - 1e-6)
     assert math.dist(path[0], sc.start) < 1e-9 and math.dist(path[-1], sc.goal) < 1e-9

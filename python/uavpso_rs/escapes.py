@@ -3,9 +3,10 @@ a new plan keeps the margin.
 
 A manoeuvre turns from the current heading on the vehicle's radius, left or right, by 0 to 180
 degrees in steps of :data:`TURN_STEP_DEG`, then holds the new heading for a share of the horizon's
-distance (:data:`HOLD_SHARES`). What follows it is a tail to the goal: the straight line where it
-keeps the static margin, otherwise the exact shortest route around the static threats
-(``World.shortest_route``), so an escape never commits the UAV to a static threat later either.
+distance (:data:`HOLD_SHARES`). What follows it is a tail to the goal (:mod:`~uavpso_rs.routes`):
+the straight line where it keeps the static margin, otherwise the exact shortest route around the
+static threats (``World.shortest_route``), so an escape never commits the UAV to a static threat
+later either.
 With a turn radius limit the whole escape is filleted to it.
 
 Tails cost a route-graph query each, so the search is best-first with a bound: every manoeuvre is
@@ -25,10 +26,12 @@ from collections.abc import Callable
 import numpy as np
 import numpy.typing as npt
 
-from . import _core
 from .adoption import Assessor, Candidate
-from .polyline import arc_lengths
+from .flown import FlownTrack
+from .flyable import RADIUS_SLACK, fillet
 from .prediction import INFLATION_HORIZON_S
+from .routes import with_tail
+from .scenario import Scenario
 
 FloatArray = npt.NDArray[np.float64]
 
@@ -40,11 +43,6 @@ HOLD_SHARES = (1.0 / 3.0, 2.0 / 3.0, 1.0)
 MAX_TAILS = 8
 #: The search's bound reads every this many prediction samples.
 BOUND_STRIDE = 3
-#: Arc vertices of the tails' routes, rad apart at most: their chords cut inside the inflated threat
-#: by r (1 - cos(step / 2)), 5e-5 r ...
-ROUTE_STEP_RAD = 0.02
-#: ... so the routes keep the margin plus this (km): clear of the margin for threats up to 200 km.
-TAIL_SLACK_KM = 0.01
 
 
 def turns_deg() -> tuple[float, ...]:
@@ -145,7 +143,7 @@ def search(
         if len(done) >= MAX_TAILS or (done and assessor.escape_rank(done[0]) >= key):
             break
         move = fan.polyline(int(side[k]), int(steps[k]), float(hold[k]))
-        path = finish(_with_tail(assessor, move, current, goal_xy, assessor.margin))
+        path = finish(with_tail(assessor, move, current, goal_xy, assessor.margin))
         if path is None:
             continue
         done.append(assessor.assess("escape", path))
@@ -174,6 +172,32 @@ def vertical(
         assessor.assess("escape", current, profile.then(assessor.t, target, rate_m_s))
         for target in sorted(targets, key=lambda a: (abs(a - now), a))
     ]
+
+
+def escape_candidates(
+    assessor: Assessor, scenario: Scenario, track: FlownTrack, position: FloatArray
+) -> list[Candidate]:
+    """Every escape worth comparing from ``position`` on ``track`` at the assessor's time: the turns
+    (:func:`search`, on the escape radius or the vehicle's if larger, the turn back toward the goal
+    rounded to the vehicle's radius) and, in a flight at an altitude that may leave it, the climbs
+    and descents (:func:`vertical`)."""
+    t, settings = assessor.t, scenario.simulation
+    heading = track.heading(t)
+    limit = scenario.min_turn_radius_km
+    escape_radius = settings.escape_turn_radius_km
+    radius = escape_radius if limit is None else max(limit, escape_radius)
+    h0 = math.atan2(heading[1], heading[0])
+
+    def finish(path: FloatArray) -> FloatArray | None:
+        # The turn back toward the goal after the hold is a corner: round it to the vehicle's radius.
+        return path if limit is None else fillet(path, limit * (1 + RADIUS_SLACK), h0)
+
+    horizon_km = scenario.uav_speed * settings.horizon_s
+    turns = search(assessor, position, heading, track.remainder(t), scenario.goal, radius, horizon_km, finish)
+    limits = settings.escape_altitudes_m
+    if limits is None or assessor.altitude is None:
+        return turns
+    return turns + vertical(assessor, track.remainder(t), limits, settings.escape_vertical_rate_m_s)
 
 
 def _within_reach(assessor: Assessor, position: FloatArray) -> npt.NDArray[np.bool_]:
@@ -265,62 +289,3 @@ def _static_clearances(
         inside = np.minimum.reduce([v[:, 0] - xmin, xmax - v[:, 0], v[:, 1] - ymin, ymax - v[:, 1]])
         edge = np.where(side == d, np.minimum(edge, np.minimum.accumulate(inside)[steps]), edge)
     return np.where(edge < 0.0, np.minimum(static, edge), static)
-
-
-def _with_tail(
-    assessor: Assessor, move: FloatArray, current: FloatArray, goal: FloatArray, margin: float
-) -> FloatArray:
-    """The manoeuvre, then to the goal: straight where that keeps the static margin, else by joining
-    the current track (clear of the static threats) at the first point ahead that a straight
-    connector reaches within the margin, else by the exact shortest route around the static threats
-    (the straight line when there is none: the assessment then says how deep it goes)."""
-    end = move[-1]
-    world = assessor.world
-    if assessor.static_clearance(np.vstack([end, goal])) >= margin:
-        return np.vstack([move, goal])
-    joined = _join(world, end, current, margin)
-    if joined is not None:
-        return np.vstack([move, joined])
-    route = static_route(world, end, goal, margin)
-    return np.vstack([move, goal]) if route is None else np.vstack([move, route[1:]])
-
-
-def static_route(world: _core.World, start: FloatArray, goal: FloatArray, margin: float) -> FloatArray | None:
-    """The exact shortest route from ``start`` to ``goal`` around the static threats that keeps
-    ``margin`` (its sampled arcs included: :data:`TAIL_SLACK_KM`); None when there is none, or when
-    ``start`` is off the map."""
-    try:
-        route = world.shortest_route(
-            (float(start[0]), float(start[1])),
-            (float(goal[0]), float(goal[1])),
-            margin + TAIL_SLACK_KM,
-            ROUTE_STEP_RAD,
-        )
-    except ValueError:
-        return None
-    return None if route is None else np.asarray(route)
-
-
-#: Points of the current track a tail may join, this far apart (km).
-JOIN_SPACING_KM = 2.0
-
-
-def _join(world: _core.World, end: FloatArray, current: FloatArray, margin: float) -> FloatArray | None:
-    """The rest of ``current`` from the first of its points (every :data:`JOIN_SPACING_KM`, from the
-    one nearest ``end`` on) that a straight connector from ``end`` reaches keeping ``margin``."""
-    arc = arc_lengths(current)
-    if arc[-1] <= 0.0:
-        return None
-    nearest = int(np.argmin(np.linalg.norm(current - end, axis=1)))
-    s = np.arange(arc[nearest], arc[-1], JOIN_SPACING_KM)
-    if len(s) == 0:
-        return None
-    points = np.column_stack([np.interp(s, arc, current[:, 0]), np.interp(s, arc, current[:, 1])])
-    zigzag = np.ascontiguousarray(
-        np.stack([np.broadcast_to(end, points.shape), points], axis=1).reshape(-1, 2)
-    )
-    clear = np.asarray(world.segment_clearances(zigzag))[0::2] >= margin
-    if not clear.any():
-        return None
-    j = int(np.argmax(clear))
-    return np.vstack([points[j], current[arc > s[j]]])

@@ -3,10 +3,13 @@ flown record's rows made exact for separation (both motions linear between conse
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import numpy.typing as npt
 
 from .avoidance import segment_approaches
+from .moving import MovingObstacle
 from .polyline import arc_lengths
 from .scenario import Scenario
 
@@ -141,3 +144,35 @@ def union_rows(rows: FloatArray, scenario: Scenario, times: npt.ArrayLike = ()) 
     x = np.interp(times, t[keep], rows[keep, 1])
     y = np.interp(times, t[keep], rows[keep, 2])
     return np.column_stack([times, x, y])
+
+
+def trajectories(
+    uav: FloatArray, moving: tuple[MovingObstacle, ...], altitude: AltitudeProfile | None
+) -> tuple[FloatArray, list[FloatArray], list[float | None] | None]:
+    """A flight's rows: the UAV's ``(t, x, y)`` (``uav``), each obstacle's true position at the same
+    times and, in a flight at an ``altitude`` among 3-D traffic, the altitudes as a fourth column
+    (NaN for traffic without) with the obstacles' half-heights (None otherwise)."""
+    t = uav[:, 0]
+    obstacles = [np.column_stack([t, o.positions_at(t)]) for o in moving]
+    if altitude is None or not any(o.has_altitude for o in moving):
+        return uav, obstacles, None
+    # Among 3-D traffic: rows carry altitudes and separations are from the cylinders.
+    uav = np.column_stack([uav, altitude.at(t)])
+    obstacles = [
+        np.column_stack([rows, o.altitudes_at(t) if o.has_altitude else np.full(len(t), np.nan)])
+        for rows, o in zip(obstacles, moving, strict=True)
+    ]
+    return uav, obstacles, [o.half_height_m for o in moving]
+
+
+def separations_of(
+    uav: FloatArray, obstacles: list[FloatArray], radii: list[float], half_heights: list[float | None] | None
+) -> list[float]:
+    """Each obstacle's smallest true separation from the flight (exact; from its cylinder among 3-D
+    traffic, see :func:`trajectories`)."""
+    if half_heights is None:
+        return [separation(uav, o, r) for o, r in zip(obstacles, radii, strict=True)]
+    return [
+        float(cylinder_clearances(uav, rows, r, h).min(initial=math.inf))
+        for rows, r, h in zip(obstacles, radii, half_heights, strict=True)
+    ]

@@ -1,15 +1,14 @@
 """The real-time re-planning loop: the UAV flies its reference track in steps of T, a range-limited
 noisy sensor returns unlabelled measurements of the moving obstacles, a tracker propagates every
-track every period and predicts each confirmed one (:mod:`~uavpso_rs.prediction`), a predicted
-conflict within the horizon triggers a re-plan from the current position under a budget
-(:mod:`~uavpso_rs.budget`), and the adoption policy (:mod:`~uavpso_rs.adoption`) flies the safest of
-the current track, the new plans and the turn-limited escapes (:mod:`~uavpso_rs.escapes`): never
-into a static threat where anything else exists.
-
-Obstacles are unknown until sensed: the initial track is planned against the static threats only
-(the paper's off-line static plan; if that plan is not clear of them, the exact route around them is
-flown instead). The static world is built once; a re-plan only adds its predicted obstacles to it.
-See docs/avoidance.md.
+track every period (:mod:`~uavpso_rs.sensing`) and predicts each confirmed one
+(:mod:`~uavpso_rs.prediction`), a predicted conflict within the horizon triggers a re-plan from the
+current position under a budget (:mod:`~uavpso_rs.budget`), and the adoption policy
+(:mod:`~uavpso_rs.adoption`) flies the safest of the current track, the new plans and the
+turn-limited escapes (:mod:`~uavpso_rs.escapes`): never into a static threat where anything else
+exists. Obstacles are unknown until sensed: the initial track is planned against the static threats
+only (:mod:`~uavpso_rs.routes`: the paper's off-line plan, or the exact route around them where that
+plan is not clear). The static world is built once; a re-plan only adds its predicted obstacles to
+it. See docs/avoidance.md.
 """
 
 from __future__ import annotations
@@ -21,19 +20,26 @@ import numpy as np
 import numpy.typing as npt
 
 from . import _core
-from .adoption import Assessor, Candidate, choose, reason
+from .adoption import Assessor, choose, reason
 from .avoidance import Encounter, detect
 from .budget import Budget, Clock
 from .config import PlannerConfig, check_seed
 from .errors import InvalidConfigError, InvalidScenarioError
-from .escapes import search, static_route, vertical
-from .flown import AltitudeProfile, FlownTrack, cylinder_clearances, separation, union_rows
-from .flyable import RADIUS_SLACK, check, fillet, rounded_route
+from .escapes import escape_candidates
+from .flown import AltitudeProfile, FlownTrack, separations_of, trajectories, union_rows
 from .planner import PlanResult, guidance_in_world, plan_in_world
-from .prediction import Prediction, Stacked, make_tracker, planner_obstacle, predict
+from .prediction import Prediction, Stacked, planner_obstacle, predict
+from .routes import initial_plan
 from .scenario import Scenario
-from .simulation import Replan, ReplanDecision, ReplanSearch, ReplanTiming, SimulationResult, losses_of
-from .tracking import Measurement
+from .sensing import Sensor
+from .simulation import (
+    Replan,
+    ReplanDecision,
+    ReplanSearch,
+    ReplanTiming,
+    SimulationResult,
+    losses_of,
+)
 
 FloatArray = npt.NDArray[np.float64]
 
@@ -65,28 +71,16 @@ class RealtimePlanner:
         # The static world, built once: every re-plan adds its predicted obstacles to it.
         self.static_world = scenario.world.with_moving([])
         self.static_disc_count = self.static_world.disc_count()
-        radius = scenario.min_turn_radius_km
-        margin = self.config.safety_margin
-        self.initial = plan_in_world(
-            self.static_world,
-            scenario.start,
-            scenario.goal,
-            scenario.start_time,
-            scenario.uav_speed,
-            self.config.replace(seed=self._plan_seed()),
-            turn_radius_km=radius,
-            start_heading_rad=scenario.start_heading_rad,
-            route_around=None if radius is None else (lambda: rounded_route(scenario, radius, margin)),
-        )
-        self.track = FlownTrack(self._initial_track(), scenario.start_time, scenario.uav_speed)
+        # The static plan, made off-line: moving obstacles are unknown until sensed.
+        plan_config = self.config.replace(seed=self._plan_seed())
+        self.initial, first = initial_plan(scenario, self.static_world, plan_config)
+        self.track = FlownTrack(first, scenario.start_time, scenario.uav_speed)
         self.t = scenario.start_time
         self.position = np.array(scenario.start, dtype=np.float64)
         straight = math.dist(scenario.start, scenario.goal) / scenario.uav_speed
         self.t_end = scenario.start_time + (self.settings.max_time_s or 3.0 * straight)
-        self.tracker = make_tracker(self.settings)
+        self.sensor = Sensor(scenario, self.rng)
         self.flown: list[FloatArray] = [np.array([[self.t, *self.position]])]
-        self.tracking: list[list[tuple[float, ...]]] = [[] for _ in scenario.moving]
-        self.confirmed_s: dict[int, float] = {}  # obstacle -> when a track of it was first trusted
         self.replans: list[Replan] = []
         self.last_replan = -math.inf
         self.reached = False
@@ -95,23 +89,6 @@ class RealtimePlanner:
         # descend to escape it); otherwise all is 2-D.
         cruise = None if scenario.is_3d else scenario.altitude_amsl_m
         self.altitude = None if cruise is None else AltitudeProfile.level(self.t, cruise)
-
-    def _initial_track(self) -> FloatArray:
-        """The initial plan when it is clear of the static threats; otherwise the exact route around
-        them (rounded to the turn radius), checked; the plan, for the record of its losses, when
-        there is none."""
-        if self.initial.feasible:
-            return self.initial.path
-        sc, margin = self.scenario, self.config.safety_margin
-        radius = sc.min_turn_radius_km
-        if radius is None:
-            route = static_route(self.static_world, np.array(sc.start), np.array(sc.goal), margin)
-        else:
-            route = rounded_route(sc, radius, margin)
-        if route is None:
-            return self.initial.path
-        ok = check(self.static_world, route, sc.start_time, sc.uav_speed, margin, radius or 0.0)
-        return self.initial.path if ok is None else np.asarray(route)
 
     @property
     def done(self) -> bool:
@@ -131,40 +108,13 @@ class RealtimePlanner:
         if self.t >= self.track.end_time and np.allclose(self.position, self.scenario.goal, atol=1e-9):
             self.reached = True
             return
-        self._sense()
+        self.sensor.sense(self.t, self.position, self.altitude is not None)
         self._check_and_replan()
-
-    def _sense(self) -> None:
-        s = self.settings
-        returns = []
-        for i, obstacle in enumerate(self.scenario.moving):
-            if obstacle.detectable_from_s is not None and self.t < obstacle.detectable_from_s:
-                continue
-            true = obstacle.position_at(self.t)
-            if np.linalg.norm(true - self.position) > s.sensor_range_km:
-                continue
-            z = true + self.rng.normal(0.0, s.sensor_noise_km, size=2)
-            altitude = None
-            if self.altitude is not None and obstacle.altitudes_m is not None:
-                true_altitude = float(obstacle.altitudes_at([self.t])[0])
-                altitude = true_altitude + float(self.rng.normal(0.0, s.sensor_altitude_noise_m))
-            returns.append(
-                Measurement((float(z[0]), float(z[1])), obstacle.radius, i, altitude, obstacle.half_height_m)
-            )
-        # The sensor reports in no particular order: the tracker must associate, not read labels.
-        order = self.rng.permutation(len(returns))
-        for m, track, prior in self.tracker.step(self.t, [returns[k] for k in order]):
-            if track.updates > 1:
-                true = self.scenario.moving[m.source].position_at(self.t)
-                self.tracking[m.source].append((self.t, *true, *m.position, *prior))
-        for track in self.tracker.confirmed():
-            if track.last_update_s == self.t:
-                self.confirmed_s.setdefault(track.sources[-1], self.t)
 
     def predictions(self) -> list[Prediction]:
         """The confirmed tracks' predictions over the horizon, at every period from now."""
         return predict(
-            self.tracker, self.t, self.settings, None if self.altitude is None else self.altitude.at
+            self.sensor.tracker, self.t, self.settings, None if self.altitude is None else self.altitude.at
         )
 
     def _check_and_replan(self) -> None:
@@ -185,12 +135,9 @@ class RealtimePlanner:
             del self.sides[track_id]  # that encounter is over
         if not encounters or self.t - self.last_replan < self.settings.replan_interval_s:
             return
-        if (
-            math.dist(self.position, self.scenario.goal)
-            < 2.0 * self.scenario.uav_speed * self.settings.period_s
-        ):
-            return
-        self._replan(predictions, encounters)
+        near_goal = 2.0 * self.scenario.uav_speed * self.settings.period_s
+        if math.dist(self.position, self.scenario.goal) >= near_goal:
+            self._replan(predictions, encounters)
 
     def replan_problem(
         self, predictions: list[Prediction], encounters: list[Encounter]
@@ -259,34 +206,6 @@ class RealtimePlanner:
                     self.sides.pop(predictions[e.obstacle].track, None)
         return results
 
-    def _escapes(self, assessor: Assessor) -> list[Candidate]:
-        heading = self.track.heading(self.t)
-        limit = self.scenario.min_turn_radius_km
-        escape_radius = self.settings.escape_turn_radius_km
-        radius = escape_radius if limit is None else max(limit, escape_radius)
-        h0 = math.atan2(heading[1], heading[0])
-
-        def finish(path: FloatArray) -> FloatArray | None:
-            # The turn back toward the goal after the hold is a corner: round it to the vehicle's radius.
-            return path if limit is None else fillet(path, limit * (1 + RADIUS_SLACK), h0)
-
-        horizon_km = self.scenario.uav_speed * self.settings.horizon_s
-        turns = search(
-            assessor,
-            self.position,
-            heading,
-            self.track.remainder(self.t),
-            self.scenario.goal,
-            radius,
-            horizon_km,
-            finish,
-        )
-        limits = self.settings.escape_altitudes_m
-        if limits is None or self.altitude is None:
-            return turns
-        rate = self.settings.escape_vertical_rate_m_s
-        return turns + vertical(assessor, self.track.remainder(self.t), limits, rate)
-
     def _replan(self, predictions: list[Prediction], encounters: list[Encounter]) -> None:
         s = self.settings
         budget_ms = s.budget_fraction * s.period_s * 1e3
@@ -307,7 +226,7 @@ class RealtimePlanner:
         candidates = [current, *plans]
         if not any(c.keeps(margin) for c in candidates):
             # Neither the current track nor a plan keeps the margin: consider escaping.
-            candidates += self._escapes(assessor)
+            candidates += escape_candidates(assessor, self.scenario, self.track, self.position)
         chosen = choose(current, candidates[1:], margin, assessor.stacked.scale)
         self.track = FlownTrack(chosen.path, self.t, self.scenario.uav_speed)
         if chosen.altitude is not None:
@@ -327,19 +246,8 @@ class RealtimePlanner:
                     sum(r.evaluations for _, r in results),
                     len(results),
                 ),
-                search=ReplanSearch(
-                    result.reason if result else "no_plan",
-                    bool(result and result.feasible),
-                    strategy,
-                    result.path if result else chosen.path,
-                ),
-                decision=ReplanDecision(
-                    chosen.kind,
-                    reason(chosen, candidates, margin),
-                    chosen.predicted_separation,
-                    chosen.static_clearance,
-                    chosen.path,
-                ),
+                search=ReplanSearch.of(strategy, result, chosen.path),
+                decision=ReplanDecision.of(chosen, reason(chosen, candidates, margin)),
             )
         )
 
@@ -347,30 +255,14 @@ class RealtimePlanner:
         """The flight so far."""
         knots = () if self.altitude is None else self.altitude.times
         uav = union_rows(np.vstack(self.flown), self.scenario, knots)
-        moving = self.scenario.moving
-        obstacles = [np.column_stack([uav[:, 0], o.positions_at(uav[:, 0])]) for o in moving]
-        radii = [o.radius for o in moving]
+        uav, obstacles, half_heights = trajectories(uav, self.scenario.moving, self.altitude)
+        radii = [o.radius for o in self.scenario.moving]
         static = (
-            float(self.static_world.path_clearance(np.ascontiguousarray(uav[:, 1:]), 0.0, 1.0))
+            float(self.static_world.path_clearance(np.ascontiguousarray(uav[:, 1:3]), 0.0, 1.0))
             if len(uav) > 1
             else math.inf
         )
-        half_heights = None
-        if self.altitude is not None and any(o.has_altitude for o in moving):
-            # Among 3-D traffic: rows carry altitudes and separations are from the cylinders.
-            t = uav[:, 0]
-            uav = np.column_stack([uav, self.altitude.at(t)])
-            obstacles = [
-                np.column_stack([rows, o.altitudes_at(t) if o.has_altitude else np.full(len(t), np.nan)])
-                for rows, o in zip(obstacles, moving, strict=True)
-            ]
-            half_heights = [o.half_height_m for o in moving]
-            separations = [
-                float(cylinder_clearances(uav, rows, r, h).min(initial=math.inf))
-                for rows, r, h in zip(obstacles, radii, half_heights, strict=True)
-            ]
-        else:
-            separations = [separation(uav, o, r) for o, r in zip(obstacles, radii, strict=True)]
+        separations = separations_of(uav, obstacles, radii, half_heights)
         return SimulationResult(
             scenario=self.scenario,
             uav_trajectory=uav,
@@ -379,12 +271,12 @@ class RealtimePlanner:
             replans=self.replans,
             reached_goal=self.reached,
             initial_plan=self.initial,
-            tracking=[np.array(rows).reshape(-1, 7) for rows in self.tracking],
+            tracking=self.sensor.tracking_rows(),
             min_static_clearance_km=static,
             separation_per_obstacle_km=separations,
             clock=self.clock,
-            track_sources={tr.id: max(set(tr.sources), key=tr.sources.count) for tr in self.tracker.history},
-            confirmed_s=dict(self.confirmed_s),
+            track_sources=self.sensor.track_sources(),
+            confirmed_s=dict(self.sensor.confirmed_s),
             losses=losses_of(uav, obstacles, radii, self.static_world, self.scenario.bounds, half_heights),
         )
 

@@ -10,6 +10,7 @@ import numpy as np
 import numpy.typing as npt
 
 from . import _core
+from .adoption import Candidate
 from .avoidance import Encounter, segment_approaches
 from .flown import cylinder_clearances
 from .flyable import min_turn_radius
@@ -46,6 +47,13 @@ class ReplanSearch:
     strategy: str
     path: FloatArray
 
+    @classmethod
+    def of(cls, strategy: str, result: PlanResult | None, flown: FloatArray) -> ReplanSearch:
+        """The search whose best plan was ``result`` (None: no plan, the track ``flown`` stands in)."""
+        if result is None:
+            return cls("no_plan", False, strategy, flown)
+        return cls(result.reason, result.feasible, strategy, result.path)
+
 
 @dataclass(frozen=True)
 class ReplanDecision:
@@ -59,6 +67,11 @@ class ReplanDecision:
     predicted_separation_km: float
     static_clearance_km: float
     path: FloatArray
+
+    @classmethod
+    def of(cls, chosen: Candidate, reason: str) -> ReplanDecision:
+        """The policy's decision to fly ``chosen``, for ``reason``."""
+        return cls(chosen.kind, reason, chosen.predicted_separation, chosen.static_clearance, chosen.path)
 
 
 @dataclass(frozen=True)
