@@ -16,7 +16,7 @@ FUZZ_SECONDS ?= 60
 # A fixed mutation seed makes CI's short runs repeat the explored sequence (FUZZ_SEED=0: random).
 FUZZ_SEED ?= 1
 CARGO_FUZZ_VERSION := 0.13.2
-RUST_FUZZ_TARGETS := world cost plan
+RUST_FUZZ_TARGETS := world cost plan fillet
 PYTHON_FUZZ_TARGETS := scenario_file constructors
 
 $(TOOLS): pyproject.toml

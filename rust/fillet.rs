@@ -20,6 +20,11 @@ pub const STRAIGHT_RAD: f64 = 1e-9;
 /// A vertex turning by more than this (rad) is a corner, radius 0 (see `curvature_radii`).
 pub const MAX_CURVE_TURN_RAD: f64 = 0.1;
 
+/// Two corners merge where their outer legs meet only within this many of those legs' lengths:
+/// nearly parallel legs meet absurdly far away (the merged track would run off to it), and then the
+/// smaller corner is dropped instead.
+pub const MERGE_REACH: f64 = 10.0;
+
 type P = [f64; 2];
 
 fn sub(a: P, b: P) -> P {
@@ -192,7 +197,7 @@ pub fn fillet(polyline: &[P], radius: f64, start_heading: Option<f64>) -> Option
 }
 
 /// Makes room on leg `leg` (from vertex `leg` to `leg + 1`): two corners turning the same way become
-/// one where their outer legs meet; otherwise the smaller corner goes.
+/// one where their outer legs meet (within `MERGE_REACH`); otherwise the smaller corner goes.
 fn merge(w: &mut Vec<P>, leg: usize, turns: &[f64]) {
     let (i, k) = (leg, leg + 1);
     let inner_i = 0 < i && i < w.len() - 1;
@@ -205,7 +210,7 @@ fn merge(w: &mut Vec<P>, leg: usize, turns: &[f64]) {
             let qp = sub(q, p);
             let s = (qp[0] * d2[1] - qp[1] * d2[0]) / den;
             let t = (qp[0] * d1[1] - qp[1] * d1[0]) / den;
-            if s > 0.0 && t > 0.0 {
+            if s > 0.0 && t > 0.0 && s <= MERGE_REACH && t <= MERGE_REACH {
                 let meet = [p[0] + s * d1[0], p[1] + s * d1[1]];
                 w.splice(i..=k, [meet]);
                 return;

@@ -12,6 +12,10 @@ import numpy.typing as npt
 
 from uavpso_rs.flyable import ARC_STEP_RAD, MAX_CURVE_TURN_RAD, SPACING_KM, STRAIGHT_RAD
 
+#: The core's limit on a merge's reach (``rust/fillet.rs``): the shipped Python had none, and ran
+#: off to where nearly parallel legs meet.
+MERGE_REACH = 10.0
+
 FloatArray = npt.NDArray[np.float64]
 
 
@@ -131,7 +135,7 @@ def _merge(w: list[FloatArray], leg: int, turns: list[float]) -> None:
         if abs(den) > 1e-15:
             s = ((q - p)[0] * d2[1] - (q - p)[1] * d2[0]) / den
             t = ((q - p)[0] * d1[1] - (q - p)[1] * d1[0]) / den
-            if s > 0 and t > 0:
+            if 0 < s <= MERGE_REACH and 0 < t <= MERGE_REACH:  # the shipped Python had no reach
                 w[i : k + 1] = [p + s * d1]
                 return
     if inner_i and inner_k:
