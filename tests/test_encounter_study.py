@@ -199,9 +199,11 @@ def test_the_escape_oracle_knows_when_one_existed():
 
 # Encounters of the 10,000-encounter study (seed 0) that the build before the depth-counting policy
 # lost to an NMAC although the escape oracle found an escape at confirmation: slow, side-by-side
-# intruders first seen inside well clear (277, 1122, 3228: 8-17 m/s of relative speed) and a level
-# intruder 29 m above at 160 m (7190). Each is avoidable, and is now avoided.
-@pytest.mark.parametrize("index", [277, 1122, 3228, 7190])
+# intruders first seen inside well clear (277, 1122, 3228: 8-17 m/s of relative speed), a level
+# intruder 29 m above at 160 m (7190), and a fast one that turns back for a second pass 5 m below
+# (8085: lost with a switch asking 0.5 volume-seconds, flown clear by the climb with 0.2). Each is
+# avoidable, and is now avoided.
+@pytest.mark.parametrize("index", [277, 1122, 3228, 7190, 8085])
 def test_slow_encounters_first_seen_inside_well_clear_avoid_the_nmac(index):
     model = load_model("fwse")
     setup = en.EncounterSetup()

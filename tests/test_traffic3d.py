@@ -142,7 +142,7 @@ def test_a_track_already_inside_leaves_rather_than_going_deeper():
     leaving = inside("escape", -0.6, -8.0)
     assert choose(current, [leaving], 0.1, 2.0) is leaving
     # A small gain in time inside is not worth a swing; a deeper escape never is.
-    assert choose(current, [inside("escape", -0.6, -19.8)], 0.1, 2.0) is current
+    assert choose(current, [inside("escape", -0.6, -19.9)], 0.1, 2.0) is current
     assert choose(current, [inside("escape", -0.7, -1.0)], 0.1, 2.0) is current
     # Shallower at its worst by 2% of the volume: flown (deviations would have asked for 0.1).
     shallower = inside("escape", -0.58, -25.0)

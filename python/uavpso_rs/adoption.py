@@ -54,7 +54,7 @@ SWITCH_GAIN_DEPTH = 0.02
 
 #: A track no shallower at its worst than the current one is flown instead of it only when it spends
 #: this much less inside the volumes (shares of the volume times seconds, :attr:`Candidate.intrusion`).
-SWITCH_GAIN_INTRUSION = 0.5
+SWITCH_GAIN_INTRUSION = 0.2
 
 #: Escapes that keep the margin are compared up to this many more deviations (`choose`).
 ESCAPE_BUFFER_SIGMA = 1.0
