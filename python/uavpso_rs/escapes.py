@@ -193,11 +193,12 @@ def escape_candidates(
         return path if limit is None else fillet(path, limit * (1 + RADIUS_SLACK), h0)
 
     horizon_km = scenario.uav_speed * settings.horizon_s
-    turns = search(assessor, position, heading, track.remainder(t), scenario.goal, radius, horizon_km, finish)
+    ahead = track.remainder(t)
+    turns = search(assessor, position, heading, ahead, scenario.goal, radius, horizon_km, finish)
     limits = settings.escape_altitudes_m
     if limits is None or assessor.altitude is None:
         return turns
-    return turns + vertical(assessor, track.remainder(t), limits, settings.escape_vertical_rate_m_s)
+    return turns + vertical(assessor, ahead, limits, settings.escape_vertical_rate_m_s)
 
 
 def _within_reach(assessor: Assessor, position: FloatArray) -> npt.NDArray[np.bool_]:
