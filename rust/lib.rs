@@ -6,6 +6,7 @@
 //! The crate is plain Rust; the Python binding lives in `python` behind the `python` feature.
 
 pub mod algorithm;
+pub mod bspline;
 pub mod chain;
 pub mod chaos;
 pub mod config;

@@ -2,8 +2,11 @@
 
 from __future__ import annotations
 
+import re
+
 import numpy as np
 import pytest
+import reference_spline
 
 import uavpso_rs as up
 from uavpso_rs.spline import bspline_track, smooth_checked
@@ -74,16 +77,61 @@ def test_a_spent_deadline_returns_the_checked_control_polygon(paper):
     assert r.min_clearance_km == exact and r.feasible == (exact >= 0.0 and r.bounds_margin_km >= 0.0)
 
 
-def test_de_boor_matches_scipys_bspline():
-    # A second implementation: scipy's BSpline (imported only here; the package evaluates the
-    # spline itself so that a first plan does not pay scipy's import).
+def test_reference_de_boor_matches_scipys_bspline():
+    # A second implementation of the second implementation: scipy's BSpline (imported only here;
+    # the package evaluates the spline itself so that a first plan does not pay scipy's import).
     from scipy.interpolate import BSpline
-
-    from uavpso_rs.spline import de_boor
 
     rng = np.random.default_rng(0)
     for n in range(4, 40):
         control = rng.uniform(0, 100, (n, 2))
         knots = np.concatenate([np.zeros(4), np.arange(1, n - 3) / (n - 3), np.ones(4)])
         u = np.concatenate([np.linspace(0, 1, 997), knots[3 : n + 1]])  # the knots themselves too
-        np.testing.assert_allclose(de_boor(knots, control, 3, u), BSpline(knots, control, 3)(u), atol=1e-11)
+        np.testing.assert_allclose(
+            reference_spline.de_boor(knots, control, 3, u), BSpline(knots, control, 3)(u), atol=1e-11
+        )
+
+
+def test_core_track_is_the_reference_bit_for_bit():
+    # The core's sampling (rust/bspline.rs) against the Python it replaced, on random polygons of
+    # every size, with repeated vertices, collinear runs, repeated points and a map edge touched.
+    rng = np.random.default_rng(7)
+    for trial in range(400):
+        n = int(rng.integers(1, 30))
+        control = rng.uniform(-50, 150, (n, 2))
+        if trial % 5 == 1 and n > 2:
+            control[1] = control[0]  # a repeated point: a zero-length leg
+        if trial % 5 == 2:
+            control[:, 1] = np.round(control[:, 1] / 40) * 40  # horizontal runs, an edge at y = 0
+        multiplicity = rng.integers(1, 4, n) if trial % 2 else None
+        spacing = float(rng.choice([0.05, 0.2, 1.0, 7.5]))
+        expected = reference_spline.bspline_track(control, spacing, multiplicity)
+        got = bspline_track(control, spacing, multiplicity)
+        assert got.shape == expected.shape and np.array_equal(got, expected), trial
+
+
+def test_core_track_matches_scipy_at_its_own_parameters():
+    from scipy.interpolate import BSpline
+
+    control = np.array([[0.0, 0.0], [3.0, 4.0], [7.0, -2.0], [9.0, 5.0], [12.0, 1.0], [15.0, 0.0]])
+    track = bspline_track(control, spacing_km=0.3)
+    n = len(control)
+    knots = np.concatenate([np.zeros(4), np.arange(1, n - 3) / (n - 3), np.ones(4)])
+    u = np.linspace(0, 1, len(track))
+    np.testing.assert_allclose(track, BSpline(knots, control, 3)(u), atol=1e-12)
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "field"),
+    [
+        ({"spacing_km": 0.0}, "spacing_km"),
+        ({"spacing_km": float("nan")}, "spacing_km"),
+        ({"spacing_km": 1e-12}, "spacing_km"),
+        ({"multiplicity": [1, 1]}, "multiplicity"),
+        ({"multiplicity": [1, -1, 1, 1]}, "multiplicity[1]"),
+    ],
+)
+def test_bad_sampling_is_refused_naming_the_field(kwargs, field):
+    control = np.array([[0.0, 0.0], [1.0, 1.0], [2.0, 0.0], [3.0, 1.0]])
+    with pytest.raises(up.InvalidScenarioError, match=re.escape(field)):
+        bspline_track(control, **kwargs)

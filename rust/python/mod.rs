@@ -56,6 +56,7 @@ fn core_module(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(scattered_threats, m)?)?;
     m.add_function(wrap_pyfunction!(track::fillet, m)?)?;
     m.add_function(wrap_pyfunction!(track::curvature_radii, m)?)?;
+    m.add_function(wrap_pyfunction!(track::bspline_track, m)?)?;
     m.add("STRAIGHT_RAD", crate::fillet::STRAIGHT_RAD)?;
     m.add("MAX_CURVE_TURN_RAD", crate::fillet::MAX_CURVE_TURN_RAD)?;
     m.add("FILLET_ARC_STEP_RAD", crate::fillet::ARC_STEP_RAD)?;

@@ -37,3 +37,31 @@ pub(super) fn curvature_radii<'py>(
     let pts: Vec<[f64; 2]> = points_from(py, &path, "path")?.iter().map(|p| [p.x, p.y]).collect();
     Ok(PyArray1::from_vec(py, crate::fillet::curvature_radii(&pts)))
 }
+
+/// Samples, about `spacing_km` apart, of the clamped cubic B-spline with control polygon `control`
+/// (K, 2), vertex `i` repeated `multiplicity[i]` times (`crate::bspline::clamped_cubic_track`).
+#[pyfunction]
+#[pyo3(signature = (control, spacing_km, multiplicity=None))]
+pub(super) fn bspline_track<'py>(
+    py: Python<'py>,
+    control: PyReadonlyArray2<'_, f64>,
+    spacing_km: f64,
+    multiplicity: Option<Vec<i64>>,
+) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    let pts: Vec<[f64; 2]> = points_from(py, &control, "control")?.iter().map(|p| [p.x, p.y]).collect();
+    let repeats = match multiplicity {
+        Some(m) => Some(
+            m.iter()
+                .enumerate()
+                .map(|(i, &k)| {
+                    usize::try_from(k)
+                        .map_err(|_| to_py(py, PlanError::input(format!("multiplicity[{i}]"), k, "must be >= 0")))
+                })
+                .collect::<PyResult<Vec<usize>>>()?,
+        ),
+        None => None,
+    };
+    let track = guarded(py, || crate::bspline::clamped_cubic_track(&pts, spacing_km, repeats.as_deref()))?
+        .map_err(|e| to_py(py, e))?;
+    points_to(py, &track.iter().map(|q| Point::new(q[0], q[1])).collect::<Vec<_>>())
+}
