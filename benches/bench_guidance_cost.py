@@ -44,19 +44,13 @@ def main() -> None:
         config = up.PlannerConfig(safety_margin=margin)
         for name, scenario in maps_measured().items():
             world = scenario.world
-            problem = (
-                world,
-                scenario.start,
-                scenario.goal,
-                0.0,
-                scenario.uav_speed,
-                margin,
-                config.weights(),
+            problem = _core.Problem(
+                world, scenario.start, scenario.goal, 0.0, scenario.uav_speed, margin, config.weights()
             )
             times = []
             for _ in range(args.repeats):
                 began = time.perf_counter()
-                guidance = _core.guidance(*problem, config.core_dict())
+                guidance = problem.guidance(config.core)
                 times.append(time.perf_counter() - began)
             measured_ms = min(times) * 1e3
             discs, threats = world.disc_count(), len(scenario.threats)

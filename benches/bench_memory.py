@@ -15,7 +15,8 @@ import resource
 import numpy as np
 
 import uavpso_rs as up
-from uavpso_rs.planner import plan_in_world
+from uavpso_rs import _core
+from uavpso_rs.planner import plan_problem
 
 
 def rss_mib() -> float:
@@ -34,16 +35,25 @@ def main() -> None:
     rng = np.random.default_rng(0)
     # The UAV somewhere on its first track (clear of the static threats), as in the loop.
     first = up.plan(base.replace(moving=()), up.PlannerConfig(seed=0)).path
-    static = base.world.with_moving([])
+    config = up.PlannerConfig()
+    static = _core.Problem(
+        base.world.with_moving([]),
+        base.start,
+        base.goal,
+        0.0,
+        base.uav_speed,
+        config.safety_margin,
+        config.weights(),
+    )
     series = []
     for k in range(args.replans):
         here = first[int(rng.integers(0, len(first) // 3))]
         track = np.column_stack([np.linspace(60, 20, 61), np.full(61, 50.0) + rng.normal(0, 1)])
-        world = static.with_moving([(np.ascontiguousarray(track), 3.0, 10.0 * k, 1.0)])
-        restrictions = [(0, "left" if k % 4 else "right", 0.0)] if k % 2 else []
         start = (float(here[0]), float(here[1]))
-        config = up.PlannerConfig(seed=k, deadline_ms=40.0)
-        plan_in_world(world, start, base.goal, 10.0 * k, base.uav_speed, config, restrictions)
+        moving = [(np.ascontiguousarray(track), 3.0, 10.0 * k, 1.0)]
+        problem = static.from_here(start, 10.0 * k).with_moving(moving)
+        restrictions = [(0, "left" if k % 4 else "right", 0.0)] if k % 2 else []
+        plan_problem(problem, config.replace(seed=k, deadline_ms=40.0), restrictions)
         if (k + 1) % 500 == 0:
             series.append((k + 1, rss_mib()))
             print(f"{k + 1:6d} re-plans: RSS {series[-1][1]:.1f} MiB", flush=True)

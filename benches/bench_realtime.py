@@ -19,7 +19,7 @@ import time
 import numpy as np
 
 import uavpso_rs as up
-from uavpso_rs.planner import plan_in_world
+from uavpso_rs.planner import plan_problem
 from uavpso_rs.realtime import RealtimePlanner
 
 
@@ -59,18 +59,19 @@ def latency(seeds: int, clock: str) -> None:
 
 
 def first_replan_problem(case: int, seed: int) -> tuple[RealtimePlanner, object, list, up.PlannerConfig]:
-    """The loop (stopped at its first re-plan), that re-plan's world, restriction and config."""
+    """The loop (stopped at its first re-plan), that re-plan's problem, restriction and config."""
     loop = RealtimePlanner(up.named_scenario(f"paper-case{case}"), None, seed)
     captured = []
 
     def capture(predictions: list, encounters: list) -> None:
-        captured.append(loop.replan_problem(predictions, encounters))
+        here = loop.static.from_here((float(loop.position[0]), float(loop.position[1])), loop.t)
+        captured.append(loop.replan_problem(here, predictions, encounters))
 
     loop._replan = capture  # stop at the first re-plan instead of running it
     while not loop.done and not captured:
         loop.step()
-    world, restrictions = captured[0]
-    return loop, world, restrictions[:1], loop.config
+    problem, restrictions = captured[0]
+    return loop, problem, restrictions[:1], loop.config
 
 
 def saving(seeds: int) -> None:
@@ -78,20 +79,15 @@ def saving(seeds: int) -> None:
     print("| case | strategy | median evaluations to a safe track | median ms | median length km | safe |")
     print("|---|---|---|---|---|---|")
     for case in (1, 2, 3, 4):
-        loop, world, restriction, config = first_replan_problem(case, 0)
-        start = (float(loop.position[0]), float(loop.position[1]))
+        _, problem, restriction, config = first_replan_problem(case, 0)
         for name, restr in (("with avoidance", restriction), ("without", [])):
             needed, ms, lengths, safe = [], [], [], 0
             for seed in range(seeds):
                 budget = 50
                 while budget <= 6400:
                     t = time.perf_counter()
-                    r = plan_in_world(
-                        world,
-                        start,
-                        loop.scenario.goal,
-                        loop.t,
-                        loop.scenario.uav_speed,
+                    r = plan_problem(
+                        problem,
                         config.replace(
                             seed=seed,
                             max_evaluations=budget,

@@ -27,7 +27,7 @@ use crate::geometry::Point;
 use crate::guidance::{Guidance, offset_on_route, offset_toward};
 use crate::restriction::{SideRestriction, restrict_frame};
 use crate::swarm::BlockSearch;
-use crate::termination::{BlockBudget, Cancel, Status};
+use crate::termination::{BlockBudget, Cancel, Status, Until};
 use crate::vertical::{DecodeScratch, Profile, Vertical};
 use crate::world::CorridorThreats;
 
@@ -95,8 +95,8 @@ pub fn plan_restricted(
 /// The planner's one entry with every option: avoidance `restrictions`, `guidance` built already
 /// (`plan_guided`'s) or None, and an external `cancel` (`Cancel`): set from any thread, it stops the
 /// search within one evaluation, and the plan returns its best so far with status `Cancelled`
-/// (guidance being built is not interrupted: a few milliseconds in 2-D). Gives the same plan as the
-/// other entries when nothing cancels it.
+/// (guidance being built stops too, and the plan goes on without what was not finished, to its
+/// first evaluation). Gives the same plan as the other entries when nothing cancels it.
 pub fn plan_with(
     problem: &Problem,
     config: &PlannerConfig,
@@ -121,7 +121,8 @@ pub fn plan_with(
         }
         None => {
             // Guidance may use half of a deadline; the swarm gets the rest (and whatever guidance left).
-            let g = Guidance::build(problem, config, config.termination.deadline.map(|d| began + d / 2));
+            let until = Until { deadline: config.termination.deadline.map(|d| began + d / 2), cancel: stop };
+            let g = Guidance::build(problem, config, until);
             guided(problem, config, seed, restrictions, &g, began, stop)
         }
     }
@@ -177,7 +178,8 @@ fn guided(
 pub fn plan_in_frame(problem: &Problem, frame: &Frame, config: &PlannerConfig, seed: Option<u64>) -> Result<Outcome> {
     config.validate()?;
     let began = Instant::now();
-    let guidance = Guidance::build(problem, config, config.termination.deadline.map(|d| began + d / 2));
+    let until = Until { deadline: config.termination.deadline.map(|d| began + d / 2), cancel: None };
+    let guidance = Guidance::build(problem, config, until);
     let (swarm, effort) = search(problem, frame, config, seed, &guidance, began, None)?;
     Ok(Outcome::new(problem, swarm, effort, Source::Swarm, guidance.guide, began))
 }

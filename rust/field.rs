@@ -10,9 +10,9 @@
 
 use std::cmp::Reverse;
 use std::collections::BinaryHeap;
-use std::time::Instant;
 
 use crate::geometry::Point;
+use crate::termination::Until;
 use crate::world::World;
 
 #[derive(Clone, Debug)]
@@ -56,24 +56,28 @@ impl DistanceField {
     /// As `build`, with extra sources: points with exact distances to the goal (the tangent graph's
     /// nodes), so routes through gaps narrower than a cell reach the nodes beyond them.
     pub fn build_with_anchors(world: &World, goal: Point, margin: f64, cells: usize, extra: &[(Point, f64)]) -> Self {
-        Self::build_until(world, goal, margin, cells, extra, None).0
+        Self::build_until(world, goal, margin, cells, extra, Until::NEVER).0
     }
 
-    /// As `build_with_anchors`, giving up at `deadline`: the second value is false when it did, and
-    /// the field is then incomplete (nodes not yet reached read as unreachable) and must not be used.
+    /// As `build_with_anchors`, giving up when `until` is reached (a deadline, a cancel): the second
+    /// value is false when it did, and the field is then incomplete (nodes not yet reached read as
+    /// unreachable) and must not be used.
     pub fn build_until(
         world: &World,
         goal: Point,
         margin: f64,
         cells: usize,
         extra: &[(Point, f64)],
-        deadline: Option<Instant>,
+        until: Until<'_>,
     ) -> (Self, bool) {
         let mut field = Self::empty_grid(world, goal, cells, extra);
+        if until.reached() {
+            return (field, false);
+        }
         let env = Clearance { world, margin };
         let blocked: Vec<bool> = (0..field.values.len()).map(|k| env.blocked(&field.node(k))).collect();
         let mut heap = field.seed_anchors(&env, &blocked);
-        let (closed, complete) = field.sweep(&env, &blocked, &mut heap, deadline);
+        let (closed, complete) = field.sweep(&env, &blocked, &mut heap, until);
         field.settle(&closed, &blocked, world.bounds.diagonal());
         (field, complete)
     }
@@ -127,13 +131,13 @@ impl DistanceField {
     /// parent; the one line-of-sight check is made when the node is expanded, and a node that does
     /// not see its parent takes the best closed neighbour that it does see instead. That is one long
     /// check per node rather than one per neighbour, which is most of the sweep's cost on maps with
-    /// many threats. Returns the settled nodes and whether the sweep finished before `deadline`.
+    /// many threats. Returns the settled nodes and whether the sweep finished before `until`.
     fn sweep(
         &mut self,
         env: &Clearance<'_>,
         blocked: &[bool],
         heap: &mut BinaryHeap<(Reverse<u64>, usize)>,
-        deadline: Option<Instant>,
+        until: Until<'_>,
     ) -> (Vec<bool>, bool) {
         let count = self.values.len();
         let mut closed = vec![false; count];
@@ -143,7 +147,8 @@ impl DistanceField {
                 continue;
             }
             expanded += 1;
-            if expanded.is_multiple_of(256) && deadline.is_some_and(|d| Instant::now() >= d) {
+            // Checked at the first expansion too: a cancel set before the sweep stops it at once.
+            if expanded % 256 == 1 && until.reached() {
                 return (closed, false);
             }
             let pk = self.node(k);
@@ -339,6 +344,7 @@ impl DistanceField {
 mod tests {
     use super::*;
     use crate::world::{Bounds, Threat};
+    use std::time::Instant;
 
     fn world(threats: Vec<Threat>) -> World {
         World::new(Bounds::new(0.0, 100.0, 0.0, 100.0).unwrap(), threats, vec![])
@@ -380,9 +386,16 @@ mod tests {
     #[test]
     fn a_passed_deadline_leaves_the_field_incomplete() {
         let w = world(vec![Threat::circle(0, 50.0, 50.0, 20.0).unwrap()]);
-        let (_, complete) = DistanceField::build_until(&w, Point::new(90.0, 50.0), 0.0, 64, &[], Some(Instant::now()));
+        let (_, complete) = DistanceField::build_until(
+            &w,
+            Point::new(90.0, 50.0),
+            0.0,
+            64,
+            &[],
+            Until { deadline: Some(Instant::now()), cancel: None },
+        );
         assert!(!complete);
-        let (_, complete) = DistanceField::build_until(&w, Point::new(90.0, 50.0), 0.0, 64, &[], None);
+        let (_, complete) = DistanceField::build_until(&w, Point::new(90.0, 50.0), 0.0, 64, &[], Until::NEVER);
         assert!(complete);
     }
 

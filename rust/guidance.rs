@@ -1,13 +1,12 @@
 //! Guidance for one plan: the obstacle-aware cost-to-go (the distance field, anchored on the exact
 //! tangent graph) and the guide route that gives the control points their frame and seeds the swarm.
 
-use std::time::Instant;
-
 use crate::config::{CostToGo, Encoding, PlannerConfig};
 use crate::cost::Problem;
 use crate::encoding::Frame;
 use crate::field::DistanceField;
 use crate::geometry::Point;
+use crate::termination::Until;
 use crate::terrain_field::TerrainField;
 use crate::vertical::{DecodeScratch, Vertical};
 use crate::visibility::TangentGraph;
@@ -90,9 +89,10 @@ impl Guidance {
     /// The exact tangent graph at the safety margin gives the field its anchors and a guide; the
     /// graph at margin + slack gives a guide whose station chords stay clear, preferred unless the
     /// slack closes a gap and costs more than 2% of length. Last resort: the field's own grid route.
-    /// `deadline`: when the distance field is not finished by then, the plan does without it (the
-    /// straight-line cost-to-go), so a tight real-time budget is kept on maps where the field is slow.
-    pub fn build(problem: &Problem, config: &PlannerConfig, deadline: Option<Instant>) -> Self {
+    /// `until` (a deadline, a cancel): when the distance field is not finished by then, the plan
+    /// does without it (the straight-line cost-to-go), so a tight real-time budget is kept on maps
+    /// where the field is slow, and a cancel stops the build as it stops the search.
+    pub fn build(problem: &Problem, config: &PlannerConfig, until: Until<'_>) -> Self {
         let key = GuidanceKey::of(problem, config);
         let cells = match (config.cost_to_go, config.encoding) {
             (CostToGo::Field { cells }, _) => cells,
@@ -102,7 +102,7 @@ impl Guidance {
             }
         };
         if let Some(v) = &problem.vertical {
-            return Self::terrain(problem, v, config, key);
+            return Self::terrain(problem, v, config, key, until);
         }
         let (world, margin) = (&problem.world, problem.safety_margin);
         let clear = |g: &Vec<Point>| world.static_path_clear(g, margin) && world.path_bounds_margin(g) >= 0.0;
@@ -121,27 +121,31 @@ impl Guidance {
             }
             candidates.push(exact.route(ARC_STEP));
         }
-        let (field, complete) = DistanceField::build_until(world, problem.goal, margin, cells, &anchors, deadline);
+        let (field, complete) = DistanceField::build_until(world, problem.goal, margin, cells, &anchors, until);
         if complete {
             candidates.push(field.guide(world, problem.start, margin));
         }
         let mut guide = candidates.into_iter().flatten().find(clear);
         let mut tangent_graphs = if small { 2 } else { 0 };
-        if guide.is_none() && !small {
+        if guide.is_none() && !small && !until.reached() {
             tangent_graphs = 1;
             // Past the limit the field's grid guides, but it can close a passage narrower than a
             // cell: it must not be the only judge of whether a route exists. The exact graph, for as
             // long as the deadline allows, decides.
-            let exact = TangentGraph::build_until(world, margin + 1e-6, problem.start, problem.goal, deadline);
+            let exact = TangentGraph::build_until(world, margin + 1e-6, problem.start, problem.goal, until);
             guide = exact.and_then(|g| g.route(ARC_STEP)).filter(clear);
         }
         let field = (complete && config.cost_to_go != CostToGo::StraightLine).then_some(field);
         Self { field, guide, terrain: None, departure: None, tangent_graphs, key }
     }
 
-    /// The 3-D guidance: the terrain-aware field (`TerrainField`) and its route from the start.
-    fn terrain(problem: &Problem, v: &Vertical, config: &PlannerConfig, key: GuidanceKey) -> Self {
-        let field = TerrainField::build(v, &problem.world, problem.goal, problem.safety_margin);
+    /// The 3-D guidance: the terrain-aware field (`TerrainField`) and its route from the start; none
+    /// when `until` came first (the plan then goes on with the straight-line cost-to-go).
+    fn terrain(problem: &Problem, v: &Vertical, config: &PlannerConfig, key: GuidanceKey, until: Until<'_>) -> Self {
+        let Some(field) = TerrainField::build_until(v, &problem.world, problem.goal, problem.safety_margin, until)
+        else {
+            return Self { field: None, guide: None, terrain: None, departure: None, tangent_graphs: 0, key };
+        };
         let departure = field.departure(v, problem.start, v.start_altitude);
         let (from, z) = match &departure {
             Some((points, z)) => (points[points.len() - 1], *z),

@@ -93,6 +93,26 @@ impl Cancel {
     }
 }
 
+/// When work that spends no evaluations (the guidance: the distance field, the tangent graph, the
+/// terrain field) gives up: at a deadline or on a cancel, whichever comes first. The clock is read
+/// only when there is a deadline.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Until<'a> {
+    pub deadline: Option<Instant>,
+    pub cancel: Option<&'a AtomicBool>,
+}
+
+impl Until<'_> {
+    /// Work that never gives up.
+    pub const NEVER: Until<'static> = Until { deadline: None, cancel: None };
+
+    /// Whether the work should stop now.
+    #[inline]
+    pub fn reached(&self) -> bool {
+        self.cancel.is_some_and(|c| c.load(Ordering::Relaxed)) || self.deadline.is_some_and(|d| Instant::now() >= d)
+    }
+}
+
 /// The share of the plan's budgets one block may spend, and the plan's external stop.
 #[derive(Clone, Copy, Debug)]
 pub struct BlockBudget<'a> {
@@ -161,5 +181,16 @@ mod tests {
         assert!(cancel.is_cancelled());
         assert_eq!(b.expired_at(|| now, 0), Some(Status::Cancelled));
         assert!(Status::Cancelled.is_budget());
+    }
+
+    #[test]
+    fn work_gives_up_at_its_deadline_or_on_a_cancel() {
+        let cancel = Cancel::new();
+        let later = Instant::now() + Duration::from_secs(60);
+        assert!(!Until::NEVER.reached());
+        assert!(!Until { deadline: Some(later), cancel: Some(cancel.flag()) }.reached());
+        assert!(Until { deadline: Some(Instant::now()), cancel: None }.reached());
+        cancel.cancel();
+        assert!(Until { deadline: Some(later), cancel: Some(cancel.flag()) }.reached());
     }
 }

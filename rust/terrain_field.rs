@@ -24,6 +24,7 @@ use std::cmp::Reverse;
 use std::collections::BinaryHeap;
 
 use crate::geometry::Point;
+use crate::termination::Until;
 use crate::vertical::Vertical;
 use crate::world::World;
 
@@ -70,6 +71,15 @@ impl TerrainField {
     /// The field over `vertical`'s ground toward `goal` (at the goal altitude), avoiding `world`'s
     /// threats inflated by `margin`.
     pub fn build(vertical: &Vertical, world: &World, goal: Point, margin: f64) -> Self {
+        match Self::build_until(vertical, world, goal, margin, Until::NEVER) {
+            Some(field) => field,
+            None => unreachable!("a build that never gives up always finishes"),
+        }
+    }
+
+    /// As `build`, giving up (`None`) once `until` is reached (a deadline, a cancel): the sweep
+    /// checks it after each distance bucket.
+    pub fn build_until(vertical: &Vertical, world: &World, goal: Point, margin: f64, until: Until<'_>) -> Option<Self> {
         let g = &vertical.ground;
         let (rows, cols) = (g.rows, g.cols);
         let n = rows * cols;
@@ -112,14 +122,14 @@ impl TerrainField {
             descent: vertical.descent,
             unreachable: UNREACHABLE_DIAGONALS * (width * width + height * height).sqrt(),
         };
-        let Some(goal_cell) = field.cell_of(&goal) else { return field };
+        let Some(goal_cell) = field.cell_of(&goal) else { return Some(field) };
         // The goal's cell: the altitudes at its centre that reach the goal's altitude.
         let run = (centre(goal_cell) - goal).norm() * 1000.0;
         let z = vertical.goal_altitude;
         let (lo, hi) = bands[goal_cell];
         let first = (lo.max(z - vertical.climb * run), hi.min(z + vertical.descent * run));
         if first.0 > first.1 {
-            return field;
+            return Some(field);
         }
         let d0 = (centre(goal_cell) - goal).norm();
         field.labels[goal_cell * LABELS] = Label { distance: d0, interval: first, next: NONE };
@@ -148,6 +158,9 @@ impl TerrainField {
         .map(|(dr, dc): (isize, isize)| (dr, dc, ((dr as f64 * g.dy).powi(2) + (dc as f64 * g.dx).powi(2)).sqrt()))
         .collect();
         while let Some((bucket, slots)) = queue.next_bucket() {
+            if until.reached() {
+                return None;
+            }
             for slot in slots {
                 let label = field.labels[slot as usize];
                 if !queue.holds(bucket, label.distance) {
@@ -156,7 +169,7 @@ impl TerrainField {
                 field.relax(&bands, &steps, vertical, slot, label, &mut queue);
             }
         }
-        field
+        Some(field)
     }
 
     /// Relaxes the steps from the label in `slot` (settled) to its cell's neighbours.
@@ -578,6 +591,17 @@ mod tests {
             let value = f.value(&p, 130.0);
             assert!((value - (p - goal).norm()).abs() < 1e-9, "k = {k}: {value}");
         }
+    }
+
+    #[test]
+    fn a_cancel_stops_the_sweep() {
+        let v = over(60, 60, vec![100.0; 60 * 60]);
+        let world = World::new(Bounds::new(0.0, 6.0, 0.0, 6.0).expect("bounds"), vec![], vec![]);
+        let cancel = crate::termination::Cancel::new();
+        let until = Until { deadline: None, cancel: Some(cancel.flag()) };
+        assert!(TerrainField::build_until(&v, &world, Point::new(0.55, 0.55), 0.0, until).is_some());
+        cancel.cancel();
+        assert!(TerrainField::build_until(&v, &world, Point::new(0.55, 0.55), 0.0, until).is_none());
     }
 
     #[test]

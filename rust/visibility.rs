@@ -17,6 +17,7 @@ use std::f64::consts::{PI, TAU};
 use std::ops::ControlFlow;
 
 use crate::geometry::{EllipseShape, Point, golden_section, point_segment_distance};
+use crate::termination::Until;
 use crate::world::{Threat, World};
 
 #[derive(Clone, Copy, Debug)]
@@ -321,21 +322,15 @@ impl<'w> TangentGraph<'w> {
     /// The graph of `world`'s threats inflated by `inflation`, with `start` and `goal`; tangent
     /// points outside the map are dropped.
     pub fn build(world: &'w World, inflation: f64, start: Point, goal: Point) -> Self {
-        match Self::build_until(world, inflation, start, goal, None) {
+        match Self::build_until(world, inflation, start, goal, Until::NEVER) {
             Some(graph) => graph,
-            None => unreachable!("without a deadline the build always finishes"),
+            None => unreachable!("a build that never gives up always finishes"),
         }
     }
 
-    /// As `build`, giving up (`None`) once `deadline` has passed: the bitangent sweep, quadratic
-    /// in the shapes, checks the clock after each shape.
-    pub fn build_until(
-        world: &'w World,
-        inflation: f64,
-        start: Point,
-        goal: Point,
-        deadline: Option<std::time::Instant>,
-    ) -> Option<Self> {
+    /// As `build`, giving up (`None`) once `until` is reached (a deadline, a cancel): the bitangent
+    /// sweep, quadratic in the shapes, checks it after each shape.
+    pub fn build_until(world: &'w World, inflation: f64, start: Point, goal: Point, until: Until<'_>) -> Option<Self> {
         let bounds = &world.bounds;
         let mut shapes: Vec<(Shape, usize)> = Vec::new();
         for (k, t) in world.threats().iter().enumerate() {
@@ -378,7 +373,7 @@ impl<'w> TangentGraph<'w> {
             }
         }
         for i in 0..g.shapes.len() {
-            if deadline.is_some_and(|d| std::time::Instant::now() > d) {
+            if until.reached() {
                 return None;
             }
             for j in i + 1..g.shapes.len() {

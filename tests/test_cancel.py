@@ -50,3 +50,24 @@ def test_an_event_is_passed_on_by_a_watcher_thread():
 def test_cancel_must_be_a_flag_or_an_event():
     with pytest.raises(TypeError, match="cancel"):
         up.plan(up.Scenario.paper(), up.PlannerConfig(seed=1), cancel="now")
+
+
+def test_a_cancel_stops_the_guidance_too_and_a_cut_guidance_is_never_kept():
+    sc, cfg = maps.scattered(1000, seed=3), up.PlannerConfig(seed=1)
+    problem = sc.problem(cfg)
+    flag = up.Cancel()
+    flag.set()
+    cut = problem.guidance(cfg.core, None, flag)
+    whole = problem.guidance(cfg.core)
+    assert not cut.has_field and cut.tangent_graphs == 0 and whole.has_field
+    # A plan of a scenario whose guidance is not built yet, cancelled before it starts: the core
+    # builds the guidance under the cancel and stops; a missing guide proves nothing about the map.
+    fresh = maps.scattered(1000, seed=3)
+    r = up.plan(fresh, cfg, cancel=flag)
+    assert r.reason.startswith("cancelled") and r.status is not up.PlannerStatus.INFEASIBLE
+    clearance = fresh.world.path_clearance(np.ascontiguousarray(r.path), 0.0, fresh.uav_speed)
+    assert r.feasible == (clearance >= cfg.safety_margin and r.bounds_margin_km >= 0)
+    # Nothing cut short was kept with the scenario: its next plan is a fresh scenario's.
+    again, new = up.plan(fresh, cfg), up.plan(maps.scattered(1000, seed=3), cfg)
+    np.testing.assert_array_equal(again.path, new.path)
+    assert again.evaluations == new.evaluations and again.feasible

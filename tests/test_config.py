@@ -6,6 +6,7 @@ from __future__ import annotations
 import dataclasses
 import typing
 
+import numpy as np
 import pytest
 
 import uavpso_rs as up
@@ -38,13 +39,26 @@ def test_the_literal_types_list_the_core_names():
 
 def test_the_core_refuses_unknown_keys_and_names_them():
     sc = up.Scenario.paper()
-    args = (sc.world, sc.start, sc.goal, 0.0, sc.uav_speed, 0.0, up.PlannerConfig().weights())
     with pytest.raises(up.InvalidConfigError, match="'particle': is not a planner setting"):
-        _core.plan(*args, {"particle": 3}, 1, [])
+        _core.CoreConfig({"particle": 3})
     with pytest.raises(up.InvalidConfigError, match="algorithm = genetic: must be one of standard"):
-        _core.plan(*args, {"algorithm": "genetic"}, 1, [])
-    out = _core.plan(*args, up.PlannerConfig().core_dict(), 1, [])
+        _core.CoreConfig({"algorithm": "genetic"})
+    out = sc.problem().plan(up.PlannerConfig().core, 1, [])
     assert isinstance(out, _core.CoreOutcome) and out.evaluations > 0 and out.source in ("swarm", "guide")
+
+
+def test_a_config_pickles_and_copies_with_its_core_settings():
+    import copy
+    import pickle
+
+    config = up.PlannerConfig(seed=4, deadline_ms=20.0, particles=12)
+    for other in (pickle.loads(pickle.dumps(config)), copy.deepcopy(config), config.replace()):
+        assert other == config and other.core.deadline_ms == config.core.deadline_ms == 20.0
+        a = up.Scenario.paper().problem(other).plan(other.core, 3, [])
+        b = up.Scenario.paper().problem(config).plan(config.core, 3, [])
+        assert np.array_equal(a.control_points, b.control_points)
+    with pytest.raises(up.InvalidConfigError, match="deadline_ms"):
+        config.core.with_deadline_ms(-1.0)
 
 
 @pytest.mark.parametrize(

@@ -29,7 +29,7 @@ def test_smoothing_that_cuts_a_corner_into_a_threat_is_repaired():
     assert sc.world.path_clearance(control, 0, 1) > 0
     raw = bspline_track(control)
     assert sc.world.path_clearance(raw, 0, 1) < 0
-    track, how, clearance = smooth_checked(sc.world, control, 0.0, 1.0, margin=0.0)
+    track, how, clearance = smooth_checked(up._core.Problem(sc.world, sc.start, sc.goal, 0.0, 1.0), control)
     assert how in ("bspline+repair", "polyline")
     assert clearance >= 0 and sc.world.path_clearance(track, 0, 1) == clearance
 

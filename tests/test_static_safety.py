@@ -200,7 +200,7 @@ def test_an_initial_plan_into_a_static_threat_is_not_flown():
     )
     margin = sc.simulation.safety_margin_km
     initial = up.plan(sc, config.replace(seed=bad, safety_margin=margin))
-    path = routes.initial_track(sc, sc.world.with_moving([]), initial, margin)
+    path = routes.initial_track(sc, routes.static_problem(sc, config.replace(safety_margin=margin)), initial)
     assert not initial.feasible
     clearance = sc.world.with_moving([]).path_clearance(np.ascontiguousarray(path), 0.0, 1.0)
     assert clearance >= sc.simulation.safety_margin_km * (1 - 1e-6)

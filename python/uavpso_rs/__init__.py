@@ -19,7 +19,7 @@ from . import (
     threats,
     tracking,
 )
-from ._core import Cancel
+from ._core import Cancel, Problem
 from .catalogue import named_scenario, paper_case, scenario_names
 from .config import PlannerConfig
 from .errors import InternalError, InvalidConfigError, InvalidScenarioError, UavPsoError
@@ -52,6 +52,7 @@ __all__ = [
     "PlannerConfig",
     "PlannerStatus",
     "PolygonThreat",
+    "Problem",
     "RealtimePlanner",
     "Replan",
     "Scenario",

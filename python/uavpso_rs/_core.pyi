@@ -6,21 +6,22 @@ import numpy as np
 import numpy.typing as npt
 
 __all__ = [
+    "Cancel",
+    "CoreConfig",
     "CoreGuidance",
     "CoreOutcome",
+    "Problem",
     "Terrain",
     "VerticalLimits",
     "World",
-    "check_config",
+    "bspline_track",
     "check_polygon",
-    "check_problem",
     "config_choices",
+    "curvature_radii",
     "default_config",
-    "guidance",
+    "fillet",
     "moving_positions",
     "paper_threats",
-    "path_cost",
-    "plan",
     "scattered_threats",
 ]
 
@@ -58,7 +59,16 @@ class World:
 
 def default_config() -> dict[str, float | int | bool | str | None]: ...
 def config_choices() -> dict[str, list[str] | float | int]: ...
-def check_config(config: dict[str, float | int | bool | str | None]) -> None: ...
+
+@final
+class CoreConfig:
+    """The core's planner settings, validated once where they are made (``PlannerConfig.core``)."""
+
+    def __new__(cls, config: dict[str, float | int | bool | str | None]) -> CoreConfig: ...
+    def with_deadline_ms(self, deadline_ms: float | None) -> CoreConfig: ...
+    @property
+    def deadline_ms(self) -> float | None: ...
+
 def moving_positions(positions: _F64, radius: float, t0: float, dt: float, times: _F64) -> _F64: ...
 def paper_threats() -> _F64: ...
 def check_polygon(vertices: _F64, field: str) -> _F64: ...
@@ -72,14 +82,54 @@ STRAIGHT_RAD: float
 MAX_CURVE_TURN_RAD: float
 FILLET_SPACING_KM: float
 
-def check_problem(
-    world: World,
-    start: tuple[float, float],
-    goal: tuple[float, float],
-    start_time: float,
-    speed: float,
-    vertical: VerticalLimits | None = None,
-) -> None: ...
+@final
+class Problem:
+    """One planning query, validated once and frozen (see rust/python/problem.rs)."""
+
+    def __new__(
+        cls,
+        world: World,
+        start: tuple[float, float],
+        goal: tuple[float, float],
+        start_time: float,
+        speed: float,
+        safety_margin: float = 0.0,
+        weights: _Weights | None = None,
+        vertical: VerticalLimits | None = None,
+    ) -> Problem: ...
+    @property
+    def world(self) -> World: ...
+    @property
+    def start(self) -> tuple[float, float]: ...
+    @property
+    def goal(self) -> tuple[float, float]: ...
+    @property
+    def start_time(self) -> float: ...
+    @property
+    def speed(self) -> float: ...
+    @property
+    def safety_margin(self) -> float: ...
+    @property
+    def weights(self) -> _Weights: ...
+    @property
+    def vertical(self) -> VerticalLimits | None: ...
+    def with_moving(self, moving: list[tuple[_F64, float, float, float]]) -> Problem: ...
+    def from_here(self, position: tuple[float, float], t: float) -> Problem: ...
+    def guidance(
+        self, config: CoreConfig, deadline_ms: float | None = None, cancel: Cancel | None = None
+    ) -> CoreGuidance: ...
+    def plan(
+        self,
+        config: CoreConfig,
+        seed: int | None = None,
+        restrictions: list[tuple[int, str, float]] = ...,
+        guidance: CoreGuidance | None = None,
+        cancel: Cancel | None = None,
+    ) -> CoreOutcome: ...
+    def cost(self, points: _F64) -> tuple[float, float, float, float, float]: ...
+    def check_track(
+        self, track: _F64, budget_ms: float | None = None, margin: float | None = None
+    ) -> tuple[float, npt.NDArray[np.uintp]] | None: ...
 
 @final
 class Terrain:
@@ -121,22 +171,6 @@ class VerticalLimits:
         margin: float,
     ) -> tuple[_F64, _F64, float, float, float]: ...
 
-def plan(
-    world: World,
-    start: tuple[float, float],
-    goal: tuple[float, float],
-    start_time: float,
-    speed: float,
-    safety_margin: float,
-    weights: _Weights,
-    config: dict[str, float | int | bool | str | None],
-    seed: int | None = None,
-    restrictions: list[tuple[int, str, float]] = ...,
-    guidance: CoreGuidance | None = None,
-    vertical: VerticalLimits | None = None,
-    cancel: Cancel | None = None,
-) -> CoreOutcome: ...
-
 @final
 class Cancel:
     """A cancel flag: ``set()`` from any thread stops every plan given it within one evaluation."""
@@ -144,19 +178,6 @@ class Cancel:
     def __init__(self) -> None: ...
     def set(self) -> None: ...
     def is_set(self) -> bool: ...
-
-def guidance(
-    world: World,
-    start: tuple[float, float],
-    goal: tuple[float, float],
-    start_time: float,
-    speed: float,
-    safety_margin: float,
-    weights: _Weights,
-    config: dict[str, float | int | bool | str | None],
-    deadline_ms: float | None = None,
-    vertical: VerticalLimits | None = None,
-) -> CoreGuidance: ...
 
 @final
 class CoreGuidance:
@@ -222,15 +243,5 @@ class CoreOutcome:
     @property
     def control_targets(self) -> _F64 | None: ...
 
-def path_cost(
-    world: World,
-    start: tuple[float, float],
-    goal: tuple[float, float],
-    start_time: float,
-    speed: float,
-    safety_margin: float,
-    weights: _Weights,
-    points: _F64,
-) -> tuple[float, float, float, float, float]: ...
 def _panic_probe() -> None:
     """Only in test builds (feature ``panic-probe``): panics inside the boundary guard."""

@@ -143,8 +143,23 @@ class PlannerConfig:
             raise InvalidConfigError(
                 f"block_size = {self.block_size}: must not exceed control_points = {self.control_points}"
             )
-        # Every range rule is the core's: checked here, where the config is made, by the core itself.
-        _core.check_config(self.core_dict())
+        # Every range rule is the core's: checked here, where the config is made, by the core itself,
+        # which keeps the settings it read (``core``) for every plan of this config.
+        object.__setattr__(self, "_core_config", _core.CoreConfig(self.core_dict()))
+
+    @property
+    def core(self) -> _core.CoreConfig:
+        """The core's settings of this config, validated once where it was made."""
+        core: _core.CoreConfig = self.__dict__["_core_config"]
+        return core
+
+    def __getstate__(self) -> dict[str, Any]:
+        # The core's settings are not pickled: they are made again from the fields.
+        return {k: v for k, v in self.__dict__.items() if k != "_core_config"}
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        self.__dict__.update(state)
+        object.__setattr__(self, "_core_config", _core.CoreConfig(self.core_dict()))
 
     @classmethod
     def paper(cls, **changes: Any) -> PlannerConfig:

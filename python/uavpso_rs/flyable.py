@@ -129,31 +129,23 @@ class Flyable:
 
 
 def check(
-    world: _core.World,
-    path: FloatArray,
-    start_time: float,
-    speed: float,
-    margin: float,
-    radius: float,
-    budget_ms: float | None = None,
+    problem: _core.Problem, path: FloatArray, radius: float, budget_ms: float | None = None
 ) -> tuple[float, float] | None:
-    """``(clearance, measured radius)`` of ``path`` when it keeps ``margin`` (time-indexed from
-    ``start_time`` at ``speed``), stays in the map and turns no tighter than ``radius``; else None."""
+    """``(clearance, measured radius)`` of ``path`` when it keeps the problem's margin (time-indexed
+    from its start time at its speed), stays in the map and turns no tighter than ``radius``; else
+    None."""
     r = min_turn_radius(path)
-    if r < radius or world.bounds_margin(path) < 0:
+    if r < radius or problem.world.bounds_margin(path) < 0:
         return None
-    done = world.check_track(np.ascontiguousarray(path), start_time, speed, margin, budget_ms)
-    if done is None or done[0] < margin:
+    done = problem.check_track(np.ascontiguousarray(path), budget_ms)
+    if done is None or done[0] < problem.safety_margin:
         return None
     return float(done[0]), r
 
 
 def flyable_from(
-    world: _core.World,
+    problem: _core.Problem,
     tracks: list[FloatArray],
-    start_time: float,
-    speed: float,
-    margin: float,
     radius: float,
     start_heading: float | None = None,
     deadline: float | None = None,
@@ -179,7 +171,7 @@ def flyable_from(
             length = polyline_length(path)
             if best is not None and length >= best.length:
                 continue  # no shorter: the exact check would buy nothing
-            ok = check(world, path, start_time, speed, margin, radius)
+            ok = check(problem, path, radius)
             if ok is not None:
                 best = Flyable(path, ok[0], ok[1], "fillet", length)
     return best

@@ -17,6 +17,7 @@ import numpy.typing as npt
 
 from . import _core
 from .config import PlannerConfig
+from .errors import InvalidConfigError
 from .flyable import Flyable, check, flyable_from, min_turn_radius, rounded_route
 from .polyline import arc_lengths, polyline_length
 from .scenario import Scenario
@@ -221,19 +222,6 @@ class PlanResult:
         }
 
 
-def _problem(scenario: Scenario, config: PlannerConfig) -> tuple:
-    """The core's problem arguments: world, start, goal, start time, speed, margin, weights."""
-    return (
-        scenario.world,
-        scenario.start,
-        scenario.goal,
-        scenario.start_time,
-        scenario.uav_speed,
-        config.safety_margin,
-        config.weights(),
-    )
-
-
 def plan(
     scenario: Scenario,
     config: PlannerConfig | None = None,
@@ -261,35 +249,30 @@ def plan(
     radius = scenario.min_turn_radius_km
     cfg = config or PlannerConfig()
     margin = cfg.safety_margin
-    vertical = scenario.vertical_limits(cfg.vertical_margin_m, cfg.weight_climb) if scenario.is_3d else None
-    guidance = _scenario_guidance(scenario, cfg, vertical)
-    result = plan_in_world(
-        scenario.planning_world,
-        scenario.start,
-        scenario.goal,
-        scenario.start_time,
-        scenario.uav_speed,
+    problem = scenario.problem(cfg)
+    result = plan_problem(
+        problem,
         config,
         restrictions,
         smooth,
         turn_radius_km=radius,
         start_heading_rad=scenario.start_heading_rad,
         route_around=None
-        if radius is None or vertical
+        if radius is None or scenario.is_3d
         else (lambda: rounded_route(scenario, radius, margin)),
-        guidance=guidance,
-        vertical=vertical,
+        guidance=_scenario_guidance(scenario, problem, cfg, cancellable=cancel is not None),
         cancel=cancel,
     )
     return dataclasses.replace(result, elapsed_ms=(time.perf_counter() - began) * 1e3)
 
 
 def _scenario_guidance(
-    scenario: Scenario, config: PlannerConfig, vertical: _core.VerticalLimits | None
+    scenario: Scenario, problem: _core.Problem, config: PlannerConfig, cancellable: bool = False
 ) -> _core.CoreGuidance | None:
     """The scenario's guidance for ``config``, built once and kept with the scenario (it depends on
-    nothing a plan changes: the same plan as building it anew). Under a deadline a guidance not yet
-    built is left to the plan, which builds it within the deadline (and keeps nothing)."""
+    nothing a plan changes: the same plan as building it anew). Under a deadline or a cancel a
+    guidance not yet built is left to the plan, which builds it until either (and keeps nothing:
+    a guidance cut short is never kept)."""
     key = (
         "guidance",
         config.cost_to_go,
@@ -300,32 +283,13 @@ def _scenario_guidance(
         config.vertical_margin_m,
         config.weight_climb,
     )
-    if config.deadline_ms is not None and not scenario.has_derived(key):
+    if (config.deadline_ms is not None or cancellable) and not scenario.has_derived(key):
         return None
-    world = scenario.planning_world
-    return scenario.derived(
-        key,
-        lambda: _core.guidance(
-            world,
-            scenario.start,
-            scenario.goal,
-            scenario.start_time,
-            scenario.uav_speed,
-            config.safety_margin,
-            config.weights(),
-            config.core_dict(),
-            None,
-            vertical,
-        ),
-    )
+    return scenario.derived(key, lambda: problem.guidance(config.core, None))
 
 
-def plan_in_world(
-    world: _core.World,
-    start: tuple[float, float],
-    goal: tuple[float, float],
-    start_time: float,
-    speed: float,
+def plan_problem(
+    problem: _core.Problem,
     config: PlannerConfig | None = None,
     restrictions: list[tuple[int, str, float]] | None = None,
     smooth: bool = True,
@@ -333,40 +297,37 @@ def plan_in_world(
     start_heading_rad: float | None = None,
     route_around: Callable[[], FloatArray | None] | None = None,
     guidance: _core.CoreGuidance | None = None,
-    vertical: _core.VerticalLimits | None = None,
     cancel: _core.Cancel | Event | None = None,
 ) -> PlanResult:
-    """:func:`plan` in a core world that is already built and validated: the real-time loop adds
-    its predicted obstacles to the static world (``World.with_moving``) instead of building a new
-    scenario per re-plan. With ``turn_radius_km`` the track turns no tighter and leaves the start on
-    ``start_heading_rad`` when given; ``route_around`` (optional) gives one more candidate track,
-    e.g. the rounded route (:func:`uavpso_rs.flyable.rounded_route`); ``guidance``
-    (:func:`guidance_in_world`, for the same ends, margin and config) is used instead of building
-    it: the same plan, without the cost. ``vertical`` (a 3-D scenario's
-    :meth:`~uavpso_rs.scenario.Scenario.vertical_limits`) plans altitude too."""
+    """:func:`plan` of a :class:`~uavpso_rs.Problem` already built and validated (the real-time loop
+    re-plans ``problem.from_here(...).with_moving(...)`` instead of building a new scenario per
+    re-plan). ``config`` (defaults if ``None``) must have the problem's margin and weights. With
+    ``turn_radius_km`` the track turns no tighter and leaves the start on ``start_heading_rad`` when
+    given; ``route_around`` (optional) gives one more candidate track, e.g. the rounded route
+    (:func:`uavpso_rs.flyable.rounded_route`); ``guidance`` (``problem.guidance(config.core)``, or
+    that of the same problem among other moving obstacles) is used instead of building it: the same
+    plan, without the cost. A 3-D problem plans altitude too."""
     config = config or PlannerConfig()
+    if config.safety_margin != problem.safety_margin or config.weights() != problem.weights:
+        raise InvalidConfigError(
+            f"config: safety_margin = {config.safety_margin!r}, weights = {config.weights()!r} must be the "
+            f"problem's ({problem.safety_margin!r}, {problem.weights!r}): make the problem with this config"
+        )
     began = time.perf_counter()
     deadline = None if config.deadline_ms is None else began + config.deadline_ms / 1e3
-    core = config.core_dict()
+    core = config.core
     if config.deadline_ms is not None and smooth:
         # The deadline covers the whole call: the core gets most of it, smoothing and its exact check
         # the rest (and they give up for the checked control polygon when it runs out).
-        core["deadline_ms"] = SEARCH_SHARE * config.deadline_ms
-    problem = (world, start, goal, start_time, speed, config.safety_margin, config.weights())
+        core = core.with_deadline_ms(SEARCH_SHARE * config.deadline_ms)
     with cancel_flag(cancel) as flag:
-        out = _core.plan(*problem, core, config.seed, list(restrictions or []), guidance, vertical, flag)
+        out = problem.plan(core, config.seed, list(restrictions or []), guidance, flag)
     points = out.control_points
     points.setflags(write=False)
     # A cancelled plan returns at once: its checked control polygon, not a smoothed track.
     if smooth and out.status != "cancelled":
         path, smoothing, clearance = smooth_checked(
-            world,
-            points,
-            start_time,
-            speed,
-            config.safety_margin,
-            deadline=deadline,
-            control_clearance=float(out.min_clearance),
+            problem, points, deadline=deadline, control_clearance=float(out.min_clearance)
         )
     else:
         path, smoothing, clearance = points.copy(), "polyline", float(out.min_clearance)
@@ -375,34 +336,25 @@ def plan_in_world(
         reasons.append("guide_fallback")
     if turn_radius_km is not None:
         tracks = [path, points] if smooth else [points]
-        fly = _flyable(
-            world,
-            tracks,
-            start_time,
-            speed,
-            config.safety_margin,
-            turn_radius_km,
-            start_heading_rad,
-            route_around,
-            deadline,
-        )
+        fly = _flyable(problem, tracks, turn_radius_km, start_heading_rad, route_around, deadline)
         if fly is None:
             reasons.append(TURN_RADIUS_INFEASIBLE)
         else:
             path, smoothing, clearance = fly.path, fly.how, fly.clearance
     profile: _Profile | None = None
+    vertical = problem.vertical
     if vertical is not None:
         profile = _profile(vertical, path, points, out, config.safety_margin)
         path, smoothing = profile.points, smoothing if profile.of_track else "polyline"
     path.setflags(write=False)
-    bounds_margin = float(world.bounds_margin(path))
+    bounds_margin = float(problem.world.bounds_margin(path))
     flyable = TURN_RADIUS_INFEASIBLE not in reasons
     feasible = clearance >= config.safety_margin and bounds_margin >= 0.0 and flyable
     if profile is not None:
         feasible = feasible and profile.ok
     if feasible:
         status = PlannerStatus.EXACT_SOLUTION
-    elif not flyable or (out.guide is None and _looks_for_routes(config)):
+    elif not flyable or (out.guide is None and _looks_for_routes(config) and not _cut_short(out)):
         status = PlannerStatus.INFEASIBLE
     elif out.status in _BUDGET_STOPS:
         status = PlannerStatus.TIMEOUT
@@ -515,20 +467,10 @@ def polyline_length_3d(points: npt.ArrayLike, altitudes_m: npt.ArrayLike) -> flo
     return float(np.sum(np.sqrt(np.sum(np.diff(p, axis=0) ** 2, axis=1) + np.diff(z) ** 2)))
 
 
-def guidance_in_world(
-    world: _core.World,
-    start: tuple[float, float],
-    goal: tuple[float, float],
-    start_time: float,
-    speed: float,
-    config: PlannerConfig,
-    deadline_ms: float | None = None,
-) -> _core.CoreGuidance:
-    """The guidance (distance field and guide route) that :func:`plan_in_world` would build for
-    these ends and ``config`` (its guidance settings and margin; seed and budgets do not matter), to
-    share among plans of the same problem: moving obstacles never enter it."""
-    problem = (world, start, goal, start_time, speed, config.safety_margin, config.weights())
-    return _core.guidance(*problem, config.core_dict(), deadline_ms)
+def _cut_short(out: _core.CoreOutcome) -> bool:
+    """Whether a deadline or a cancel stopped the plan: its guidance may be unfinished, so a missing
+    guide proves nothing about the map."""
+    return out.status in ("deadline", "cancelled")
 
 
 def _looks_for_routes(config: PlannerConfig) -> bool:
@@ -538,11 +480,8 @@ def _looks_for_routes(config: PlannerConfig) -> bool:
 
 
 def _flyable(
-    world: _core.World,
+    problem: _core.Problem,
     tracks: list[FloatArray],
-    start_time: float,
-    speed: float,
-    margin: float,
     radius: float,
     heading: float | None,
     route_around: Callable[[], FloatArray | None] | None,
@@ -552,10 +491,10 @@ def _flyable(
     Past the deadline nothing more is tried (and nothing unchecked is returned)."""
     found = []
     if deadline is None or time.perf_counter() < deadline:
-        found.append(flyable_from(world, tracks, start_time, speed, margin, radius, heading, deadline))
+        found.append(flyable_from(problem, tracks, radius, heading, deadline))
     if route_around is not None and (deadline is None or time.perf_counter() < deadline):
         route = route_around()
-        ok = None if route is None else check(world, route, start_time, speed, margin, radius)
+        ok = None if route is None else check(problem, route, radius)
         if ok is not None:
             found.append(Flyable(route, ok[0], ok[1], "rounded route", polyline_length(route)))
     return min((f for f in found if f is not None), key=lambda f: f.length, default=None)
@@ -568,5 +507,5 @@ def path_cost(
     ``exposure``, ``turn``, ``violation`` and the weighted ``cost``."""
     config = config or PlannerConfig()
     pts = np.ascontiguousarray(points_array("points", points))
-    length, exposure, turn, violation, cost = _core.path_cost(*_problem(scenario, config), pts)
+    length, exposure, turn, violation, cost = scenario.problem(config).cost(pts)
     return {"length": length, "exposure": exposure, "turn": turn, "violation": violation, "cost": cost}

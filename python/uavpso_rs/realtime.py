@@ -27,9 +27,9 @@ from .config import PlannerConfig, check_seed
 from .errors import InvalidConfigError, InvalidScenarioError
 from .escapes import escape_candidates
 from .flown import AltitudeProfile, FlownTrack, separations_of, trajectories, union_rows
-from .planner import PlanResult, guidance_in_world, plan_in_world
+from .planner import PlanResult, plan_problem
 from .prediction import Prediction, Stacked, planner_obstacle, predict
-from .routes import initial_plan
+from .routes import initial_plan, static_problem
 from .scenario import Scenario
 from .sensing import Sensor
 from .simulation import (
@@ -68,12 +68,14 @@ class RealtimePlanner:
         self.settings = scenario.simulation
         self.rng = np.random.default_rng(seed)
         self.config = (config or PlannerConfig()).replace(safety_margin=self.settings.safety_margin_km)
-        # The static world, built once: every re-plan adds its predicted obstacles to it.
-        self.static_world = scenario.world.with_moving([])
+        # The static problem, built once: every re-plan is it from where the UAV is, among the
+        # obstacles predicted then.
+        self.static = static_problem(scenario, self.config)
+        self.static_world = self.static.world
         self.static_disc_count = self.static_world.disc_count()
         # The static plan, made off-line: moving obstacles are unknown until sensed.
         plan_config = self.config.replace(seed=self._plan_seed())
-        self.initial, first = initial_plan(scenario, self.static_world, plan_config)
+        self.initial, first = initial_plan(scenario, self.static, plan_config)
         self.track = FlownTrack(first, scenario.start_time, scenario.uav_speed)
         self.t = scenario.start_time
         self.position = np.array(scenario.start, dtype=np.float64)
@@ -140,17 +142,23 @@ class RealtimePlanner:
             self._replan(predictions, encounters)
 
     def replan_problem(
-        self, predictions: list[Prediction], encounters: list[Encounter]
-    ) -> tuple[_core.World, list[tuple[int, str, float]]]:
-        """The world a re-plan searches (the static world plus each confirmed track as a moving
-        obstacle, :func:`~uavpso_rs.prediction.planner_obstacle`) and its avoidance restrictions
-        ``(obstacle index, side, extra km)``. The side chosen for an obstacle sticks until that
-        encounter is over, so successive re-plans do not swing the UAV from one side to the other."""
+        self, here: _core.Problem, predictions: list[Prediction], encounters: list[Encounter]
+    ) -> tuple[_core.Problem, list[tuple[int, str, float]]]:
+        """The problem a re-plan searches (``here``, the static problem from where the UAV is, among
+        each confirmed track as a moving obstacle, :func:`~uavpso_rs.prediction.planner_obstacle`)
+        and its avoidance restrictions (:meth:`restrictions`)."""
         moving = [planner_obstacle(p, self.track.at, self.settings.period_s) for p in predictions]
+        return here.with_moving(moving), self.restrictions(predictions, encounters)
+
+    def restrictions(
+        self, predictions: list[Prediction], encounters: list[Encounter]
+    ) -> list[tuple[int, str, float]]:
+        """A re-plan's avoidance restrictions ``(obstacle index, side, extra km)``. The side chosen
+        for an obstacle sticks until that encounter is over, so successive re-plans do not swing the
+        UAV from one side to the other."""
         for e in encounters:
             self.sides.setdefault(predictions[e.obstacle].track, e.side)
-        restricted = [(e.obstacle, self.sides[predictions[e.obstacle].track], 0.0) for e in encounters]
-        return self.static_world.with_moving(moving), restricted
+        return [(e.obstacle, self.sides[predictions[e.obstacle].track], 0.0) for e in encounters]
 
     def _attempts(
         self, predictions: list[Prediction], encounters: list[Encounter], budget: Budget
@@ -158,36 +166,24 @@ class RealtimePlanner:
         """The re-plan's planning attempts: restricted first, then unrestricted with fresh seeds, until
         one is feasible or the budget is spent (an infeasible attempt never ends a re-plan early)."""
         s = self.settings
-        world, restricted = self.replan_problem(predictions, encounters)
-        start = (float(self.position[0]), float(self.position[1]))
+        restricted = self.restrictions(predictions, encounters)
         heading = self.track.heading(self.t)
-        strategies = ["restricted"] if s.avoidance and restricted else []
         results: list[tuple[str, PlanResult]] = []
-        speed = self.scenario.uav_speed
         try:
+            here = self.static.from_here((float(self.position[0]), float(self.position[1])), self.t)
             # Moving obstacles never enter the guidance: the attempts share one.
-            guidance = guidance_in_world(
-                self.static_world,
-                start,
-                self.scenario.goal,
-                self.t,
-                speed,
-                self.config,
-                budget.guidance_deadline_ms(),
-            )
+            guidance = here.guidance(self.config.core, budget.guidance_deadline_ms())
         except InvalidScenarioError:
             return results  # no plan from here (the UAV is inside a threat): the escapes remain
+        problem, _ = self.replan_problem(here, predictions, encounters)
+        strategies = ["restricted"] if s.avoidance and restricted else []
         budget.spend_guidance(self.static_disc_count, len(self.scenario.threats), guidance.tangent_graphs)
         while not budget.exhausted():
             strategy = strategies.pop(0) if strategies else "unrestricted"
             config = self.config.replace(seed=self._plan_seed(), **budget.limits())
             try:
-                result = plan_in_world(
-                    world,
-                    start,
-                    self.scenario.goal,
-                    self.t,
-                    self.scenario.uav_speed,
+                result = plan_problem(
+                    problem,
                     config,
                     restricted if strategy == "restricted" else [],
                     turn_radius_km=self.scenario.min_turn_radius_km,

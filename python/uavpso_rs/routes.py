@@ -14,7 +14,7 @@ from . import _core
 from .adoption import Assessor
 from .config import PlannerConfig
 from .flyable import check, rounded_route
-from .planner import PlanResult, plan_in_world
+from .planner import PlanResult, plan_problem
 from .polyline import arc_lengths
 from .scenario import Scenario
 
@@ -86,40 +86,51 @@ def _join(world: _core.World, end: FloatArray, current: FloatArray, margin: floa
     return np.vstack([points[j], current[arc > s[j]]])
 
 
-def initial_track(
-    scenario: Scenario, static_world: _core.World, plan: PlanResult, margin: float
-) -> FloatArray:
-    """The loop's first track: ``plan`` when it is clear of the static threats; otherwise the exact
-    route around them (rounded to the turn radius), checked; the plan, for the record of its
-    losses, when there is none."""
+def initial_track(scenario: Scenario, static: _core.Problem, plan: PlanResult) -> FloatArray:
+    """The loop's first track: ``plan``'s when it is feasible (clear of the static threats by
+    ``static``'s margin, in the map, flyable), else the exact route around the static threats (the
+    rounded route under a turn radius) when that one is checked clear, else ``plan``'s for what it
+    is (the loop then reports the flight as it goes): terrain always wins, from the first second."""
     if plan.feasible:
         return plan.path
     radius = scenario.min_turn_radius_km
+    margin = static.safety_margin
     if radius is None:
-        route = static_route(static_world, np.array(scenario.start), np.array(scenario.goal), margin)
+        route = static_route(static.world, np.array(scenario.start), np.array(scenario.goal), margin)
     else:
         route = rounded_route(scenario, radius, margin)
     if route is None:
         return plan.path
-    ok = check(static_world, route, scenario.start_time, scenario.uav_speed, margin, radius or 0.0)
+    ok = check(static, route, radius or 0.0)
     return plan.path if ok is None else np.asarray(route)
 
 
-def initial_plan(
-    scenario: Scenario, static_world: _core.World, config: PlannerConfig
-) -> tuple[PlanResult, FloatArray]:
-    """The loop's plan against the static threats only (``config`` with the loop's margin and the
-    plan's seed), and its first track (:func:`initial_track`)."""
-    radius, margin = scenario.min_turn_radius_km, config.safety_margin
-    plan = plan_in_world(
-        static_world,
+def static_problem(scenario: Scenario, config: PlannerConfig) -> _core.Problem:
+    """The loop's problem against the static threats only, from the scenario's start, with
+    ``config``'s margin and weights: built once, every re-plan is this problem from where the UAV
+    is, among the obstacles predicted then (``from_here``, ``with_moving``)."""
+    return _core.Problem(
+        scenario.world.with_moving([]),
         scenario.start,
         scenario.goal,
         scenario.start_time,
         scenario.uav_speed,
+        config.safety_margin,
+        config.weights(),
+    )
+
+
+def initial_plan(
+    scenario: Scenario, static: _core.Problem, config: PlannerConfig
+) -> tuple[PlanResult, FloatArray]:
+    """The loop's plan of ``static`` (:func:`static_problem`; ``config`` with the loop's margin and
+    the plan's seed), and its first track (:func:`initial_track`)."""
+    radius, margin = scenario.min_turn_radius_km, config.safety_margin
+    plan = plan_problem(
+        static,
         config,
         turn_radius_km=radius,
         start_heading_rad=scenario.start_heading_rad,
         route_around=None if radius is None else (lambda: rounded_route(scenario, radius, margin)),
     )
-    return plan, initial_track(scenario, static_world, plan, margin)
+    return plan, initial_track(scenario, static, plan)

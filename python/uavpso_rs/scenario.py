@@ -18,6 +18,7 @@ import numpy as np
 import numpy.typing as npt
 
 from . import _core, geojson, scenario_file
+from .config import PlannerConfig
 from .dem import Dem
 from .errors import InvalidScenarioError
 from .geodesy import Origin, check_origin, latlon_pair
@@ -174,18 +175,22 @@ class Scenario:
         object.__setattr__(self, "uav_speed", number("uav_speed", self.uav_speed))
         object.__setattr__(self, "start_time", number("start_time", self.start_time))
         self._check_vertical_fields()
-        _core.check_problem(
+        # The ends, the flight and in 3-D the band at the ends and the map on the grid, checked by
+        # the core as every plan's problem is (the margin and weights are the plan's).
+        _core.Problem(
             self.planning_world,
             self.start,
             self.goal,
             self.start_time,
             self.uav_speed,
+            0.0,
+            None,
             self.vertical_limits(0.0, 0.0) if self.is_3d else None,
         )
 
     def _check_vertical_fields(self) -> None:
         """The 3-D fields: types and ranges here, the band at the ends and the map on the grid in the
-        core (``check_problem``)."""
+        core (``_core.Problem``)."""
         vertical = ("agl_limits_m", "start_altitude_m", "goal_altitude_m", "max_climb_deg", "max_descent_deg")
         if self.terrain is None:
             for name in vertical:
@@ -284,6 +289,33 @@ class Scenario:
     def has_derived(self, key: tuple) -> bool:
         """Whether :meth:`derived` already holds ``key``."""
         return key in self.__dict__.get("_derived", {})
+
+    def problem(self, config: PlannerConfig | None = None) -> _core.Problem:
+        """The planning query of this scenario under ``config`` (defaults if ``None``): its planning
+        world, ends, start time, speed, ``config``'s margin and weights and, in 3-D, the vertical
+        part; validated once and built once per margin, weights and vertical settings. Every plan,
+        cost and track check of this scenario goes through it (:func:`uavpso_rs.plan`)."""
+        config = config or PlannerConfig()
+        key = (
+            "problem",
+            config.safety_margin,
+            config.weights(),
+            config.vertical_margin_m,
+            config.weight_climb,
+        )
+        return self.derived(
+            key,
+            lambda: _core.Problem(
+                self.planning_world,
+                self.start,
+                self.goal,
+                self.start_time,
+                self.uav_speed,
+                config.safety_margin,
+                config.weights(),
+                self.vertical_limits(config.vertical_margin_m, config.weight_climb) if self.is_3d else None,
+            ),
+        )
 
     def vertical_limits(self, vertical_margin_m: float, weight_climb: float) -> _core.VerticalLimits:
         """The core's vertical part of this 3-D scenario for a plan's vertical margin and climb weight

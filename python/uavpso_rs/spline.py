@@ -34,18 +34,16 @@ def bspline_track(
 
 
 def smooth_checked(
-    world: _core.World,
+    problem: _core.Problem,
     control: npt.ArrayLike,
-    start_time: float,
-    speed: float,
-    margin: float,
     spacing_km: float = 0.2,
     rounds: int = 3,
     deadline: float | None = None,
     control_clearance: float | None = None,
 ) -> tuple[FloatArray, str, float]:
     """The smoothed track, how it was obtained, and its exact clearance (static threats and,
-    time-indexed, moving obstacles). ``"bspline"``; ``"bspline+repair"`` after pulling the curve toward
+    time-indexed from the problem's start time at its speed, moving obstacles) against the
+    problem's margin. ``"bspline"``; ``"bspline+repair"`` after pulling the curve toward
     the control points nearest to where it lost clearance (up to ``rounds`` times); or ``"polyline"``
     (the control polygon itself) when repair does not restore the clearance the polygon has.
 
@@ -54,16 +52,17 @@ def smooth_checked(
     computed it exactly (checked here when not given), so a late smoothing never delays a re-plan and
     never reports an unchecked track."""
     pts = np.asarray(control, dtype=np.float64)
+    margin = problem.safety_margin
     multiplicity = np.ones(len(pts), dtype=int)
 
     def check(track: FloatArray) -> tuple[float, npt.NDArray[np.intp]] | None:
         budget = None if deadline is None else max(0.0, (deadline - time.perf_counter()) * 1e3)
-        return world.check_track(np.ascontiguousarray(track), start_time, speed, margin, budget)
+        return problem.check_track(np.ascontiguousarray(track), budget)
 
     def polygon(how: str) -> tuple[FloatArray, str, float]:
         clearance = control_clearance
         if clearance is None:
-            done = world.check_track(np.ascontiguousarray(pts), start_time, speed, margin, None)
+            done = problem.check_track(np.ascontiguousarray(pts), None)
             clearance = done[0] if done is not None else -math.inf
         return pts.copy(), how, float(clearance)
 

@@ -102,11 +102,38 @@ pub(super) fn config_from(py: Python<'_>, d: &Bound<'_, PyDict>) -> PyResult<Pla
     Ok(c)
 }
 
-/// Validates planner settings as `plan` reads them (the same messages), without planning: so that
-/// `PlannerConfig` refuses a bad value where it is made.
-#[pyfunction]
-pub(super) fn check_config(py: Python<'_>, config: &Bound<'_, PyDict>) -> PyResult<()> {
-    config_from(py, config).map(|_| ())
+/// The core's planner settings, read and validated once where they are made (`PlannerConfig`
+/// makes one), then handed to every plan and guidance of a `Problem` as they are.
+#[pyclass(frozen, module = "uavpso_rs._core")]
+pub struct CoreConfig {
+    pub(super) inner: PlannerConfig,
+}
+
+#[pymethods]
+impl CoreConfig {
+    /// The settings of `config` (a dict of the keys `default_config` lists; any other is refused).
+    #[new]
+    fn new(py: Python<'_>, config: &Bound<'_, PyDict>) -> PyResult<Self> {
+        Ok(Self { inner: config_from(py, config)? })
+    }
+
+    /// The same settings with the search's deadline `deadline_ms` (None: none).
+    #[pyo3(signature = (deadline_ms))]
+    fn with_deadline_ms(&self, py: Python<'_>, deadline_ms: Option<f64>) -> PyResult<Self> {
+        let mut inner = self.inner;
+        inner.termination.deadline = match deadline_ms {
+            Some(ms) => Some(milliseconds("deadline_ms", ms).map_err(|e| to_py(py, e))?),
+            None => None,
+        };
+        inner.validate().map_err(|e| to_py(py, e))?;
+        Ok(Self { inner })
+    }
+
+    /// The search's deadline, ms (None: none).
+    #[getter]
+    fn deadline_ms(&self) -> Option<f64> {
+        self.inner.termination.deadline.map(|d| d.as_secs_f64() * 1e3)
+    }
 }
 
 /// The core's defaults, every setting `config_from` reads (so the Python layer keeps no copy).

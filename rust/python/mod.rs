@@ -3,7 +3,7 @@
 //!
 //! One concept a module: `errors` (the exception classes and the panic guard), `convert` (values in
 //! and out), `world`, `config`, `vertical` (terrain and the band), `termination` (the cancel flag)
-//! `problem` (the entry points) and `track` (the fillet to a turn radius); this one only registers
+//! `problem` (the planning query and its entry points) and `track` (the fillet to a turn radius); this one only registers
 //! them.
 
 use pyo3::prelude::*;
@@ -17,10 +17,10 @@ mod track;
 mod vertical;
 mod world;
 
-use config::{check_config, config_choices, default_config};
+use config::{CoreConfig, config_choices, default_config};
 #[cfg(feature = "panic-probe")]
 use errors::guarded;
-use problem::{CoreGuidance, CoreOutcome, check_problem, guidance, path_cost, plan};
+use problem::{CoreGuidance, CoreOutcome, CoreProblem};
 pub use termination::CancelFlag;
 pub use vertical::{Terrain, VerticalLimits};
 pub use world::World;
@@ -38,20 +38,17 @@ fn _panic_probe(py: Python<'_>) -> PyResult<()> {
 #[pyo3(name = "_core")]
 fn core_module(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<World>()?;
-    m.add_function(wrap_pyfunction!(plan, m)?)?;
+    m.add_class::<CoreProblem>()?;
+    m.add_class::<CoreConfig>()?;
     m.add_class::<CoreOutcome>()?;
     m.add_class::<CoreGuidance>()?;
     m.add_class::<Terrain>()?;
     m.add_class::<VerticalLimits>()?;
     m.add_class::<CancelFlag>()?;
-    m.add_function(wrap_pyfunction!(guidance, m)?)?;
-    m.add_function(wrap_pyfunction!(path_cost, m)?)?;
     m.add_function(wrap_pyfunction!(default_config, m)?)?;
     m.add_function(wrap_pyfunction!(config_choices, m)?)?;
-    m.add_function(wrap_pyfunction!(check_config, m)?)?;
     m.add_function(wrap_pyfunction!(moving_positions, m)?)?;
     m.add_function(wrap_pyfunction!(paper_threats, m)?)?;
-    m.add_function(wrap_pyfunction!(check_problem, m)?)?;
     m.add_function(wrap_pyfunction!(check_polygon, m)?)?;
     m.add_function(wrap_pyfunction!(scattered_threats, m)?)?;
     m.add_function(wrap_pyfunction!(track::fillet, m)?)?;

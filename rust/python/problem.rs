@@ -1,80 +1,289 @@
-//! The planner's entry points: a problem from its parts, its guidance, a plan, a path's cost,
-//! and what a plan returns.
+//! The planner's entry points: `Problem`, one planning query validated once (the world, the ends,
+//! the start time, the speed, the margin, the weights and, in 3-D, the vertical part), with its
+//! methods (guidance, plan, cost, the exact track check, the same query among moving obstacles or
+//! from another point); the core's settings validated once (`config::CoreConfig`); and what a plan
+//! returns.
 
 use numpy::{PyArray1, PyArray2, PyReadonlyArray2};
 use pyo3::prelude::*;
-use pyo3::types::PyDict;
+use std::sync::Arc;
 use std::time::Instant;
 
-use super::config::config_from;
-use super::convert::{milliseconds, points_from, points_to};
+use super::config::CoreConfig;
+use super::convert::{MovingRow, check_margin, milliseconds, moving_from, points_from, points_to};
 use super::errors::{guarded, to_py};
 use super::termination::CancelFlag;
 use super::vertical::VerticalLimits;
 use super::world::World;
 use crate::chain::Source;
 use crate::cost::{CostWeights, Evaluator, Problem};
-use crate::error::PlanError;
+use crate::error::{PlanError, number};
 use crate::geometry::Point;
 use crate::restriction::{Side, SideRestriction};
-use crate::termination::Status;
+use crate::termination::{Cancel, Status, Until};
 
-#[allow(clippy::too_many_arguments)]
-pub(super) fn problem_from(
-    py: Python<'_>,
-    world: &World,
-    start: (f64, f64),
-    goal: (f64, f64),
-    start_time: f64,
-    speed: f64,
-    margin: f64,
-    weights: (f64, f64, f64, f64, f64),
-) -> PyResult<Problem> {
-    let weights = CostWeights {
-        length: weights.0,
-        threat: weights.1,
-        turn: weights.2,
-        danger_band: weights.3,
-        penalty_slope: weights.4,
-    };
-    Problem::new(
-        world.inner.clone(),
-        Point::new(start.0, start.1),
-        Point::new(goal.0, goal.1),
-        start_time,
-        speed,
-        margin,
-        weights,
-    )
-    .map_err(|e| to_py(py, e))
+type Weights = (f64, f64, f64, f64, f64);
+
+/// One planning query, validated once where it is made and frozen: every plan, guidance, cost and
+/// check of it reads the same values without taking them apart again.
+#[pyclass(frozen, module = "uavpso_rs._core", name = "Problem")]
+pub struct CoreProblem {
+    inner: Arc<Problem>,
+    world: Py<World>,
+    vertical: Option<Py<VerticalLimits>>,
 }
 
-/// Checks start, goal, start time and speed against a world, and in 3-D the ends' altitudes and the
-/// map against `vertical` (raises the package's error if unusable).
-#[pyfunction]
-#[pyo3(signature = (world, start, goal, start_time, speed, vertical=None))]
-pub(super) fn check_problem(
-    py: Python<'_>,
-    world: &World,
-    start: (f64, f64),
-    goal: (f64, f64),
-    start_time: f64,
-    speed: f64,
-    vertical: Option<PyRef<'_, VerticalLimits>>,
-) -> PyResult<()> {
-    let w = CostWeights::default();
-    let problem = problem_from(
-        py,
-        world,
-        start,
-        goal,
-        start_time,
-        speed,
-        0.0,
-        (w.length, w.threat, w.turn, w.danger_band, w.penalty_slope),
-    )?;
-    with_vertical(py, problem, vertical)?;
-    Ok(())
+#[pymethods]
+impl CoreProblem {
+    /// `world` (static threats and any moving obstacles), the UAV at `start` at `start_time` (s)
+    /// flying at `speed` (km/s) to `goal`, keeping `safety_margin` (km), costed with `weights`
+    /// (length, threat, turn, danger band, penalty slope; the core's defaults when None), in 3-D
+    /// with `vertical`. Raises the package's error naming the field that is unusable.
+    #[new]
+    #[pyo3(signature = (world, start, goal, start_time, speed, safety_margin=0.0, weights=None, vertical=None))]
+    #[allow(clippy::too_many_arguments)]
+    fn new(
+        py: Python<'_>,
+        world: Py<World>,
+        start: (f64, f64),
+        goal: (f64, f64),
+        start_time: f64,
+        speed: f64,
+        safety_margin: f64,
+        weights: Option<Weights>,
+        vertical: Option<Py<VerticalLimits>>,
+    ) -> PyResult<Self> {
+        let w = weights.map_or_else(CostWeights::default, |w| CostWeights {
+            length: w.0,
+            threat: w.1,
+            turn: w.2,
+            danger_band: w.3,
+            penalty_slope: w.4,
+        });
+        let start = Point::new(start.0, start.1);
+        let goal = Point::new(goal.0, goal.1);
+        let problem = Problem::new(world.get().inner.clone(), start, goal, start_time, speed, safety_margin, w)
+            .map_err(|e| to_py(py, e))?;
+        let problem = match &vertical {
+            Some(v) => problem.with_shared_vertical(Arc::clone(&v.get().inner)).map_err(|e| to_py(py, e))?,
+            None => problem,
+        };
+        Ok(Self { inner: Arc::new(problem), world, vertical })
+    }
+
+    #[getter]
+    fn world(&self, py: Python<'_>) -> Py<World> {
+        self.world.clone_ref(py)
+    }
+
+    #[getter]
+    fn start(&self) -> (f64, f64) {
+        (self.inner.start.x, self.inner.start.y)
+    }
+
+    #[getter]
+    fn goal(&self) -> (f64, f64) {
+        (self.inner.goal.x, self.inner.goal.y)
+    }
+
+    #[getter]
+    fn start_time(&self) -> f64 {
+        self.inner.start_time
+    }
+
+    #[getter]
+    fn speed(&self) -> f64 {
+        self.inner.speed
+    }
+
+    #[getter]
+    fn safety_margin(&self) -> f64 {
+        self.inner.safety_margin
+    }
+
+    #[getter]
+    fn weights(&self) -> Weights {
+        let w = &self.inner.weights;
+        (w.length, w.threat, w.turn, w.danger_band, w.penalty_slope)
+    }
+
+    #[getter]
+    fn vertical(&self, py: Python<'_>) -> Option<Py<VerticalLimits>> {
+        self.vertical.as_ref().map(|v| v.clone_ref(py))
+    }
+
+    /// The same query in the static world plus `moving` (rows of positions (K, 2) sampled every
+    /// `dt` s from `t0`, radius, `t0`, `dt`): what a re-plan searches. Nothing but the obstacles is
+    /// validated again.
+    fn with_moving(&self, py: Python<'_>, moving: Vec<MovingRow<'_>>) -> PyResult<Self> {
+        let tracks = moving_from(py, &moving)?;
+        let world = self.inner.world.with_moving(tracks);
+        let problem = Problem { world: world.clone(), ..(*self.inner).clone() };
+        Ok(Self {
+            inner: Arc::new(problem),
+            world: Py::new(py, World { inner: world })?,
+            vertical: self.vertical.as_ref().map(|v| v.clone_ref(py)),
+        })
+    }
+
+    /// The same query from `position` at time `t` (s): the goal, world, speed, margin and weights
+    /// kept, the new start validated as the first was. A 3-D problem's start altitude is part of it,
+    /// so it is refused here (a re-plan in 3-D makes its problem from the scenario).
+    #[pyo3(name = "from_here")]
+    fn starting_at(&self, py: Python<'_>, position: (f64, f64), t: f64) -> PyResult<Self> {
+        if self.vertical.is_some() {
+            return Err(to_py(
+                py,
+                PlanError::input(
+                    "position",
+                    format!("({}, {})", number(position.0), number(position.1)),
+                    "a 3-D problem is re-made from its scenario, with the start's altitude",
+                ),
+            ));
+        }
+        let p = &self.inner;
+        let problem = Problem::new(
+            p.world.clone(),
+            Point::new(position.0, position.1),
+            p.goal,
+            t,
+            p.speed,
+            p.safety_margin,
+            p.weights,
+        )
+        .map_err(|e| to_py(py, e))?;
+        Ok(Self { inner: Arc::new(problem), world: self.world.clone_ref(py), vertical: None })
+    }
+
+    /// The guidance of a plan of this problem with `config` (see `CoreGuidance`); `deadline_ms` and
+    /// `cancel` stop building the fields (a plan without a finished field uses the straight-line
+    /// cost-to-go).
+    #[pyo3(signature = (config, deadline_ms=None, cancel=None))]
+    fn guidance(
+        &self,
+        py: Python<'_>,
+        config: &CoreConfig,
+        deadline_ms: Option<f64>,
+        cancel: Option<PyRef<'_, CancelFlag>>,
+    ) -> PyResult<CoreGuidance> {
+        let deadline = match deadline_ms {
+            Some(ms) => Some(Instant::now() + milliseconds("deadline_ms", ms).map_err(|e| to_py(py, e))?),
+            None => None,
+        };
+        let (problem, config) = (Arc::clone(&self.inner), config.inner);
+        let stop = cancel.map(|c| c.inner.clone());
+        let built = guarded(py, move || {
+            let until = Until { deadline, cancel: stop.as_ref().map(Cancel::flag) };
+            crate::guidance::Guidance::build(&problem, &config, until)
+        })?;
+        Ok(CoreGuidance { inner: Arc::new(built) })
+    }
+
+    /// Plans a path with `config`; `guidance` (from `guidance` of this problem) skips building it;
+    /// `restrictions` are avoidance manoeuvres `(moving obstacle index, "left" | "right", extra km)`;
+    /// `cancel` stops the search from another thread.
+    #[pyo3(signature = (config, seed=None, restrictions=vec![], guidance=None, cancel=None))]
+    fn plan<'py>(
+        &self,
+        py: Python<'py>,
+        config: &CoreConfig,
+        seed: Option<u64>,
+        restrictions: Vec<(usize, String, f64)>,
+        guidance: Option<PyRef<'py, CoreGuidance>>,
+        cancel: Option<PyRef<'py, CancelFlag>>,
+    ) -> PyResult<CoreOutcome> {
+        let mut sides = Vec::with_capacity(restrictions.len());
+        for (k, (obstacle, side, extra)) in restrictions.into_iter().enumerate() {
+            let side = match side.as_str() {
+                "left" => Side::Left,
+                "right" => Side::Right,
+                other => {
+                    return Err(to_py(
+                        py,
+                        PlanError::config(format!("restrictions[{k}].side"), other, "must be left or right"),
+                    ));
+                }
+            };
+            sides.push(SideRestriction { obstacle, side, extra });
+        }
+        let prebuilt = guidance.map(|g| Arc::clone(&g.inner));
+        let stop = cancel.map(|c| c.inner.clone());
+        let (problem, config) = (Arc::clone(&self.inner), config.inner);
+        let out = guarded(py, move || {
+            crate::chain::plan_with(&problem, &config, seed, &sides, prebuilt.as_deref(), stop.as_ref())
+        })?
+        .map_err(|e| to_py(py, e))?;
+        Ok(CoreOutcome {
+            control_points: points_to(py, &out.control_points)?.unbind(),
+            offsets: PyArray1::from_vec(py, out.offsets).unbind(),
+            cost: out.cost,
+            length: out.terms.length,
+            exposure: out.terms.exposure,
+            turn: out.terms.turn,
+            violation: out.terms.violation,
+            min_clearance: out.min_clearance,
+            bounds_margin: out.bounds_margin,
+            feasible: out.feasible,
+            evaluations: out.evaluations,
+            iterations: out.iterations,
+            elapsed_ms: out.elapsed.as_secs_f64() * 1e3,
+            convergence: PyArray1::from_vec(py, out.convergence).unbind(),
+            status: out.status.as_str(),
+            block_status: out.block_status.iter().map(Status::as_str).collect(),
+            seed: out.seed,
+            source: match out.source {
+                Source::Swarm => "swarm",
+                Source::Guide => "guide",
+                Source::GuideFallback => "guide_fallback",
+            },
+            guide: out.guide.as_deref().map(|g| points_to(py, g).map(Bound::unbind)).transpose()?,
+            profile_points: out.profile.as_ref().map(|p| points_to(py, &p.points).map(Bound::unbind)).transpose()?,
+            profile_altitudes: out.profile.as_ref().map(|p| PyArray1::from_vec(py, p.altitudes.clone()).unbind()),
+            control_altitudes: out
+                .profile
+                .as_ref()
+                .map(|p| PyArray1::from_vec(py, p.vertex_knots.iter().map(|&k| p.altitudes[k]).collect()).unbind()),
+            control_targets: out
+                .profile
+                .is_some()
+                .then(|| PyArray1::from_vec(py, out.control_targets.clone()).unbind()),
+        })
+    }
+
+    /// Cost terms of the polyline `points` flown from the start time: `(length, exposure, turn,
+    /// violation, cost)`.
+    fn cost(&self, py: Python<'_>, points: PyReadonlyArray2<'_, f64>) -> PyResult<(f64, f64, f64, f64, f64)> {
+        let pts = points_from(py, &points, "points")?;
+        let problem = &self.inner;
+        guarded(py, || {
+            let ev = Evaluator::new(problem, pts.len().saturating_sub(1), 0.0);
+            let t = ev.terms(&pts, problem.start_time, None);
+            (t.length, t.exposure, t.turn, t.violation, ev.total(&t, 0.0))
+        })
+    }
+
+    /// The exact check of `track` flown from the start time at the speed, against the margin (or
+    /// `margin` when given): `(clearance, violating segment indices)`, or None when `budget_ms` ran
+    /// out first (see `World.check_track`).
+    #[pyo3(signature = (track, budget_ms=None, margin=None))]
+    fn check_track<'py>(
+        &self,
+        py: Python<'py>,
+        track: PyReadonlyArray2<'_, f64>,
+        budget_ms: Option<f64>,
+        margin: Option<f64>,
+    ) -> PyResult<Option<(f64, Bound<'py, PyArray1<usize>>)>> {
+        let pts = points_from(py, &track, "track")?;
+        let margin = margin.unwrap_or(self.inner.safety_margin);
+        check_margin(py, "margin", margin)?;
+        let deadline = match budget_ms {
+            Some(ms) => Some(Instant::now() + milliseconds("budget_ms", ms).map_err(|e| to_py(py, e))?),
+            None => None,
+        };
+        let p = &self.inner;
+        let out = guarded(py, || p.world.check_track(&pts, p.start_time, p.speed, margin, deadline))?;
+        Ok(out.map(|(clearance, violating)| (clearance, PyArray1::from_vec(py, violating))))
+    }
 }
 
 /// The guidance (distance field and guide route) of a plan, built once for the attempts of one
@@ -98,125 +307,6 @@ impl CoreGuidance {
     #[getter]
     fn tangent_graphs(&self) -> u8 {
         self.inner.tangent_graphs()
-    }
-}
-
-/// Builds the guidance of a plan of this problem (see `CoreGuidance`); `deadline_ms` bounds the
-/// distance field (a plan without a finished field uses the straight-line cost-to-go).
-#[pyfunction]
-#[pyo3(signature = (world, start, goal, start_time, speed, safety_margin, weights, config, deadline_ms=None, vertical=None))]
-#[allow(clippy::too_many_arguments)]
-pub(super) fn guidance(
-    py: Python<'_>,
-    world: &World,
-    start: (f64, f64),
-    goal: (f64, f64),
-    start_time: f64,
-    speed: f64,
-    safety_margin: f64,
-    weights: (f64, f64, f64, f64, f64),
-    config: &Bound<'_, PyDict>,
-    deadline_ms: Option<f64>,
-    vertical: Option<PyRef<'_, VerticalLimits>>,
-) -> PyResult<CoreGuidance> {
-    let problem = problem_from(py, world, start, goal, start_time, speed, safety_margin, weights)?;
-    let problem = with_vertical(py, problem, vertical)?;
-    let config = config_from(py, config)?;
-    let deadline = match deadline_ms {
-        Some(ms) => Some(Instant::now() + milliseconds("deadline_ms", ms).map_err(|e| to_py(py, e))?),
-        None => None,
-    };
-    let built = guarded(py, move || crate::guidance::Guidance::build(&problem, &config, deadline))?;
-    Ok(CoreGuidance { inner: std::sync::Arc::new(built) })
-}
-
-/// Plans a path; returns a dict of plain values and numpy arrays (the Python layer wraps it).
-/// `guidance` (from `guidance(...)` for the same problem) skips building it.
-#[pyfunction]
-#[pyo3(signature = (world, start, goal, start_time, speed, safety_margin, weights, config, seed=None, restrictions=vec![], guidance=None, vertical=None, cancel=None))]
-#[allow(clippy::too_many_arguments)]
-pub(super) fn plan<'py>(
-    py: Python<'py>,
-    world: &World,
-    start: (f64, f64),
-    goal: (f64, f64),
-    start_time: f64,
-    speed: f64,
-    safety_margin: f64,
-    weights: (f64, f64, f64, f64, f64),
-    config: &Bound<'py, PyDict>,
-    seed: Option<u64>,
-    restrictions: Vec<(usize, String, f64)>,
-    guidance: Option<PyRef<'py, CoreGuidance>>,
-    vertical: Option<PyRef<'py, VerticalLimits>>,
-    cancel: Option<PyRef<'py, CancelFlag>>,
-) -> PyResult<CoreOutcome> {
-    let problem = problem_from(py, world, start, goal, start_time, speed, safety_margin, weights)?;
-    let problem = with_vertical(py, problem, vertical)?;
-    let config = config_from(py, config)?;
-    let mut sides = Vec::with_capacity(restrictions.len());
-    for (k, (obstacle, side, extra)) in restrictions.into_iter().enumerate() {
-        let side = match side.as_str() {
-            "left" => Side::Left,
-            "right" => Side::Right,
-            other => {
-                return Err(to_py(
-                    py,
-                    PlanError::config(format!("restrictions[{k}].side"), other, "must be left or right"),
-                ));
-            }
-        };
-        sides.push(SideRestriction { obstacle, side, extra });
-    }
-    let prebuilt = guidance.map(|g| std::sync::Arc::clone(&g.inner));
-    let stop = cancel.map(|c| c.inner.clone());
-    let out = guarded(py, move || {
-        crate::chain::plan_with(&problem, &config, seed, &sides, prebuilt.as_deref(), stop.as_ref())
-    })?
-    .map_err(|e| to_py(py, e))?;
-    Ok(CoreOutcome {
-        control_points: points_to(py, &out.control_points)?.unbind(),
-        offsets: PyArray1::from_vec(py, out.offsets).unbind(),
-        cost: out.cost,
-        length: out.terms.length,
-        exposure: out.terms.exposure,
-        turn: out.terms.turn,
-        violation: out.terms.violation,
-        min_clearance: out.min_clearance,
-        bounds_margin: out.bounds_margin,
-        feasible: out.feasible,
-        evaluations: out.evaluations,
-        iterations: out.iterations,
-        elapsed_ms: out.elapsed.as_secs_f64() * 1e3,
-        convergence: PyArray1::from_vec(py, out.convergence).unbind(),
-        status: out.status.as_str(),
-        block_status: out.block_status.iter().map(Status::as_str).collect(),
-        seed: out.seed,
-        source: match out.source {
-            Source::Swarm => "swarm",
-            Source::Guide => "guide",
-            Source::GuideFallback => "guide_fallback",
-        },
-        guide: out.guide.as_deref().map(|g| points_to(py, g).map(Bound::unbind)).transpose()?,
-        profile_points: out.profile.as_ref().map(|p| points_to(py, &p.points).map(Bound::unbind)).transpose()?,
-        profile_altitudes: out.profile.as_ref().map(|p| PyArray1::from_vec(py, p.altitudes.clone()).unbind()),
-        control_altitudes: out
-            .profile
-            .as_ref()
-            .map(|p| PyArray1::from_vec(py, p.vertex_knots.iter().map(|&k| p.altitudes[k]).collect()).unbind()),
-        control_targets: out.profile.is_some().then(|| PyArray1::from_vec(py, out.control_targets.clone()).unbind()),
-    })
-}
-
-/// `problem` in 3-D when `vertical` is given (its ends' altitudes and the map checked against it).
-pub(super) fn with_vertical(
-    py: Python<'_>,
-    problem: Problem,
-    vertical: Option<PyRef<'_, VerticalLimits>>,
-) -> PyResult<Problem> {
-    match vertical {
-        Some(v) => problem.with_shared_vertical(std::sync::Arc::clone(&v.inner)).map_err(|e| to_py(py, e)),
-        None => Ok(problem),
     }
 }
 
@@ -251,28 +341,4 @@ pub struct CoreOutcome {
     profile_altitudes: Option<Py<PyArray1<f64>>>,
     control_altitudes: Option<Py<PyArray1<f64>>>,
     control_targets: Option<Py<PyArray1<f64>>>,
-}
-
-/// Cost terms of a given polyline: `(length, exposure, turn, violation, cost)`.
-#[pyfunction]
-#[pyo3(signature = (world, start, goal, start_time, speed, safety_margin, weights, points))]
-#[allow(clippy::too_many_arguments)]
-pub(super) fn path_cost(
-    py: Python<'_>,
-    world: &World,
-    start: (f64, f64),
-    goal: (f64, f64),
-    start_time: f64,
-    speed: f64,
-    safety_margin: f64,
-    weights: (f64, f64, f64, f64, f64),
-    points: PyReadonlyArray2<'_, f64>,
-) -> PyResult<(f64, f64, f64, f64, f64)> {
-    let problem = problem_from(py, world, start, goal, start_time, speed, safety_margin, weights)?;
-    let pts = points_from(py, &points, "points")?;
-    guarded(py, || {
-        let ev = Evaluator::new(&problem, pts.len().saturating_sub(1), 0.0);
-        let t = ev.terms(&pts, start_time, None);
-        (t.length, t.exposure, t.turn, t.violation, ev.total(&t, 0.0))
-    })
 }
