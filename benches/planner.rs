@@ -10,6 +10,7 @@ use criterion::{Criterion, criterion_group, criterion_main};
 use rand::SeedableRng;
 use rand::rngs::Xoshiro256PlusPlus;
 use uavpso_rs::field::DistanceField;
+use uavpso_rs::observe::Observers;
 use uavpso_rs::swarm::{BlockSearch, NoOperator};
 use uavpso_rs::termination::BlockBudget;
 use uavpso_rs::world::CorridorThreats;
@@ -82,7 +83,7 @@ fn benches(c: &mut Criterion) {
                 let end = pts[pts.len() - 1];
                 evaluator.total(&evaluator.terms(&pts, 0.0, None), field.value(&end))
             };
-            search.run(&mut objective, &mut rng, &mut Vec::new(), &mut NoOperator)
+            search.run(&mut objective, &mut rng, &mut Observers::new(), &mut NoOperator)
         })
     });
     c.bench_function("plan/paper scenario, default config", |b| {

@@ -25,6 +25,7 @@ use crate::encoding::Frame;
 use crate::error::{PlanError, Result};
 use crate::geometry::Point;
 use crate::guidance::{Guidance, offset_on_route, offset_toward};
+use crate::observe::{Convergence, Every, Observer, Observers};
 use crate::restriction::{SideRestriction, restrict_frame};
 use crate::swarm::BlockSearch;
 use crate::termination::{BlockBudget, Cancel, Status, Until};
@@ -89,14 +90,16 @@ pub fn plan_restricted(
     seed: Option<u64>,
     restrictions: &[SideRestriction],
 ) -> Result<Outcome> {
-    plan_with(problem, config, seed, restrictions, None, None)
+    plan_with(problem, config, seed, restrictions, None, None, None)
 }
 
 /// The planner's one entry with every option: avoidance `restrictions`, `guidance` built already
 /// (`plan_guided`'s) or None, and an external `cancel` (`Cancel`): set from any thread, it stops the
 /// search within one evaluation, and the plan returns its best so far with status `Cancelled`
 /// (guidance being built stops too, and the plan goes on without what was not finished, to its
-/// first evaluation). Gives the same plan as the other entries when nothing cancels it.
+/// first evaluation). `observer` is told of each block's start, of the iterations it asks for and of
+/// each block's end (`observe::Observer`; it may stop the search as a cancel does). Gives the same
+/// plan as the other entries when nothing cancels or stops it.
 pub fn plan_with(
     problem: &Problem,
     config: &PlannerConfig,
@@ -104,6 +107,7 @@ pub fn plan_with(
     restrictions: &[SideRestriction],
     guidance: Option<&Guidance>,
     cancel: Option<&Cancel>,
+    observer: Option<(&mut dyn Observer, Every)>,
 ) -> Result<Outcome> {
     config.validate()?;
     let began = Instant::now();
@@ -117,13 +121,13 @@ pub fn plan_with(
                     "must be built for this problem's ends, margin, danger band and guidance settings",
                 ));
             }
-            guided(problem, config, seed, restrictions, g, began, stop)
+            guided(problem, config, seed, restrictions, g, Run { began, cancel: stop, observer })
         }
         None => {
             // Guidance may use half of a deadline; the swarm gets the rest (and whatever guidance left).
             let until = Until { deadline: config.termination.deadline.map(|d| began + d / 2), cancel: stop };
             let g = Guidance::build(problem, config, until);
-            guided(problem, config, seed, restrictions, &g, began, stop)
+            guided(problem, config, seed, restrictions, &g, Run { began, cancel: stop, observer })
         }
     }
 }
@@ -138,7 +142,7 @@ pub fn plan_guided(
     restrictions: &[SideRestriction],
     guidance: &Guidance,
 ) -> Result<Outcome> {
-    plan_with(problem, config, seed, restrictions, Some(guidance), None)
+    plan_with(problem, config, seed, restrictions, Some(guidance), None, None)
 }
 
 fn guided(
@@ -147,9 +151,9 @@ fn guided(
     seed: Option<u64>,
     restrictions: &[SideRestriction],
     guidance: &Guidance,
-    began: Instant,
-    cancel: Option<&AtomicBool>,
+    run: Run<'_, '_>,
 ) -> Result<Outcome> {
+    let began = run.began;
     let mut frame = match (&config.encoding, &guidance.guide) {
         (Encoding::Guide { corridor }, Some(g)) => {
             Frame::along_route(g, config.control_points, &problem.world.bounds, *corridor)?
@@ -157,7 +161,7 @@ fn guided(
         _ => Frame::straight(problem.start, problem.goal, config.control_points, &problem.world.bounds)?,
     };
     restrict_frame(problem, &mut frame, restrictions)?;
-    let (swarm, effort) = search(problem, &frame, config, seed, guidance, began, cancel)?;
+    let (swarm, effort) = search(problem, &frame, config, seed, guidance, run)?;
     // The guide is a route too: returned when the swarm's path is infeasible or costs more (after
     // the departure, when the path has one).
     let route = guidance.guide.as_ref().map(|g| match &guidance.departure {
@@ -180,7 +184,7 @@ pub fn plan_in_frame(problem: &Problem, frame: &Frame, config: &PlannerConfig, s
     let began = Instant::now();
     let until = Until { deadline: config.termination.deadline.map(|d| began + d / 2), cancel: None };
     let guidance = Guidance::build(problem, config, until);
-    let (swarm, effort) = search(problem, frame, config, seed, &guidance, began, None)?;
+    let (swarm, effort) = search(problem, frame, config, seed, &guidance, Run { began, cancel: None, observer: None })?;
     Ok(Outcome::new(problem, swarm, effort, Source::Swarm, guidance.guide, began))
 }
 
@@ -254,6 +258,14 @@ const OPEN_BAND_SPAN_M: f64 = 500.0;
 fn target_agl(v: &Vertical, u: f64) -> f64 {
     let span = (v.agl_high - v.agl_low).min(OPEN_BAND_SPAN_M);
     v.agl_low + u * span
+}
+
+/// How one plan runs: when it began (its deadline counts from then), the external stop, and who
+/// watches its search besides its convergence curve.
+struct Run<'c, 'o> {
+    began: Instant,
+    cancel: Option<&'c AtomicBool>,
+    observer: Option<(&'o mut dyn Observer, Every)>,
 }
 
 /// What a search spent and why it stopped.
@@ -423,9 +435,9 @@ fn search(
     config: &PlannerConfig,
     seed: Option<u64>,
     guidance: &Guidance,
-    began: Instant,
-    cancel: Option<&AtomicBool>,
+    run: Run<'_, '_>,
 ) -> Result<(Candidate, Effort)> {
+    let Run { began, cancel, observer } = run;
     let seed = seed.unwrap_or_else(|| rand::make_rng::<Xoshiro256PlusPlus>().next_u64_value());
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
     let n = frame.len();
@@ -464,6 +476,13 @@ fn search(
         _ => None,
     };
     let mut effort = Effort { evaluations: 0, iterations: 0, convergence: Vec::new(), block_status: Vec::new(), seed };
+    // The convergence curve is an observer like any other, told of every iteration.
+    let mut convergence = Convergence::default();
+    let mut observers = Observers::new();
+    observers.add(&mut convergence, Every::Nth(1));
+    if let Some((o, every)) = observer {
+        observers.add(o, every);
+    }
     for (b, &(lo, hi)) in blocks.iter().enumerate() {
         let is_last = b + 1 == blocks.len();
         let evaluations_left = config.termination.max_evaluations.map(|m| m.saturating_sub(effort.evaluations).max(1));
@@ -525,7 +544,9 @@ fn search(
             };
             evaluator.total(&terms, to_go) + v.climb_weight * (chain.climb + profile.climb)
         };
-        let out = block.run(&mut objective, &mut rng, &mut effort.convergence, config.algorithm.operator().as_mut());
+        observers.begin(b, lower.len(), effort.evaluations);
+        let out = block.run(&mut objective, &mut rng, &mut observers, config.algorithm.operator().as_mut());
+        observers.finish(out.status, out.cost, out.evaluations);
         effort.evaluations += out.evaluations;
         effort.iterations += out.iterations;
         effort.block_status.push(out.status);
@@ -534,6 +555,8 @@ fn search(
             chain.fix_vertical(problem, v, &out.best[nb..], is_last, &mut targets, &mut decode);
         }
     }
+    drop(observers);
+    effort.convergence = convergence.0;
     let mut control_points = frame.polyline(&chain.offsets);
     if let Some(points) = departure {
         control_points.splice(0..0, points[..points.len() - 1].iter().copied());

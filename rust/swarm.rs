@@ -8,6 +8,7 @@ use rand::rngs::Xoshiro256PlusPlus;
 
 use crate::chaos::LogisticMap;
 use crate::error::{PlanError, Result};
+use crate::observe::Observers;
 use crate::termination::{BlockBudget, Status, Termination};
 
 /// How inertia and learning factors change over a block's iterations.
@@ -302,13 +303,14 @@ struct SearchBox {
 }
 
 impl BlockSearch<'_> {
-    /// Minimises `objective` over the box, applying `operator` after each iteration; appends the
-    /// best cost after each iteration to `convergence`.
+    /// Minimises `objective` over the box, applying `operator` after each iteration; tells
+    /// `observers` the best cost after each iteration (one of them may stop the search: status
+    /// `Cancelled`).
     pub fn run(
         &self,
         objective: &mut dyn FnMut(&[f64]) -> f64,
         rng: &mut Xoshiro256PlusPlus,
-        convergence: &mut Vec<f64>,
+        observers: &mut Observers<'_>,
         operator: &mut dyn SwarmOperator,
     ) -> BlockOutcome {
         let range: Vec<f64> = self.lower.iter().zip(self.upper).map(|(l, u)| u - l).collect();
@@ -355,7 +357,10 @@ impl BlockSearch<'_> {
                 break;
             }
             iterations = t + 1;
-            convergence.push(swarm.global_cost);
+            if observers.iteration(iterations, swarm.global_cost, evaluations) {
+                status = Status::Cancelled;
+                break;
+            }
             let improved = before - swarm.global_cost > self.termination.stall_tolerance * before.abs().max(1.0);
             stall = if improved { 0 } else { stall + 1 };
             if self.termination.stall_iterations.is_some_and(|s| stall >= s) {
@@ -580,9 +585,8 @@ mod tests {
             budget: BlockBudget { deadline: None, max_evaluations: None, cancel: None },
         };
         let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
-        let mut conv = Vec::new();
         let mut f = |x: &[f64]| x.iter().map(|v| (v - 1.0) * (v - 1.0)).sum::<f64>();
-        search.run(&mut f, &mut rng, &mut conv, &mut NoOperator)
+        search.run(&mut f, &mut rng, &mut Observers::new(), &mut NoOperator)
     }
 
     #[test]
@@ -614,7 +618,7 @@ mod tests {
         };
         let mut rng = Xoshiro256PlusPlus::seed_from_u64(1);
         let mut f = |x: &[f64]| x[0] * x[0] + x[1] * x[1];
-        let out = search.run(&mut f, &mut rng, &mut Vec::new(), &mut NoOperator);
+        let out = search.run(&mut f, &mut rng, &mut Observers::new(), &mut NoOperator);
         assert_eq!(out.status, Status::EvaluationBudget);
         assert_eq!(out.evaluations, 45);
     }

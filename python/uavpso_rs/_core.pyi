@@ -1,5 +1,6 @@
 """Type stubs for the Rust extension ``uavpso_rs._core`` (see ``rust/python/``)."""
 
+from collections.abc import Callable
 from typing import Literal, final
 
 import numpy as np
@@ -10,6 +11,7 @@ __all__ = [
     "CoreConfig",
     "CoreGuidance",
     "CoreOutcome",
+    "Observed",
     "Problem",
     "Terrain",
     "VerticalLimits",
@@ -125,6 +127,8 @@ class Problem:
         restrictions: list[tuple[int, str, float]] = ...,
         guidance: CoreGuidance | None = None,
         cancel: Cancel | None = None,
+        observer: Callable[[Observed], bool | None] | None = None,
+        observe: int | str | None = None,
     ) -> CoreOutcome: ...
     def cost(self, points: _F64) -> tuple[float, float, float, float, float]: ...
     def check_track(
@@ -178,6 +182,25 @@ class Cancel:
     def __init__(self) -> None: ...
     def set(self) -> None: ...
     def is_set(self) -> bool: ...
+
+@final
+class Observed:
+    """What an observer of a plan's search is told (see ``uavpso_rs.plan``'s ``observer``)."""
+
+    @property
+    def kind(self) -> Literal["init", "iteration", "final"]: ...
+    @property
+    def block(self) -> int: ...
+    @property
+    def iteration(self) -> int | None: ...
+    @property
+    def best_cost(self) -> float: ...
+    @property
+    def evaluations(self) -> int: ...
+    @property
+    def dimensions(self) -> int | None: ...
+    @property
+    def status(self) -> str | None: ...
 
 @final
 class CoreGuidance:

@@ -228,8 +228,18 @@ def plan(
     restrictions: list[tuple[int, str, float]] | None = None,
     smooth: bool = True,
     cancel: _core.Cancel | Event | None = None,
+    observer: Callable[[_core.Observed], bool | None] | None = None,
+    observe: int | str = 1,
 ) -> PlanResult:
     """Plans a path across ``scenario`` with ``config`` (defaults if ``None``).
+
+    ``observer``: a callable told of the search as it runs (argmin's observers): an
+    ``Observation`` with ``kind`` ``"init"`` when a chain block's search begins, ``"iteration"``
+    after its iterations (every ``observe``-th, or only those that found a new best with
+    ``observe="new_best"``) and ``"final"`` when it ends (with ``status``), each with the block,
+    the block's best estimate of the whole path's cost and the evaluations so far. It runs on the
+    planning thread with the GIL taken back; returning ``False`` stops the search as a cancel does,
+    and an exception it raises stops the search and is raised from ``plan``.
 
     ``cancel``: a :class:`uavpso_rs.Cancel` or a ``threading.Event``; set from another thread, it
     stops the search within one cost evaluation and the plan returns its best so far, unsmoothed
@@ -262,6 +272,8 @@ def plan(
         else (lambda: rounded_route(scenario, radius, margin)),
         guidance=_scenario_guidance(scenario, problem, cfg, cancellable=cancel is not None),
         cancel=cancel,
+        observer=observer,
+        observe=observe,
     )
     return dataclasses.replace(result, elapsed_ms=(time.perf_counter() - began) * 1e3)
 
@@ -298,6 +310,8 @@ def plan_problem(
     route_around: Callable[[], FloatArray | None] | None = None,
     guidance: _core.CoreGuidance | None = None,
     cancel: _core.Cancel | Event | None = None,
+    observer: Callable[[_core.Observed], bool | None] | None = None,
+    observe: int | str = 1,
 ) -> PlanResult:
     """:func:`plan` of a :class:`~uavpso_rs.Problem` already built and validated (the real-time loop
     re-plans ``problem.from_here(...).with_moving(...)`` instead of building a new scenario per
@@ -321,7 +335,7 @@ def plan_problem(
         # the rest (and they give up for the checked control polygon when it runs out).
         core = core.with_deadline_ms(SEARCH_SHARE * config.deadline_ms)
     with cancel_flag(cancel) as flag:
-        out = problem.plan(core, config.seed, list(restrictions or []), guidance, flag)
+        out = problem.plan(core, config.seed, list(restrictions or []), guidance, flag, observer, observe)
     points = out.control_points
     points.setflags(write=False)
     # A cancelled plan returns at once: its checked control polygon, not a smoothed track.

@@ -2,8 +2,9 @@
 //! with the GIL released, and maps core errors to the package's exception classes. No algorithm here.
 //!
 //! One concept a module: `errors` (the exception classes and the panic guard), `convert` (values in
-//! and out), `world`, `config`, `vertical` (terrain and the band), `termination` (the cancel flag)
-//! `problem` (the planning query and its entry points) and `track` (the fillet to a turn radius); this one only registers
+//! and out), `world`, `config`, `vertical` (terrain and the band), `termination` (the cancel flag),
+//! `observe` (a Python callable watching a search), `problem` (the planning query and its entry
+//! points) and `track` (the fillet to a turn radius, the B-spline track); this one only registers
 //! them.
 
 use pyo3::prelude::*;
@@ -11,6 +12,7 @@ use pyo3::prelude::*;
 mod config;
 mod convert;
 mod errors;
+mod observe;
 mod problem;
 mod termination;
 mod track;
@@ -40,6 +42,7 @@ fn core_module(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<World>()?;
     m.add_class::<CoreProblem>()?;
     m.add_class::<CoreConfig>()?;
+    m.add_class::<observe::Observed>()?;
     m.add_class::<CoreOutcome>()?;
     m.add_class::<CoreGuidance>()?;
     m.add_class::<Terrain>()?;

@@ -12,6 +12,7 @@ use std::time::Instant;
 use super::config::CoreConfig;
 use super::convert::{MovingRow, check_margin, milliseconds, moving_from, points_from, points_to};
 use super::errors::{guarded, to_py};
+use super::observe::{PyObserver, every_from};
 use super::termination::CancelFlag;
 use super::vertical::VerticalLimits;
 use super::world::World;
@@ -19,6 +20,7 @@ use crate::chain::Source;
 use crate::cost::{CostWeights, Evaluator, Problem};
 use crate::error::{PlanError, number};
 use crate::geometry::Point;
+use crate::observe::{Every, Observer};
 use crate::restriction::{Side, SideRestriction};
 use crate::termination::{Cancel, Status, Until};
 
@@ -182,7 +184,8 @@ impl CoreProblem {
     /// Plans a path with `config`; `guidance` (from `guidance` of this problem) skips building it;
     /// `restrictions` are avoidance manoeuvres `(moving obstacle index, "left" | "right", extra km)`;
     /// `cancel` stops the search from another thread.
-    #[pyo3(signature = (config, seed=None, restrictions=vec![], guidance=None, cancel=None))]
+    #[pyo3(signature = (config, seed=None, restrictions=vec![], guidance=None, cancel=None, observer=None, observe=None))]
+    #[allow(clippy::too_many_arguments)]
     fn plan<'py>(
         &self,
         py: Python<'py>,
@@ -191,7 +194,20 @@ impl CoreProblem {
         restrictions: Vec<(usize, String, f64)>,
         guidance: Option<PyRef<'py, CoreGuidance>>,
         cancel: Option<PyRef<'py, CancelFlag>>,
+        observer: Option<Py<PyAny>>,
+        observe: Option<Bound<'py, PyAny>>,
     ) -> PyResult<CoreOutcome> {
+        let every = match &observe {
+            Some(o) => every_from(py, o)?,
+            None => Every::Nth(1),
+        };
+        if let Some(o) = &observer
+            && !o.bind(py).is_callable()
+        {
+            let shown = o.bind(py).repr().map_or_else(|_| "?".into(), |r| r.to_string());
+            return Err(to_py(py, PlanError::config("observer", shown, "must be callable")));
+        }
+        let mut watcher = observer.map(PyObserver::new);
         let mut sides = Vec::with_capacity(restrictions.len());
         for (k, (obstacle, side, extra)) in restrictions.into_iter().enumerate() {
             let side = match side.as_str() {
@@ -209,10 +225,14 @@ impl CoreProblem {
         let prebuilt = guidance.map(|g| Arc::clone(&g.inner));
         let stop = cancel.map(|c| c.inner.clone());
         let (problem, config) = (Arc::clone(&self.inner), config.inner);
-        let out = guarded(py, move || {
-            crate::chain::plan_with(&problem, &config, seed, &sides, prebuilt.as_deref(), stop.as_ref())
-        })?
-        .map_err(|e| to_py(py, e))?;
+        let out = guarded(py, || {
+            let observer = watcher.as_mut().map(|w| (w as &mut dyn Observer, every));
+            crate::chain::plan_with(&problem, &config, seed, &sides, prebuilt.as_deref(), stop.as_ref(), observer)
+        })?;
+        if let Some(e) = watcher.and_then(|w| w.error) {
+            return Err(e);
+        }
+        let out = out.map_err(|e| to_py(py, e))?;
         Ok(CoreOutcome {
             control_points: points_to(py, &out.control_points)?.unbind(),
             offsets: PyArray1::from_vec(py, out.offsets).unbind(),
