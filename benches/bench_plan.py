@@ -2,8 +2,9 @@
 
     .venv/bin/python benches/bench_plan.py [--seeds 50] [--json]
 
-Reports median and p99 plan time, and the gap to the exact shortest path, for the default planner
-and the paper's mode, each with the improved and the standard PSO.
+Reports median and p99 plan time, the core's own search of the same plans (``Problem.plan`` with
+the scenario's guidance: what ``plan`` adds is the difference), and the gap to the exact shortest
+path, for the default planner and the paper's mode, each with the improved and the standard PSO.
 """
 
 from __future__ import annotations
@@ -32,16 +33,25 @@ def run(seeds: int) -> dict[str, dict[str, float]]:
     out = {}
     for name, config in configs.items():
         up.plan(scenario, config.replace(seed=10_000))  # warm-up
-        wall, gaps, feasible, evals = [], [], [], []
+        problem = scenario.problem(config)
+        guidance = problem.guidance(config.core)
+        wall, core, gaps, feasible, evals = [], [], [], [], []
         for seed in range(seeds):
+            c = config.replace(seed=seed)
             t = time.perf_counter()
-            r = up.plan(scenario, config.replace(seed=seed))
+            r = up.plan(scenario, c)
             wall.append((time.perf_counter() - t) * 1e3)
+            # The core's own search of the same plan (what plan() adds on top: smoothing, its exact
+            # check, the result).
+            t = time.perf_counter()
+            problem.plan(c.core, seed, [], guidance)
+            core.append((time.perf_counter() - t) * 1e3)
             gaps.append(r.gap(optimum))
             feasible.append(r.feasible)
             evals.append(r.evaluations)
         out[name] = {
             "median_ms": float(np.median(wall)),
+            "core_median_ms": float(np.median(core)),
             "p99_ms": float(np.percentile(wall, 99)),
             "median_gap_pct": 100 * float(np.median(gaps)),
             "worst_gap_pct": 100 * float(np.max(gaps)),
@@ -62,12 +72,16 @@ def main() -> None:
         print(json.dumps(results, indent=2))
         return
     print(f"# {platform.processor() or platform.machine()}, {os.cpu_count()} cores, {args.seeds} seeds")
-    print("| configuration | median ms | p99 ms | median gap | worst gap | feasible | median evaluations |")
-    print("|---|---|---|---|---|---|---|")
+    print(
+        "| configuration | median ms | p99 ms | core's search ms | median gap | worst gap | feasible "
+        "| median evaluations |"
+    )
+    print("|---|---|---|---|---|---|---|---|")
     for name, r in results.items():
         print(
-            f"| {name} | {r['median_ms']:.2f} | {r['p99_ms']:.2f} | {r['median_gap_pct']:.2f}% "
-            f"| {r['worst_gap_pct']:.2f}% | {r['feasible_pct']:.0f}% | {r['median_evaluations']:.0f} |"
+            f"| {name} | {r['median_ms']:.2f} | {r['p99_ms']:.2f} | {r['core_median_ms']:.2f} "
+            f"| {r['median_gap_pct']:.2f}% | {r['worst_gap_pct']:.2f}% | {r['feasible_pct']:.0f}% "
+            f"| {r['median_evaluations']:.0f} |"
         )
 
 

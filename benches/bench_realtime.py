@@ -5,7 +5,10 @@
 1. Latency: ``simulate`` on paper-case1..4 over seeds; p50, p99 and max re-plan latency (Python end to
    end: the predicted obstacles added to the static world, planning, smoothing, checking and the
    adoption policy) against the budget (5% of T = 1 s); then the median re-plan against the median
-   plan of the same static map (the paper's, at the loop's safety margin).
+   plan of the same static map (the paper's, at the loop's safety margin), warm (the scenario's
+   guidance kept) and cold (built, as each re-plan builds its own from its new start).
+   ``--parts``: only where a re-plan's time goes (its plan attempts, its guidance and problem, the
+   adoption policy and the rest).
 2. Saving: at the loop's first re-plan of each case, the smallest evaluation budget (doubling from 50)
    at which the planner returns a safe track, with and without the case's search restriction, and the
    length of that track (equal quality: both are checked safe; the lengths are compared).
@@ -46,15 +49,71 @@ def latency(seeds: int, clock: str) -> None:
         )
     static = up.Scenario.paper()
     config = up.PlannerConfig(safety_margin=static.simulation.safety_margin_km)
-    plans = []
+    warm, cold = [], []
     for seed in range(max(seeds, 10)):
+        # Warm: the scenario's guidance kept from its first plan. Cold: a fresh scenario, whose
+        # guidance is built, as every re-plan builds its own (its start is new).
         t = time.perf_counter()
         up.plan(static, config.replace(seed=seed))
-        plans.append((time.perf_counter() - t) * 1e3)
-    ratio = np.median(every) / np.median(plans)
+        warm.append((time.perf_counter() - t) * 1e3)
+        fresh = static.replace()
+        t = time.perf_counter()
+        up.plan(fresh, config.replace(seed=seed))
+        cold.append((time.perf_counter() - t) * 1e3)
+    replan = float(np.median(every))
     print(
-        f"\nmedian re-plan {np.median(every):.2f} ms; median plan of the static paper map (same margin) "
-        f"{np.median(plans):.2f} ms: ratio {ratio:.1f}"
+        f"\nmedian re-plan {replan:.2f} ms; median plan of the static paper map (same margin): "
+        f"warm {np.median(warm):.2f} ms (ratio {replan / np.median(warm):.1f}), "
+        f"cold {np.median(cold):.2f} ms (ratio {replan / np.median(cold):.1f})"
+    )
+
+
+def parts(seeds: int) -> None:
+    """Where a re-plan's time goes: its plan attempts, its guidance and problem (the rest of
+    ``_attempts``), and the adoption policy with the rest of ``_replan``, over the four cases."""
+    import uavpso_rs.realtime as rt
+
+    spent: dict[str, list[float]] = {"replan": [], "attempts": [], "plans": []}
+    now: dict[str, float] = {}
+    plan_problem_ = rt.plan_problem
+
+    def timed_plan(*args: object, **kwargs: object) -> object:
+        t = time.perf_counter()
+        out = plan_problem_(*args, **kwargs)
+        now["plans"] += time.perf_counter() - t
+        return out
+
+    class Timed(RealtimePlanner):
+        def _attempts(self, *args, **kwargs):  # type: ignore[no-untyped-def]
+            t = time.perf_counter()
+            out = super()._attempts(*args, **kwargs)
+            now["attempts"] = time.perf_counter() - t
+            return out
+
+        def _replan(self, *args, **kwargs):  # type: ignore[no-untyped-def]
+            now.update(plans=0.0, attempts=0.0)
+            t = time.perf_counter()
+            super()._replan(*args, **kwargs)
+            spent["replan"].append(time.perf_counter() - t)
+            spent["attempts"].append(now["attempts"])
+            spent["plans"].append(now["plans"])
+
+    rt.plan_problem = timed_plan
+    try:
+        for case in (1, 2, 3, 4):
+            for seed in range(seeds):
+                loop = Timed(up.named_scenario(f"paper-case{case}"), None, seed)
+                while not loop.done:
+                    loop.step()
+    finally:
+        rt.plan_problem = plan_problem_
+    ms = {k: np.array(v) * 1e3 for k, v in spent.items()}
+    guidance = np.median(ms["attempts"] - ms["plans"])
+    rest = np.median(ms["replan"] - ms["attempts"])
+    print(
+        f"\n{len(ms['replan'])} re-plans: median {np.median(ms['replan']):.2f} ms; its plan attempts "
+        f"{np.median(ms['plans']):.2f} ms, its guidance and problem {guidance:.2f} ms, the adoption "
+        f"policy and the rest {rest:.2f} ms"
     )
 
 
@@ -119,7 +178,11 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--seeds", type=int, default=10)
     parser.add_argument("--clock", default="simulated", choices=("simulated", "wall"))
+    parser.add_argument("--parts", action="store_true", help="only where a re-plan's time goes")
     args = parser.parse_args()
+    if args.parts:
+        parts(args.seeds)
+        return
     latency(args.seeds, args.clock)
     print()
     saving(args.seeds)

@@ -18,6 +18,14 @@ pub const MAX_ITERATIONS: usize = 10_000_000;
 /// must not overflow).
 pub const MAX_DEADLINE: Duration = Duration::from_secs(86_400);
 
+/// The names of the cost-to-go settings (`CostToGo::parse`), and its field's default resolution.
+pub const COST_TO_GO_NAMES: [&str; 2] = ["field", "straight"];
+pub const DEFAULT_FIELD_CELLS: usize = 64;
+
+/// The names of the encodings (`Encoding::parse`), and the guide's default corridor (km).
+pub const ENCODING_NAMES: [&str; 2] = ["guide", "straight"];
+pub const DEFAULT_CORRIDOR_KM: f64 = 15.0;
+
 /// How a chain block values the route beyond its last point.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum CostToGo {
@@ -26,6 +34,27 @@ pub enum CostToGo {
     Field {
         cells: usize,
     },
+}
+
+impl CostToGo {
+    /// The setting called `name` (`"field"`, with `cells` or the default, or `"straight"`).
+    pub fn parse(name: &str, cells: Option<usize>) -> Result<Self> {
+        match name {
+            "field" => Ok(Self::Field { cells: cells.unwrap_or(DEFAULT_FIELD_CELLS) }),
+            "straight" => Ok(Self::StraightLine),
+            other => {
+                Err(PlanError::config("cost_to_go", other, format!("must be one of {}", COST_TO_GO_NAMES.join(", "))))
+            }
+        }
+    }
+
+    /// Its name and its field's resolution (the default where it has no field).
+    pub fn as_parts(&self) -> (&'static str, usize) {
+        match self {
+            Self::Field { cells } => ("field", *cells),
+            Self::StraightLine => ("straight", DEFAULT_FIELD_CELLS),
+        }
+    }
 }
 
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -54,6 +83,25 @@ pub enum Encoding {
     /// The field's guide route (a curvilinear frame), offsets within `corridor` km of it; falls
     /// back to `Straight` when no guide is found.
     Guide { corridor: f64 },
+}
+
+impl Encoding {
+    /// The encoding called `name` (`"guide"`, with `corridor` km or the default, or `"straight"`).
+    pub fn parse(name: &str, corridor: Option<f64>) -> Result<Self> {
+        match name {
+            "guide" => Ok(Self::Guide { corridor: corridor.unwrap_or(DEFAULT_CORRIDOR_KM) }),
+            "straight" => Ok(Self::Straight),
+            other => Err(PlanError::config("encoding", other, format!("must be one of {}", ENCODING_NAMES.join(", ")))),
+        }
+    }
+
+    /// Its name and its corridor (the default where it has none).
+    pub fn as_parts(&self) -> (&'static str, f64) {
+        match self {
+            Self::Guide { corridor } => ("guide", *corridor),
+            Self::Straight => ("straight", DEFAULT_CORRIDOR_KM),
+        }
+    }
 }
 
 impl Default for PlannerConfig {

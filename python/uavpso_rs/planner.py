@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import dataclasses
 import threading
 import time
 from collections.abc import Callable, Iterator
@@ -260,7 +259,7 @@ def plan(
     cfg = config or PlannerConfig()
     margin = cfg.safety_margin
     problem = scenario.problem(cfg)
-    result = plan_problem(
+    return plan_problem(
         problem,
         config,
         restrictions,
@@ -274,8 +273,8 @@ def plan(
         cancel=cancel,
         observer=observer,
         observe=observe,
+        began=began,
     )
-    return dataclasses.replace(result, elapsed_ms=(time.perf_counter() - began) * 1e3)
 
 
 def _scenario_guidance(
@@ -312,6 +311,8 @@ def plan_problem(
     cancel: _core.Cancel | Event | None = None,
     observer: Callable[[_core.Observed], bool | None] | None = None,
     observe: int | str = 1,
+    *,
+    began: float | None = None,
 ) -> PlanResult:
     """:func:`plan` of a :class:`~uavpso_rs.Problem` already built and validated (the real-time loop
     re-plans ``problem.from_here(...).with_moving(...)`` instead of building a new scenario per
@@ -320,14 +321,15 @@ def plan_problem(
     given; ``route_around`` (optional) gives one more candidate track, e.g. the rounded route
     (:func:`uavpso_rs.flyable.rounded_route`); ``guidance`` (``problem.guidance(config.core)``, or
     that of the same problem among other moving obstacles) is used instead of building it: the same
-    plan, without the cost. A 3-D problem plans altitude too."""
+    plan, without the cost. A 3-D problem plans altitude too. ``began`` (a ``time.perf_counter()``
+    instant, default now) is when the call began: its deadline and ``elapsed_ms`` count from then."""
     config = config or PlannerConfig()
     if config.safety_margin != problem.safety_margin or config.weights() != problem.weights:
         raise InvalidConfigError(
             f"config: safety_margin = {config.safety_margin!r}, weights = {config.weights()!r} must be the "
             f"problem's ({problem.safety_margin!r}, {problem.weights!r}): make the problem with this config"
         )
-    began = time.perf_counter()
+    began = time.perf_counter() if began is None else began
     deadline = None if config.deadline_ms is None else began + config.deadline_ms / 1e3
     core = config.core
     if config.deadline_ms is not None and smooth:

@@ -7,7 +7,7 @@ use pyo3::types::PyDict;
 use super::convert::{get, milliseconds};
 use super::errors::to_py;
 use crate::algorithm::Algorithm;
-use crate::config::{CostToGo, Encoding, PlannerConfig};
+use crate::config::{COST_TO_GO_NAMES, CostToGo, ENCODING_NAMES, Encoding, PlannerConfig};
 use crate::cost::CostWeights;
 use crate::error::PlanError;
 use crate::swarm::BoundaryPolicy;
@@ -42,10 +42,6 @@ pub(super) const SPECIAL_KEYS: [&str; 10] = [
     "encoding",
     "corridor",
 ];
-pub(super) const COST_TO_GO_NAMES: [&str; 2] = ["field", "straight"];
-pub(super) const ENCODING_NAMES: [&str; 2] = ["guide", "straight"];
-pub(super) const DEFAULT_FIELD_CELLS: usize = 64;
-pub(super) const DEFAULT_CORRIDOR_KM: f64 = 15.0;
 
 pub(super) fn config_from(py: Python<'_>, d: &Bound<'_, PyDict>) -> PyResult<PlannerConfig> {
     let mut c = PlannerConfig::default();
@@ -78,26 +74,10 @@ pub(super) fn config_from(py: Python<'_>, d: &Bound<'_, PyDict>) -> PyResult<Pla
     if let Some(ms) = get::<f64>(d, "deadline_ms")? {
         c.termination.deadline = Some(milliseconds("deadline_ms", ms).map_err(err)?);
     }
-    match get::<String>(d, "cost_to_go")?.as_deref() {
-        None | Some("field") => {
-            c.cost_to_go = CostToGo::Field { cells: get(d, "field_cells")?.unwrap_or(DEFAULT_FIELD_CELLS) }
-        }
-        Some("straight") => c.cost_to_go = CostToGo::StraightLine,
-        Some(other) => {
-            let allowed = format!("must be one of {}", COST_TO_GO_NAMES.join(", "));
-            return Err(err(PlanError::config("cost_to_go", other, allowed)));
-        }
-    }
-    match get::<String>(d, "encoding")?.as_deref() {
-        None | Some("guide") => {
-            c.encoding = Encoding::Guide { corridor: get(d, "corridor")?.unwrap_or(DEFAULT_CORRIDOR_KM) }
-        }
-        Some("straight") => c.encoding = Encoding::Straight,
-        Some(other) => {
-            let allowed = format!("must be one of {}", ENCODING_NAMES.join(", "));
-            return Err(err(PlanError::config("encoding", other, allowed)));
-        }
-    }
+    let cost_to_go = get::<String>(d, "cost_to_go")?;
+    c.cost_to_go = CostToGo::parse(cost_to_go.as_deref().unwrap_or("field"), get(d, "field_cells")?).map_err(err)?;
+    let encoding = get::<String>(d, "encoding")?;
+    c.encoding = Encoding::parse(encoding.as_deref().unwrap_or("guide"), get(d, "corridor")?).map_err(err)?;
     c.validate().map_err(err)?;
     Ok(c)
 }
@@ -152,16 +132,10 @@ pub(super) fn default_config(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
     d.set_item("target_cost", c.termination.target_cost)?;
     d.set_item("max_evaluations", c.termination.max_evaluations)?;
     d.set_item("deadline_ms", c.termination.deadline.map(|t| t.as_secs_f64() * 1e3))?;
-    let (cost_to_go, cells) = match c.cost_to_go {
-        CostToGo::Field { cells } => ("field", cells),
-        CostToGo::StraightLine => ("straight", DEFAULT_FIELD_CELLS),
-    };
+    let (cost_to_go, cells) = c.cost_to_go.as_parts();
     d.set_item("cost_to_go", cost_to_go)?;
     d.set_item("field_cells", cells)?;
-    let (encoding, corridor) = match c.encoding {
-        Encoding::Guide { corridor } => ("guide", corridor),
-        Encoding::Straight => ("straight", DEFAULT_CORRIDOR_KM),
-    };
+    let (encoding, corridor) = c.encoding.as_parts();
     d.set_item("encoding", encoding)?;
     d.set_item("corridor", corridor)?;
     d.set_item("weight_length", w.length)?;
