@@ -184,3 +184,23 @@ def test_other_entry_points_name_the_field(tmp_path):
     deep.write_text("x = " + "[" * 50_000 + "]" * 50_000 + "\n")
     with pytest.raises(up.InvalidScenarioError, match="not valid TOML"):
         up.Scenario.from_file(deep)
+
+
+def test_the_problem_and_its_plans_name_the_field():
+    from uavpso_rs.planner import plan_problem
+    from uavpso_rs.spline import bspline_track
+
+    sc = up.Scenario(start=(0.0, 0.0), goal=(100.0, 0.0), threats=[up.CircleThreat(50.0, 10.0, 4.0)])
+    with pytest.raises(up.InvalidConfigError, match="observer = 42: must be callable"):
+        up.plan(sc, up.PlannerConfig(seed=1), observer=42)
+    with pytest.raises(up.InvalidConfigError, match="observe = 0: must be a count >= 1 or 'new_best'"):
+        up.plan(sc, up.PlannerConfig(seed=1), observer=print, observe=0)
+    with pytest.raises(
+        up.InvalidConfigError, match=r"safety_margin = 0\.5.*make the problem with this config"
+    ):
+        plan_problem(sc.problem(), up.PlannerConfig(safety_margin=0.5))
+    with pytest.raises(up.InvalidScenarioError, match=r"start = \(50, 10\): lies inside threats\[0\]"):
+        sc.problem().from_here((50.0, 10.0), 0.0)
+    square = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]])
+    with pytest.raises(up.InvalidScenarioError, match="spacing_km = 1e-12: asks for"):
+        bspline_track(square, spacing_km=1e-12)

@@ -21,6 +21,7 @@ def test_every_iteration_is_the_convergence_curve_and_the_plan_is_unchanged():
     r, seen, plain = _plan()
     np.testing.assert_array_equal(r.path, plain.path)
     assert r.evaluations == plain.evaluations
+    assert all(isinstance(o, up.Observation) for o in seen)
     iterations = [o for o in seen if o.kind == "iteration"]
     assert [o.best_cost for o in iterations] == list(plain.convergence)
     inits = [o for o in seen if o.kind == "init"]

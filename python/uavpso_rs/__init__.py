@@ -19,7 +19,7 @@ from . import (
     threats,
     tracking,
 )
-from ._core import Cancel, Problem
+from ._core import Cancel, Observation, Problem
 from .catalogue import named_scenario, paper_case, scenario_names
 from .config import PlannerConfig
 from .errors import InternalError, InvalidConfigError, InvalidScenarioError, UavPsoError
@@ -48,6 +48,7 @@ __all__ = [
     "KalmanPredictor",
     "Loss",
     "MovingObstacle",
+    "Observation",
     "PlanResult",
     "PlannerConfig",
     "PlannerStatus",

@@ -11,7 +11,7 @@ __all__ = [
     "CoreConfig",
     "CoreGuidance",
     "CoreOutcome",
-    "Observed",
+    "Observation",
     "Problem",
     "Terrain",
     "VerticalLimits",
@@ -127,7 +127,7 @@ class Problem:
         restrictions: list[tuple[int, str, float]] = ...,
         guidance: CoreGuidance | None = None,
         cancel: Cancel | None = None,
-        observer: Callable[[Observed], bool | None] | None = None,
+        observer: Callable[[Observation], bool | None] | None = None,
         observe: int | str | None = None,
     ) -> CoreOutcome: ...
     def cost(self, points: _F64) -> tuple[float, float, float, float, float]: ...
@@ -184,7 +184,7 @@ class Cancel:
     def is_set(self) -> bool: ...
 
 @final
-class Observed:
+class Observation:
     """What an observer of a plan's search is told (see ``uavpso_rs.plan``'s ``observer``)."""
 
     @property

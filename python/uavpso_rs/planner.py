@@ -227,7 +227,7 @@ def plan(
     restrictions: list[tuple[int, str, float]] | None = None,
     smooth: bool = True,
     cancel: _core.Cancel | Event | None = None,
-    observer: Callable[[_core.Observed], bool | None] | None = None,
+    observer: Callable[[_core.Observation], bool | None] | None = None,
     observe: int | str = 1,
 ) -> PlanResult:
     """Plans a path across ``scenario`` with ``config`` (defaults if ``None``).
@@ -309,7 +309,7 @@ def plan_problem(
     route_around: Callable[[], FloatArray | None] | None = None,
     guidance: _core.CoreGuidance | None = None,
     cancel: _core.Cancel | Event | None = None,
-    observer: Callable[[_core.Observed], bool | None] | None = None,
+    observer: Callable[[_core.Observation], bool | None] | None = None,
     observe: int | str = 1,
     *,
     began: float | None = None,

@@ -14,7 +14,7 @@ use crate::observe::{Every, Observation, Observer};
 /// What a Python observer is told: `kind` is `"init"` (a block's search begins), `"iteration"` or
 /// `"final"` (it ended, with `status`); `best_cost` is the block's best estimate of the whole path's
 /// cost (inf at `"init"`), `evaluations` the plan's so far.
-#[pyclass(frozen, get_all, module = "uavpso_rs._core")]
+#[pyclass(frozen, get_all, module = "uavpso_rs._core", name = "Observation")]
 pub struct Observed {
     kind: &'static str,
     block: usize,
