@@ -94,3 +94,13 @@ def test_a_bad_observe_is_refused_naming_it(observe):
 def test_an_observer_must_be_callable():
     with pytest.raises(up.InvalidConfigError, match="observer"):
         up.plan(up.Scenario.paper(), up.PlannerConfig(seed=5), observer=42)
+
+
+def test_an_observation_reads_as_python():
+    _, seen, _ = _plan()
+    assert (
+        repr(seen[0])
+        == "Observation(kind='init', block=0, iteration=None, best_cost=inf, evaluations=0, status=None)"
+    )
+    final = next(o for o in seen if o.kind == "final")
+    assert f"status='{final.status}'" in repr(final) and "iteration=None" in repr(final)

@@ -28,9 +28,15 @@ pub struct Observed {
 #[pymethods]
 impl Observed {
     fn __repr__(&self) -> String {
+        let quoted = |s: Option<&str>| s.map_or_else(|| "None".to_string(), |s| format!("'{s}'"));
+        let iteration = self.iteration.map_or_else(|| "None".to_string(), |k| k.to_string());
+        let cost = if self.best_cost.is_finite() { self.best_cost.to_string() } else { "inf".to_string() };
         format!(
-            "Observation(kind={:?}, block={}, iteration={:?}, best_cost={}, evaluations={}, status={:?})",
-            self.kind, self.block, self.iteration, self.best_cost, self.evaluations, self.status
+            "Observation(kind='{}', block={}, iteration={iteration}, best_cost={cost}, evaluations={}, status={})",
+            self.kind,
+            self.block,
+            self.evaluations,
+            quoted(self.status)
         )
     }
 }
