@@ -241,9 +241,9 @@ def plan(
     and an exception it raises stops the search and is raised from ``plan``.
 
     ``cancel``: a :class:`uavpso_rs.Cancel` or a ``threading.Event``; set from another thread, it
-    stops the search within one cost evaluation and the plan returns its best so far, unsmoothed
-    (the checked control polygon; ``reason`` ``cancelled``, ``status`` ``timeout`` unless that
-    track meets every constraint).
+    stops the search within one cost evaluation (and a guidance being built, which is then not
+    kept) and the plan returns its best so far, unsmoothed (the checked control polygon; ``reason``
+    ``cancelled``, ``status`` ``timeout`` unless that track meets every constraint).
 
     ``restrictions``: avoidance manoeuvres ``(moving obstacle index, "left" | "right", extra km)`` that
     narrow the search (see :mod:`uavpso_rs.avoidance`). ``smooth=False`` returns the control polygon as
