@@ -24,14 +24,16 @@ PLANNERS = ("RRTConnect+simplify", "RRT*", "InformedRRT*", "BIT*")
 
 @dataclass(frozen=True)
 class OmplRun:
-    """One OMPL run: whether it solved exactly, the path length, and the CPU seconds it took."""
+    """One OMPL run: whether it solved exactly (and its path passed the exact check afterwards), the
+    path length, and the CPU seconds it took."""
 
     solved: bool
     length_km: float
     cpu_s: float
 
 
-def _make(planner: str, si: object) -> object:
+def make_planner(planner: str, si: object) -> object:
+    """OMPL's planner called ``planner`` (one of :data:`PLANNERS`) over ``si``."""
     from ompl import geometric as og
 
     match planner:
@@ -82,7 +84,7 @@ def run(scenario: up.Scenario, planner: str, budget_s: float, seed: int) -> Ompl
     goal[0], goal[1] = scenario.goal
     setup.setStartAndGoalStates(start, goal)
     setup.setOptimizationObjective(ob.PathLengthOptimizationObjective(si))
-    setup.setPlanner(_make(planner, si))
+    setup.setPlanner(make_planner(planner, si))
     ou.RNG.setSeed(seed + 1)
     began = time.process_time()
     status = setup.solve(budget_s)

@@ -22,10 +22,10 @@ from __future__ import annotations
 
 import argparse
 import time
-from dataclasses import dataclass
 
 import numpy as np
 from bench_terrain3d import PAIRS, independent_check, jacksboro, zones_of
+from ompl_peer import OmplRun, make_planner
 
 import uavpso_rs as up
 from uavpso_rs import reference3d as ref
@@ -34,26 +34,7 @@ from uavpso_rs.planner import polyline_length_3d
 PLANNERS = ("InformedRRT*", "BIT*")
 
 
-@dataclass(frozen=True)
-class Run:
-    """One OMPL run: whether its path passed the independent check, its 3-D length, its CPU time."""
-
-    solved: bool
-    length_km: float
-    cpu_s: float
-
-
-def _make(planner: str, si: object) -> object:
-    from ompl import geometric as og
-
-    if planner == "InformedRRT*":
-        return og.InformedRRTstar(si)
-    if planner == "BIT*":
-        return og.BITstar(si)
-    raise ValueError(planner)
-
-
-def run(sc: up.Scenario, ends_m: tuple[float, float], planner: str, budget_s: float, seed: int) -> Run:
+def run(sc: up.Scenario, ends_m: tuple[float, float], planner: str, budget_s: float, seed: int) -> OmplRun:
     """Plans ``sc`` with an OMPL ``planner`` for ``budget_s`` s; ``ends_m`` are the start and goal
     altitudes (m AMSL)."""
     from ompl import base as ob
@@ -102,13 +83,13 @@ def run(sc: up.Scenario, ends_m: tuple[float, float], planner: str, budget_s: fl
     goal[0], goal[1], goal[2] = sc.goal[0], sc.goal[1], ends_m[1] / 1e3
     setup.setStartAndGoalStates(start, goal)
     setup.setOptimizationObjective(ob.PathLengthOptimizationObjective(si))
-    setup.setPlanner(_make(planner, si))
+    setup.setPlanner(make_planner(planner, si))
     ou.RNG.setSeed(seed + 1)
     began = time.process_time()
     status = setup.solve(budget_s)
     cpu = time.process_time() - began
     if str(status) != "Exact solution":
-        return Run(False, float("nan"), cpu)
+        return OmplRun(False, float("nan"), cpu)
     path = setup.getSolutionPath()
     xyz = np.array([[path.getState(i)[k] for k in range(3)] for i in range(path.getStateCount())])
     report = ref.check_path(
@@ -123,7 +104,7 @@ def run(sc: up.Scenario, ends_m: tuple[float, float], planner: str, budget_s: fl
         config.vertical_margin_m,
     )
     length = polyline_length_3d(xyz[:, :2], xyz[:, 2] * 1e3)
-    return Run(bool(report.feasible), length if report.feasible else float("nan"), cpu)
+    return OmplRun(bool(report.feasible), length if report.feasible else float("nan"), cpu)
 
 
 def ours(

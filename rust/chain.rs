@@ -124,9 +124,7 @@ pub fn plan_with(
             guided(problem, config, seed, restrictions, g, Run { began, cancel: stop, observer })
         }
         None => {
-            // Guidance may use half of a deadline; the swarm gets the rest (and whatever guidance left).
-            let until = Until { deadline: config.termination.deadline.map(|d| began + d / 2), cancel: stop };
-            let g = Guidance::build(problem, config, until);
+            let g = Guidance::build(problem, config, guidance_until(config, began, stop));
             guided(problem, config, seed, restrictions, &g, Run { began, cancel: stop, observer })
         }
     }
@@ -182,8 +180,7 @@ fn guided(
 pub fn plan_in_frame(problem: &Problem, frame: &Frame, config: &PlannerConfig, seed: Option<u64>) -> Result<Outcome> {
     config.validate()?;
     let began = Instant::now();
-    let until = Until { deadline: config.termination.deadline.map(|d| began + d / 2), cancel: None };
-    let guidance = Guidance::build(problem, config, until);
+    let guidance = Guidance::build(problem, config, guidance_until(config, began, None));
     let (swarm, effort) = search(problem, frame, config, seed, &guidance, Run { began, cancel: None, observer: None })?;
     Ok(Outcome::new(problem, swarm, effort, Source::Swarm, guidance.guide, began))
 }
@@ -258,6 +255,12 @@ const OPEN_BAND_SPAN_M: f64 = 500.0;
 fn target_agl(v: &Vertical, u: f64) -> f64 {
     let span = (v.agl_high - v.agl_low).min(OPEN_BAND_SPAN_M);
     v.agl_low + u * span
+}
+
+/// When a plan's guidance gives up: at half of the plan's deadline (the swarm gets the rest, and
+/// whatever guidance left) or on its cancel.
+fn guidance_until<'c>(config: &PlannerConfig, began: Instant, cancel: Option<&'c AtomicBool>) -> Until<'c> {
+    Until { deadline: config.termination.deadline.map(|d| began + d / 2), cancel }
 }
 
 /// How one plan runs: when it began (its deadline counts from then), the external stop, and who

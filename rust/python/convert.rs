@@ -5,7 +5,7 @@ use numpy::prelude::*;
 use numpy::{PyArray1, PyArray2, PyReadonlyArray2};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
-use std::time::Duration;
+use std::time::{Duration, Instant};
 
 use super::errors::to_py;
 use crate::config::MAX_DEADLINE;
@@ -22,6 +22,11 @@ pub(super) fn milliseconds(field: &str, ms: f64) -> Result<Duration, PlanError> 
     } else {
         Err(PlanError::config(field, number(ms), format!("must be >= 0 and <= {max_ms} ms")))
     }
+}
+
+/// The instant `ms` milliseconds from now (see `milliseconds`), or None without a budget.
+pub(super) fn deadline_after(py: Python<'_>, field: &str, ms: Option<f64>) -> PyResult<Option<Instant>> {
+    ms.map(|ms| milliseconds(field, ms).map(|d| Instant::now() + d).map_err(|e| to_py(py, e))).transpose()
 }
 
 /// A flight's start time (finite) and speed (finite, > 0).

@@ -7,10 +7,9 @@
 use numpy::{PyArray1, PyArray2, PyReadonlyArray2};
 use pyo3::prelude::*;
 use std::sync::Arc;
-use std::time::Instant;
 
 use super::config::CoreConfig;
-use super::convert::{MovingRow, check_margin, milliseconds, moving_from, points_from, points_to};
+use super::convert::{MovingRow, check_margin, deadline_after, moving_from, points_from, points_to};
 use super::errors::{guarded, to_py};
 use super::observe::{PyObserver, every_from};
 use super::termination::CancelFlag;
@@ -168,10 +167,7 @@ impl CoreProblem {
         deadline_ms: Option<f64>,
         cancel: Option<PyRef<'_, CancelFlag>>,
     ) -> PyResult<CoreGuidance> {
-        let deadline = match deadline_ms {
-            Some(ms) => Some(Instant::now() + milliseconds("deadline_ms", ms).map_err(|e| to_py(py, e))?),
-            None => None,
-        };
+        let deadline = deadline_after(py, "deadline_ms", deadline_ms)?;
         let (problem, config) = (Arc::clone(&self.inner), config.inner);
         let stop = cancel.map(|c| c.inner.clone());
         let built = guarded(py, move || {
@@ -296,10 +292,7 @@ impl CoreProblem {
         let pts = points_from(py, &track, "track")?;
         let margin = margin.unwrap_or(self.inner.safety_margin);
         check_margin(py, "margin", margin)?;
-        let deadline = match budget_ms {
-            Some(ms) => Some(Instant::now() + milliseconds("budget_ms", ms).map_err(|e| to_py(py, e))?),
-            None => None,
-        };
+        let deadline = deadline_after(py, "budget_ms", budget_ms)?;
         let p = &self.inner;
         let out = guarded(py, || p.world.check_track(&pts, p.start_time, p.speed, margin, deadline))?;
         Ok(out.map(|(clearance, violating)| (clearance, PyArray1::from_vec(py, violating))))

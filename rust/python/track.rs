@@ -19,13 +19,13 @@ pub(super) fn fillet<'py>(
     radius: f64,
     start_heading: Option<f64>,
 ) -> PyResult<Option<Bound<'py, PyArray2<f64>>>> {
-    let pts: Vec<[f64; 2]> = points_from(py, &polyline, "polyline")?.iter().map(|p| [p.x, p.y]).collect();
+    let pts = pairs_from(py, &polyline, "polyline")?;
     crate::error::size("radius", radius).map_err(|e| to_py(py, e))?;
     if let Some(h) = start_heading.filter(|h| !h.is_finite()) {
         return Err(to_py(py, PlanError::input("start_heading", number(h), "must be finite")));
     }
     let path = guarded(py, || crate::fillet::fillet(&pts, radius, start_heading))?;
-    path.map(|p| points_to(py, &p.iter().map(|q| Point::new(q[0], q[1])).collect::<Vec<_>>())).transpose()
+    path.map(|p| pairs_to(py, &p)).transpose()
 }
 
 /// The radius (km) `path` (K, 2) asks at every vertex where it turns (`crate::fillet::curvature_radii`).
@@ -34,7 +34,7 @@ pub(super) fn curvature_radii<'py>(
     py: Python<'py>,
     path: PyReadonlyArray2<'_, f64>,
 ) -> PyResult<Bound<'py, PyArray1<f64>>> {
-    let pts: Vec<[f64; 2]> = points_from(py, &path, "path")?.iter().map(|p| [p.x, p.y]).collect();
+    let pts = pairs_from(py, &path, "path")?;
     Ok(PyArray1::from_vec(py, crate::fillet::curvature_radii(&pts)))
 }
 
@@ -48,7 +48,7 @@ pub(super) fn bspline_track<'py>(
     spacing_km: f64,
     multiplicity: Option<Vec<i64>>,
 ) -> PyResult<Bound<'py, PyArray2<f64>>> {
-    let pts: Vec<[f64; 2]> = points_from(py, &control, "control")?.iter().map(|p| [p.x, p.y]).collect();
+    let pts = pairs_from(py, &control, "control")?;
     let repeats = match multiplicity {
         Some(m) => Some(
             m.iter()
@@ -63,5 +63,15 @@ pub(super) fn bspline_track<'py>(
     };
     let track = guarded(py, || crate::bspline::clamped_cubic_track(&pts, spacing_km, repeats.as_deref()))?
         .map_err(|e| to_py(py, e))?;
-    points_to(py, &track.iter().map(|q| Point::new(q[0], q[1])).collect::<Vec<_>>())
+    pairs_to(py, &track)
+}
+
+/// Rows of a (K, 2) array as the `[x, y]` pairs the track code works in (checked as `points_from`).
+fn pairs_from(py: Python<'_>, array: &PyReadonlyArray2<'_, f64>, field: &str) -> PyResult<Vec<[f64; 2]>> {
+    Ok(points_from(py, array, field)?.iter().map(|p| [p.x, p.y]).collect())
+}
+
+/// `[x, y]` pairs as a (K, 2) array.
+fn pairs_to<'py>(py: Python<'py>, pairs: &[[f64; 2]]) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    points_to(py, &pairs.iter().map(|q| Point::new(q[0], q[1])).collect::<Vec<_>>())
 }

@@ -5,10 +5,9 @@ use numpy::prelude::*;
 use numpy::{PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArray2};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
-use std::time::Instant;
 
 use super::convert::{
-    MovingRow, check_flight, check_margin, ends_inside, milliseconds, moving_from, points_from, points_to,
+    MovingRow, check_flight, check_margin, deadline_after, ends_inside, moving_from, points_from, points_to,
 };
 use super::errors::{guarded, to_py};
 use crate::error::{PlanError, number};
@@ -123,10 +122,7 @@ impl World {
         let pts = points_from(py, &points, "points")?;
         check_flight(py, start_time, speed)?;
         check_margin(py, "margin", margin)?;
-        let deadline = match budget_ms {
-            Some(ms) => Some(Instant::now() + milliseconds("budget_ms", ms).map_err(|e| to_py(py, e))?),
-            None => None,
-        };
+        let deadline = deadline_after(py, "budget_ms", budget_ms)?;
         let out = guarded(py, || self.inner.check_track(&pts, start_time, speed, margin, deadline))?;
         Ok(out.map(|(clearance, violating)| (clearance, PyArray1::from_vec(py, violating))))
     }
