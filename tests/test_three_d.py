@@ -298,3 +298,38 @@ def test_the_named_3d_scenario_flies_over_one_zone_and_under_the_other():
     # The track crosses both footprints: over the ceiling in one, under the floor in the other.
     assert inside(over).any() and np.all(alts[inside(over)] >= over.ceiling_m + margin - 1e-6)
     assert inside(under).any() and np.all(alts[inside(under)] <= under.floor_m - margin + 1e-6)
+
+
+@pytest.mark.parametrize("radius", [0.5, 2.0])
+def test_a_3d_plan_with_a_turn_radius_turns_no_tighter_over_the_pass(radius):
+    sc = scenario(min_turn_radius_km=radius)
+    r = up.plan(sc, up.PlannerConfig(seed=1, safety_margin=0.1))
+    assert r.feasible and r.smoothing == "fillet" and r.turn_radius_limit_km == radius
+    assert r.min_turn_radius_km >= radius * (1 - 1e-9)
+    assert reference_check(sc, r.path, r.altitude_m).feasible
+
+
+@pytest.mark.parametrize(("band", "climb"), [((30.0, 120.0), 4.0), ((30.0, 300.0), 6.0)])
+def test_a_3d_plan_is_never_feasible_with_a_turn_tighter_than_its_limit(band, climb):
+    # Over Jacksboro the fillets of a terrain-following route may admit no profile in the band; the
+    # control polygon, whose corners break any radius, used to stand in for them, called feasible.
+    dem = terrain.jacksboro_dem()
+    local = terrain.Dem(dem.elevation, dem.cell_size_km)
+    width, height = local.extent_km
+    sc = up.Scenario(
+        (2.0, 2.0) if climb == 6.0 else (0.5, 15.55),
+        (26.0, 16.0) if climb == 6.0 else (29.5, 15.55),
+        bounds=(0.0, width, 0.0, height),
+        terrain=local,
+        agl_limits_m=band,
+        max_climb_deg=climb,
+        max_descent_deg=climb,
+        uav_speed=0.0514,
+        min_turn_radius_km=0.75,
+    )
+    r = up.plan(sc, up.PlannerConfig(seed=1))
+    if r.feasible:
+        assert r.min_turn_radius_km >= 0.75 * (1 - 1e-9) and r.smoothing in ("fillet", "rounded route")
+        assert reference_check(sc, r.path, r.altitude_m, margin=0.0).feasible
+    else:
+        assert r.status == up.PlannerStatus.INFEASIBLE and "turn_radius_infeasible" in r.reason

@@ -30,6 +30,7 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -129,16 +130,22 @@ class Flyable:
 
 
 def check(
-    problem: _core.Problem, path: FloatArray, radius: float, budget_ms: float | None = None
+    problem: _core.Problem,
+    path: FloatArray,
+    radius: float,
+    budget_ms: float | None = None,
+    vertical: Callable[[FloatArray], bool] | None = None,
 ) -> tuple[float, float] | None:
     """``(clearance, measured radius)`` of ``path`` when it keeps the problem's margin (time-indexed
-    from its start time at its speed), stays in the map and turns no tighter than ``radius``; else
-    None."""
+    from its start time at its speed), stays in the map, turns no tighter than ``radius`` and, in
+    3-D, passes ``vertical`` (whether the track admits a checked altitude profile); else None."""
     r = min_turn_radius(path)
     if r < radius or problem.world.bounds_margin(path) < 0:
         return None
     done = problem.check_track(np.ascontiguousarray(path), budget_ms)
     if done is None or done[0] < problem.safety_margin:
+        return None
+    if vertical is not None and not vertical(path):
         return None
     return float(done[0]), r
 
@@ -149,10 +156,11 @@ def flyable_from(
     radius: float,
     start_heading: float | None = None,
     deadline: float | None = None,
+    vertical: Callable[[FloatArray], bool] | None = None,
 ) -> Flyable | None:
     """The shortest checked fillet of any of ``tracks`` thinned at the tolerances in
     :data:`_THIN_TOLERANCES_KM` (the vertices kept are the tracks' own), or None; past ``deadline``
-    (a ``time.perf_counter()`` instant) nothing more is tried."""
+    (a ``time.perf_counter()`` instant) nothing more is tried. ``vertical``: as in :func:`check`."""
     best: Flyable | None = None
     tried: set[bytes] = set()
     for track in tracks:
@@ -171,7 +179,7 @@ def flyable_from(
             length = polyline_length(path)
             if best is not None and length >= best.length:
                 continue  # no shorter: the exact check would buy nothing
-            ok = check(problem, path, radius)
+            ok = check(problem, path, radius, vertical=vertical)
             if ok is not None:
                 best = Flyable(path, ok[0], ok[1], "fillet", length)
     return best

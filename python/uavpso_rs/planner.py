@@ -350,17 +350,26 @@ def plan_problem(
     reasons = [str(out.status)]
     if out.source == "guide_fallback":
         reasons.append("guide_fallback")
+    vertical = problem.vertical
     if turn_radius_km is not None:
         tracks = [path, points] if smooth else [points]
-        fly = _flyable(problem, tracks, turn_radius_km, start_heading_rad, route_around, deadline)
+        # In 3-D a candidate is flyable only with a checked altitude profile of its own.
+        admits_profile = (
+            None
+            if vertical is None
+            else lambda track: _track_profile(vertical, track, points, out, config.safety_margin).ok
+        )
+        fly = _flyable(
+            problem, tracks, turn_radius_km, start_heading_rad, route_around, deadline, admits_profile
+        )
         if fly is None:
             reasons.append(TURN_RADIUS_INFEASIBLE)
         else:
             path, smoothing, clearance = fly.path, fly.how, fly.clearance
     profile: _Profile | None = None
-    vertical = problem.vertical
     if vertical is not None:
-        profile = _profile(vertical, path, points, out, config.safety_margin)
+        # The control polygon's corners break any turn radius: it stands in only without one.
+        profile = _profile(vertical, path, points, out, config.safety_margin, polygon=turn_radius_km is None)
         path, smoothing = profile.points, smoothing if profile.of_track else "polyline"
     path.setflags(write=False)
     bounds_margin = float(problem.world.bounds_margin(path))
@@ -433,7 +442,7 @@ class _Profile:
         }
 
 
-def _profile(
+def _track_profile(
     vertical: _core.VerticalLimits,
     track: FloatArray,
     control: FloatArray,
@@ -442,8 +451,7 @@ def _profile(
 ) -> _Profile:
     """The altitudes of the horizontal ``track``: decoded along it, tracking the control points'
     targets above the ground (interpolated by arc fraction), from the start's altitude to the
-    goal's, and checked exactly; when that fails, the control polygon's own profile (the core's,
-    decoded the same way) if it passes; else the track's, for inspection."""
+    goal's, and checked exactly."""
     start, goal = float(out.profile_altitudes[0]), float(out.profile_altitudes[-1])
     arc, track_arc = arc_lengths(control), arc_lengths(track)
     fraction = track_arc / max(track_arc[-1], 1e-12)
@@ -451,8 +459,22 @@ def _profile(
     knots, altitudes, length, _, violation = vertical.profile(
         np.ascontiguousarray(track), start, goal, np.ascontiguousarray(targets), margin
     )
-    smoothed = _checked(vertical, knots, altitudes, length, violation, margin, of_track=True)
-    if smoothed.ok:
+    return _checked(vertical, knots, altitudes, length, violation, margin, of_track=True)
+
+
+def _profile(
+    vertical: _core.VerticalLimits,
+    track: FloatArray,
+    control: FloatArray,
+    out: _core.CoreOutcome,
+    margin: float,
+    polygon: bool,
+) -> _Profile:
+    """The track's checked profile (:func:`_track_profile`); when that fails and ``polygon`` allows
+    it, the control polygon's own profile (the core's, decoded the same way) if it passes; else the
+    track's, for inspection."""
+    smoothed = _track_profile(vertical, track, control, out, margin)
+    if smoothed.ok or not polygon:
         return smoothed
     points = np.asarray(out.profile_points)
     z = np.asarray(out.profile_altitudes)
@@ -502,15 +524,17 @@ def _flyable(
     heading: float | None,
     route_around: Callable[[], FloatArray | None] | None,
     deadline: float | None,
+    vertical: Callable[[FloatArray], bool] | None = None,
 ) -> Flyable | None:
-    """The shortest checked track within ``radius``: fillets of ``tracks``, and the route around.
-    Past the deadline nothing more is tried (and nothing unchecked is returned)."""
+    """The shortest checked track within ``radius``: fillets of ``tracks``, and the route around
+    (in 3-D, each with a checked profile: ``vertical``). Past the deadline nothing more is tried
+    (and nothing unchecked is returned)."""
     found = []
     if deadline is None or time.perf_counter() < deadline:
-        found.append(flyable_from(problem, tracks, radius, heading, deadline))
+        found.append(flyable_from(problem, tracks, radius, heading, deadline, vertical))
     if route_around is not None and (deadline is None or time.perf_counter() < deadline):
         route = route_around()
-        ok = None if route is None else check(problem, route, radius)
+        ok = None if route is None else check(problem, route, radius, vertical=vertical)
         if ok is not None:
             found.append(Flyable(route, ok[0], ok[1], "rounded route", polyline_length(route)))
     return min((f for f in found if f is not None), key=lambda f: f.length, default=None)
