@@ -7,6 +7,8 @@ speed.
 Rows: the paper map's default plan; the same with a 1.8 km turn radius and a 0.5 km margin; the
 paper's own mode (its tracks have corners). Cross-track errors in the flown frame (metres off the
 scaled track) and, divided by the scale, in the planned frame; flown clearance in the planned frame.
+Then 3-D plans over Jacksboro flown along their altitude profiles: the vertical error (flown frame)
+and the least height above the DEM's ground (the flight's, against the plan's own in brackets).
 """
 
 from __future__ import annotations
@@ -53,6 +55,57 @@ def main() -> None:
         print(
             f"| {name} | {args.seeds} | {max(worst):.2f} | {max(rms):.2f} | {max(worst) / scale:.1f} "
             f"| {max(bank):.1f} | {min(clear):.3f} | {np.mean(cpu):.1f} |"
+        )
+    three_d(args.seeds)
+
+
+def three_d(seeds: int) -> None:
+    """Whole 3-D plans over Jacksboro's DEM flown with their altitude profiles: the named scenario
+    (15 degree climbs, no turn radius), and plans within what a c172 at 100 kt flies (3 degrees, a
+    0.75 km radius: its 30 degree bank at 51 m/s is 0.47 km)."""
+    named = up.named_scenario("jacksboro-3d")
+    dem = up.terrain.jacksboro_dem()
+    local = up.terrain.Dem(dem.elevation, dem.cell_size_km)
+    width, height = local.extent_km
+    gentle = up.Scenario(
+        (2.0, 2.0),
+        (26.0, 16.0),
+        bounds=(0.0, width, 0.0, height),
+        terrain=local,
+        agl_limits_m=(100.0, 600.0),
+        max_climb_deg=3.0,
+        max_descent_deg=3.0,
+        uav_speed=100 * flight.KNOT_MS / 1000.0,
+        min_turn_radius_km=0.75,
+    )
+    rows = {
+        "jacksboro-3d (band 30-120 m, 15 deg, no turn radius)": named,
+        "Jacksboro (2, 2) -> (26, 16), band 100-600 m, 3 deg, radius 0.75 km": gentle,
+    }
+    print()
+    print(
+        "| 3-D track | seeds | feasible plans | max cross-track m | max vertical error m | rms m "
+        "| least height above ground m (planned) | above ground | CPU s per flight |"
+    )
+    print("|---|---|---|---|---|---|---|---|---|")
+    for name, sc in rows.items():
+        cross, vert, rms, clear, above, ok, cpu = [], [], [], [], [], 0, []
+        for seed in range(seeds):
+            r = up.plan(sc, up.PlannerConfig(seed=seed))
+            ok += r.feasible
+            t = time.process_time()
+            c = flight.fly(r.path, sc, altitude_profile_m=r.altitude_m)
+            cpu.append(time.process_time() - t)
+            cross.append(c.max_cross_track_m)
+            vert.append(c.max_vertical_error_m)
+            rms.append(float(np.sqrt(np.mean(c.vertical_error_m**2))))
+            planned = float(np.min(r.altitude_m - sc.ground_m(r.path)))
+            clear.append((c.min_terrain_clearance_m, planned))
+            above.append(bool(c.above_ground))
+        worst = min(clear)
+        print(
+            f"| {name} | {seeds} | {ok}/{seeds} | {max(cross):.1f} | {max(vert):.1f} | {max(rms):.1f} "
+            f"| {worst[0]:.1f} ({worst[1]:.1f}) | {sum(above)}/{seeds} | {np.mean(cpu):.1f} |"
         )
 
 

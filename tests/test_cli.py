@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 
+from uavpso_rs import named_scenario
 from uavpso_rs.cli import main
 
 
@@ -121,3 +122,23 @@ def test_plan_in_3d_from_a_file_reports_the_profile_and_exports_altitudes(tmp_pa
     assert all(it["frame"] == 0 for it in flown) and max(it["params"][6] for it in flown) > 400.0
     summary = json.loads((tmp_path / "summary.json").read_text())
     assert summary["min_terrain_clearance_m"] >= 0.0 and summary["max_climb_deg"] <= 15.0 + 1e-9
+
+
+def test_fly_flies_a_3d_plans_profile_and_fails_a_flight_into_the_ground(tmp_path, capsys):
+    # jacksboro-3d climbs at up to 15 degrees; the c172x climbs at about 3.5: it meets the ground.
+    assert main(["fly", "--scenario", "jacksboro-3d", "--seed", "1", "--out", str(tmp_path)]) == 3
+    text = capsys.readouterr().out
+    assert "NOT above the ground throughout" in text and "vertical     max" in text
+    summary = json.loads((tmp_path / "summary.json").read_text())["flight"]
+    assert summary["above_ground"] is False and summary["min_terrain_clearance_m"] < 0
+    header, first = (tmp_path / "flown.csv").read_text().splitlines()[:2]
+    assert header == "t_s,x_km,y_km,altitude_m"
+    # The flight starts at the plan's start altitude (the ground under the start plus the band's floor).
+    start_altitude = named_scenario("jacksboro-3d").start_altitude
+    assert abs(float(first.split(",")[3]) - start_altitude) < 1.0
+    assert (tmp_path / "flight.png").stat().st_size > 10_000
+
+
+def test_fly_refuses_a_climb_limit_on_a_2d_scenario(capsys):
+    assert main(["fly", "--scenario", "paper", "--max-climb-deg", "3"]) == 2
+    assert "max_climb_deg" in capsys.readouterr().err

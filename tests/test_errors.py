@@ -186,6 +186,19 @@ def test_other_entry_points_name_the_field(tmp_path):
         up.Scenario.from_file(deep)
 
 
+def test_a_3d_flight_check_names_its_altitude_profile():
+    from uavpso_rs import flight
+
+    sc = up.named_scenario("jacksboro-3d")
+    track = [sc.start, sc.goal]
+    with pytest.raises(up.InvalidConfigError, match="altitude_profile_m = None: a 3-D scenario"):
+        flight.fly(track, sc)
+    with pytest.raises(up.InvalidConfigError, match=r"altitude_profile_m: shape \(1,\): must be \(2,\)"):
+        flight.fly(track, sc, altitude_profile_m=[900.0])
+    with pytest.raises(up.InvalidConfigError, match=r"altitude_profile_m\[1\] = inf: must be finite"):
+        flight.fly(track, sc, altitude_profile_m=[900.0, math.inf])
+
+
 def test_the_problem_and_its_plans_name_the_field():
     from uavpso_rs.planner import plan_problem
     from uavpso_rs.spline import bspline_track

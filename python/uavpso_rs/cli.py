@@ -281,10 +281,13 @@ def strict_json(value: object, **kw: object) -> str:
 
 
 def _vehicle(scenario: Scenario, args: argparse.Namespace) -> Scenario:
-    """The scenario with the command line's turn radius and start heading, where given."""
+    """The scenario with the command line's turn radius, climb limit and start heading, where given
+    (a climb limit needs a 3-D scenario: the scenario says so, naming the field)."""
     changes: dict[str, float] = {}
     if args.turn_radius_km is not None:
         changes["min_turn_radius_km"] = args.turn_radius_km
+    if args.max_climb_deg is not None:
+        changes["max_climb_deg"] = changes["max_descent_deg"] = args.max_climb_deg
     if args.start_heading_deg is not None:
         changes["start_heading_rad"] = math.radians(args.start_heading_deg)
     return scenario.replace(**changes) if changes else scenario
@@ -548,7 +551,10 @@ def _fly_command(args: argparse.Namespace) -> int:
         **{k: v for k, v in {"seed": args.seed, "safety_margin": args.safety_margin}.items() if v is not None}
     )
     result = plan(scenario, config)
-    check = fly(result.path, scenario, aircraft=args.aircraft, speed_kts=args.speed_kts)
+    profile = result.altitude_m if scenario.is_3d else None
+    check = fly(
+        result.path, scenario, aircraft=args.aircraft, speed_kts=args.speed_kts, altitude_profile_m=profile
+    )
     summary = {"scenario": scenario.name, "plan": result.summary(), "flight": check.summary()}
     if args.out:
         from .plots import plot_flight, save
@@ -556,7 +562,10 @@ def _fly_command(args: argparse.Namespace) -> int:
         out = Path(args.out)
         out.mkdir(parents=True, exist_ok=True)
         save(plot_flight(scenario, check), out / "flight.png")
-        np.savetxt(out / "flown.csv", check.flown_km, delimiter=",", header="t_s,x_km,y_km", comments="")
+        rows, header = check.flown_km, "t_s,x_km,y_km"
+        if check.flown_altitude_m is not None:
+            rows, header = np.column_stack([rows, check.flown_altitude_m]), header + ",altitude_m"
+        np.savetxt(out / "flown.csv", rows, delimiter=",", header=header, comments="")
         (out / "summary.json").write_text(strict_json(summary, indent=2) + "\n")
     s = check.summary()
     if args.json:
@@ -570,9 +579,18 @@ def _fly_command(args: argparse.Namespace) -> int:
         )
         print(f"bank         max {s['max_bank_deg']:.1f} deg")
         print(f"clearance    {s['min_flown_clearance_km']:.3f} km flown from the threats")
+        if check.vertical_error_m is not None:
+            print(
+                f"vertical     max {s['max_vertical_error_m']:.1f} m, rms {s['rms_vertical_error_m']:.1f} m "
+                "off the profile (flown frame)"
+            )
+        if check.above_ground is not None:
+            verdict = ("" if check.above_ground else "NOT ") + "above the ground throughout"
+            print(f"ground       {s['min_terrain_clearance_m']:.1f} m least height above it ({verdict})")
         if args.out:
             print(f"wrote        {Path(args.out) / 'flight.png'}, flown.csv, summary.json")
-    return 0 if check.reached_goal and check.min_clearance_km >= 0 else 3
+    ground_ok = check.above_ground is not False
+    return 0 if check.reached_goal and check.min_clearance_km >= 0 and ground_ok else 3
 
 
 def encounter_zones(values: list[str]) -> tuple[CircleThreat, ...]:
@@ -637,6 +655,11 @@ def _vehicle_arguments(p: argparse.ArgumentParser) -> None:
         "--turn-radius-km",
         type=float,
         help="the vehicle's tightest turn (km): every track turns no tighter (100 m/s at 30 deg: 1.77)",
+    )
+    p.add_argument(
+        "--max-climb-deg",
+        type=float,
+        help="the vehicle's steepest climb and descent (3-D scenarios; a c172 at 100 kt: about 3.5)",
     )
     p.add_argument(
         "--start-heading-deg", type=float, help="heading at the start, degrees counter-clockwise from east"

@@ -12,8 +12,21 @@ Scale, honestly: no bundled JSBSim model is a 100 m/s UAV. The aircraft flies at
 turn needs the bank angle it needs at the planned speed (r = v^2 / (g tan(bank)): radii scale with
 v^2). Cross-track errors are reported in the flown frame (metres the aircraft was off its scaled
 track) and divided by ``k`` in the planned frame; the clearance is of the flown trajectory scaled back
-to the planned frame. Needs the ``flight`` extra: ``pip install 'uavpso_rs[flight]'`` (JSBSim from
-the Python package index, with its aircraft).
+to the planned frame.
+
+In three dimensions (``altitude_profile_m``, a 3-D plan's ``altitude_m``) the same altitude hold
+flies the profile: its set point is moved so that it commands the profile's climb rate a moment
+ahead (``altitude_lead_s``) plus the error off the profile taken back over a few seconds, within
+the climb rate it allows (about 3.4 m/s: a c172 at 100 kt follows climbs and descents up to some 3.5
+degrees). Heights above the profile's lowest point are scaled by ``k`` too, so every climb and
+descent keeps its angle. The vertical error is the flown altitude less the scaled profile at the
+closest point of the track (flown frame); the clearance above the ground is the flown trajectory's,
+scaled back to the planned frame, over the scenario's DEM at every row of the flight (20 Hz).
+JSBSim's own ground stays at sea level: the DEM is this check's, never the aircraft's, so nothing
+hides a flight into the ground.
+
+Needs the ``flight`` extra: ``pip install 'uavpso_rs[flight]'`` (JSBSim from the Python package
+index, with its aircraft).
 """
 
 from __future__ import annotations
@@ -49,7 +62,13 @@ class FlightCheck:
     flown positions divided by ``scale``); ``cross_track_m`` (K,) the distance from each flown
     position to the scaled track, in the flown frame; ``clearance_km`` per threat, the flown
     trajectory's (planned frame); ``bank_deg`` (K,) the aircraft's bank; ``reached_goal`` whether it
-    flew the whole track."""
+    flew the whole track.
+
+    A flown altitude profile (3-D) adds ``planned_altitude_m`` (N,, the profile given),
+    ``flown_altitude_m`` (K,, m AMSL, planned frame), ``vertical_error_m`` (K,, flown frame: flown
+    minus the scaled profile at the closest point of the track) and, over terrain,
+    ``terrain_clearance_m`` (K,, m above the ground under each flown position, planned frame; NaN
+    off the DEM). They are None for a flight at one altitude."""
 
     aircraft: str
     speed_ms: float
@@ -60,6 +79,10 @@ class FlightCheck:
     bank_deg: FloatArray
     clearance_km: tuple[float, ...]
     reached_goal: bool
+    planned_altitude_m: FloatArray | None = None
+    flown_altitude_m: FloatArray | None = None
+    vertical_error_m: FloatArray | None = None
+    terrain_clearance_m: FloatArray | None = None
 
     @property
     def max_cross_track_m(self) -> float:
@@ -76,8 +99,37 @@ class FlightCheck:
         """The flown trajectory's smallest clearance from any threat (planned frame; inf without)."""
         return min(self.clearance_km, default=math.inf)
 
+    @property
+    def max_vertical_error_m(self) -> float:
+        """Largest altitude error off the profile in the flown frame (m; NaN without a profile)."""
+        return math.nan if self.vertical_error_m is None else float(np.abs(self.vertical_error_m).max())
+
+    @property
+    def min_terrain_clearance_m(self) -> float:
+        """The flown trajectory's least height above the ground (m, planned frame; NaN without
+        terrain, or where the flight left the DEM)."""
+        c = self.terrain_clearance_m
+        return math.nan if c is None or np.isnan(c).any() else float(c.min())
+
+    @property
+    def above_ground(self) -> bool | None:
+        """Whether every row of the flight was above the ground on the DEM (None without terrain).
+        Off the DEM counts as not above it: nothing is known there."""
+        c = self.terrain_clearance_m
+        return None if c is None else bool(not np.isnan(c).any() and (c > 0.0).all())
+
     def summary(self) -> dict[str, object]:
         """Scalars only, for printing or JSON."""
+        vertical = {}
+        if self.vertical_error_m is not None:
+            vertical = {
+                "max_vertical_error_m": self.max_vertical_error_m,
+                "rms_vertical_error_m": float(np.sqrt(np.mean(self.vertical_error_m**2))),
+                "max_vertical_error_planned_m": self.max_vertical_error_m / self.scale,
+            }
+        if self.terrain_clearance_m is not None:
+            vertical["min_terrain_clearance_m"] = self.min_terrain_clearance_m
+            vertical["above_ground"] = self.above_ground
         return {
             "aircraft": self.aircraft,
             "flown_speed_ms": self.speed_ms,
@@ -88,6 +140,7 @@ class FlightCheck:
             "max_bank_deg": float(np.abs(self.bank_deg).max()),
             "min_flown_clearance_km": self.min_clearance_km,
             "reached_goal": self.reached_goal,
+            **vertical,
             "note": (
                 f"flown by {self.aircraft} at {self.speed_ms:.1f} m/s on the track scaled by "
                 f"{self.scale:.4f} (the planned speed's bank angles); cross-track errors in the flown frame"
@@ -160,6 +213,63 @@ class _L1:
         return bool(self.s >= self.arc[-1] - 1.0)
 
 
+#: c172ap.xml's altitude hold: the altitude error (clipped to +-100 ft, lagged 1 s) times this
+#: gain, scheduled on the altitude (ft), is the climb rate it commands (ft/s).
+_HDOT_GAIN_FT = np.array([0.0, 1000, 2000, 3000, 4000, 5000, 6000, 7000, 8000, 9000, 10000, 11000, 12000])
+_HDOT_GAIN = np.array(
+    [0.12, 0.11, 0.10, 0.096, 0.093, 0.086, 0.078, 0.069, 0.061, 0.053, 0.045, 0.037, 0.028]
+)
+_ALTITUDE_ERROR_CLIP_FT = 100.0
+#: Seconds over which a vertical error off the profile is taken back.
+_VERTICAL_TIME_CONSTANT_S = 4.0
+
+
+def _setpoint_ft(follower: _L1, profile: FloatArray, height_m: float, speed: float, lead_s: float) -> float:
+    """The altitude hold's set point that commands the profile's climb rate: the profile's slope a
+    little ahead times the speed (feed-forward) plus the error off the profile taken back over
+    :data:`_VERTICAL_TIME_CONSTANT_S`, turned into the altitude error that asks for that rate."""
+    s, arc = follower.s, follower.arc
+    ahead = min(s + lead_s * speed, arc[-1])
+    span = max(0.5 * lead_s * speed, 1.0)
+    lo, hi = max(ahead - span, 0.0), min(ahead + span, arc[-1])
+    slope = (np.interp(hi, arc, profile) - np.interp(lo, arc, profile)) / max(hi - lo, 1e-9)
+    error = float(np.interp(s, arc, profile)) - height_m
+    climb_fps = (slope * speed + error / _VERTICAL_TIME_CONSTANT_S) / FOOT_M
+    height_ft = height_m / FOOT_M
+    wanted = climb_fps / float(np.interp(height_ft, _HDOT_GAIN_FT, _HDOT_GAIN))
+    return height_ft + min(max(wanted, -_ALTITUDE_ERROR_CLIP_FT), _ALTITUDE_ERROR_CLIP_FT)
+
+
+def _profile(
+    altitude_profile_m: npt.ArrayLike | None, altitude_m: float | None, track: FloatArray, scenario: Scenario
+) -> FloatArray | None:
+    """The altitude profile to fly, checked: (N,) finite metres aligned with ``track``; None for a
+    flight at one altitude, which a 3-D scenario's track cannot be."""
+    if altitude_profile_m is None:
+        if scenario.is_3d:
+            raise InvalidConfigError(
+                "altitude_profile_m = None: a 3-D scenario's track is flown along its altitudes "
+                "(pass the plan's altitude_m)"
+            )
+        return None
+    if altitude_m is not None:
+        raise InvalidConfigError(
+            f"altitude_m = {altitude_m!r}: give either one altitude or altitude_profile_m, not both"
+        )
+    try:
+        z = np.array(altitude_profile_m, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise InvalidConfigError(f"altitude_profile_m = {altitude_profile_m!r}: must be numbers") from None
+    if z.shape != (len(track),):
+        raise InvalidConfigError(
+            f"altitude_profile_m: shape {z.shape}: must be ({len(track)},), one altitude per track point"
+        )
+    if not np.isfinite(z).all():
+        k = int(np.argmin(np.isfinite(z)))
+        raise InvalidConfigError(f"altitude_profile_m[{k}] = {float(z[k])!r}: must be finite")
+    return z
+
+
 def fly(
     track_km: npt.ArrayLike,
     scenario: Scenario,
@@ -168,11 +278,16 @@ def fly(
     altitude_m: float | None = None,
     l1_seconds: float = 4.0,
     max_bank_deg: float = 30.0,
+    altitude_profile_m: npt.ArrayLike | None = None,
+    altitude_lead_s: float = 1.0,
 ) -> FlightCheck:
     """Flies ``track_km`` (K, 2, the scenario's frame) with JSBSim's ``aircraft`` at ``speed_kts`` true
     airspeed, the track scaled so the bank angles match the planned speed (module docstring), at
     ``altitude_m`` above mean sea level (default: the scenario's ``altitude_amsl_m``, else 1,219 m,
-    i.e. 4,000 ft), with an L1 of ``l1_seconds`` times the speed, banking at most ``max_bank_deg``."""
+    i.e. 4,000 ft), with an L1 of ``l1_seconds`` times the speed, banking at most ``max_bank_deg``.
+
+    ``altitude_profile_m`` (K,, m AMSL, a 3-D plan's ``altitude_m``; needed over terrain) flies the
+    track's altitudes instead, the climb rate commanded the profile's ``altitude_lead_s`` ahead."""
     try:
         import jsbsim
     except ImportError:
@@ -180,9 +295,15 @@ def fly(
     track = points_array("track_km", track_km, allow_empty=False)
     if len(track) < 2:
         raise InvalidConfigError("track_km: needs at least 2 points")
-    for name, value in (("speed_kts", speed_kts), ("l1_seconds", l1_seconds), ("max_bank_deg", max_bank_deg)):
+    for name, value in (
+        ("speed_kts", speed_kts),
+        ("l1_seconds", l1_seconds),
+        ("max_bank_deg", max_bank_deg),
+        ("altitude_lead_s", altitude_lead_s),
+    ):
         if not (math.isfinite(value) and value > 0):
             raise InvalidConfigError(f"{name} = {value!r}: must be finite and > 0")
+    profile = _profile(altitude_profile_m, altitude_m, track, scenario)
     speed = speed_kts * KNOT_MS
     scale = (speed / (scenario.uav_speed * 1000.0)) ** 2
     altitude = altitude_m if altitude_m is not None else scenario.altitude_amsl_m or 4000 * FOOT_M
@@ -190,6 +311,9 @@ def fly(
     start = track[0]
     flown_track_m = (track - start) * scale * 1000.0  # the scaled track, metres, from the start
     flight_origin = (*to_geodetic(start[None, :], origin)[0], origin[2])
+    # Heights above the profile's lowest point scale like distances, so climb angles are kept.
+    lowest = float(profile.min()) if profile is not None else altitude
+    flown_profile = lowest + scale * (profile - lowest) if profile is not None else None
 
     with _quiet_stdout():  # JSBSim prints its banner and model notes on the C++ side
         fdm = jsbsim.FGFDMExec(None)
@@ -203,8 +327,9 @@ def fly(
             break
     fdm.disable_output()
     first = flown_track_m[1] - flown_track_m[0]
+    initial = float(flown_profile[0]) if flown_profile is not None else altitude
     fdm["ic/lat-geod-deg"], fdm["ic/long-gc-deg"] = flight_origin[0], flight_origin[1]
-    fdm["ic/h-sl-ft"] = altitude / FOOT_M
+    fdm["ic/h-sl-ft"] = initial / FOOT_M
     fdm["ic/vt-kts"] = speed_kts
     fdm["ic/psi-true-deg"] = math.degrees(math.atan2(first[0], first[1])) % 360.0
     fdm.run_ic()
@@ -212,7 +337,8 @@ def fly(
     fdm["fcs/mixture-cmd-norm"] = 1.0
     fdm["fcs/throttle-cmd-norm"] = 0.75
     fdm["simulation/do_simple_trim"] = 1
-    fdm["ap/altitude_setpoint"] = altitude / FOOT_M
+    # c172ap holds position/h-agl-ft; JSBSim's ground is at sea level, so that is the altitude AMSL.
+    fdm["ap/altitude_setpoint"] = initial / FOOT_M
     fdm["ap/altitude_hold"] = 1
     fdm["ap/autopilot-roll-on"] = 1
     fdm["ap/roll-attitude-mode"] = 1
@@ -223,7 +349,7 @@ def fly(
     every = max(1, round(1.0 / (GUIDANCE_HZ * fdm.get_delta_t())))
     throttle, integral = float(fdm["fcs/throttle-cmd-norm"]), 0.0
     limit = 3.0 * follower.arc[-1] / speed + 60.0
-    rows, banks = [], []
+    rows, banks, heights, arcs = [], [], [], []
     bank_cmd = 0.0
     step = 0
     flight_frame = (flight_origin[0], flight_origin[1], flight_origin[2])
@@ -246,6 +372,12 @@ def fly(
             bank_cmd = -math.atan(accel / GRAVITY_MS2)  # a left (counter-clockwise) turn banks left
             rows.append((float(fdm["simulation/sim-time-sec"]), p[0], p[1]))
             banks.append(math.degrees(float(fdm["attitude/phi-rad"])))
+            heights.append(float(fdm["position/h-sl-ft"]) * FOOT_M)
+            arcs.append(follower.s)
+            if flown_profile is not None:
+                fdm["ap/altitude_setpoint"] = _setpoint_ft(
+                    follower, flown_profile, heights[-1], speed, altitude_lead_s
+                )
             err = speed - float(fdm["velocities/vt-fps"]) * FOOT_M
             integral = min(max(integral + err / GUIDANCE_HZ, -50.0), 50.0)
             throttle = min(max(0.75 + 0.05 * err + 0.01 * integral, 0.0), 1.0)
@@ -259,11 +391,18 @@ def fly(
     flown_m = np.array(rows)
     cross = _distances_to_polyline(flown_m[:, 1:], flown_track_m)
     flown_km = np.column_stack([flown_m[:, 0], start + flown_m[:, 1:] / (scale * 1000.0)])
-    clearances = []
     pts = np.ascontiguousarray(flown_km[:, 1:])
-    for t in scenario.threats:
-        single = scenario.replace(threats=(t,), moving=(), min_turn_radius_km=None, start_heading_rad=None)
-        clearances.append(float(single.world.path_clearance(pts, 0.0, 1.0)))
+    vertical: dict[str, FloatArray | None] = {}
+    flown_altitude = None
+    if flown_profile is not None and profile is not None:
+        flown_height = np.array(heights)
+        flown_altitude = lowest + (flown_height - lowest) / scale
+        vertical = {
+            "planned_altitude_m": profile.copy(),
+            "flown_altitude_m": flown_altitude,
+            "vertical_error_m": flown_height - np.interp(np.array(arcs), follower.arc, flown_profile),
+            "terrain_clearance_m": flown_altitude - scenario.ground_m(pts) if scenario.is_3d else None,
+        }
     return FlightCheck(
         aircraft=aircraft,
         speed_ms=speed,
@@ -272,6 +411,33 @@ def fly(
         flown_km=flown_km,
         cross_track_m=cross,
         bank_deg=np.array(banks),
-        clearance_km=tuple(clearances),
+        clearance_km=_threat_clearances(scenario, pts, flown_altitude),
         reached_goal=follower.done,
+        **vertical,
     )
+
+
+def _threat_clearances(
+    scenario: Scenario, flown: FloatArray, altitudes: FloatArray | None
+) -> tuple[float, ...]:
+    """The flown trajectory's clearance from each threat, km (planned frame). With altitudes (and a
+    3-D scenario) a zone with a floor or a ceiling counts only where the flight is within them:
+    each run of rows inside its vertical extent is measured as a polyline (inf where none is)."""
+    out = []
+    for t in scenario.threats:
+        single = scenario.replace(threats=(t,), moving=(), min_turn_radius_km=None, start_heading_rad=None)
+        world = single.world
+        if altitudes is None or not scenario.is_3d or not t.bounded:
+            out.append(float(world.path_clearance(flown, 0.0, 1.0)))
+            continue
+        low = -math.inf if t.floor_m is None else t.floor_m
+        high = math.inf if t.ceiling_m is None else t.ceiling_m
+        inside = (altitudes >= low) & (altitudes <= high)
+        # Runs of consecutive rows within the zone's vertical extent.
+        edges = np.flatnonzero(np.diff(np.concatenate([[0], inside.astype(np.int8), [0]])))
+        best = math.inf
+        for a, b in zip(edges[::2], edges[1::2], strict=True):
+            run = flown[a:b] if b - a > 1 else flown[[a, a]]
+            best = min(best, float(world.path_clearance(np.ascontiguousarray(run), 0.0, 1.0)))
+        out.append(best)
+    return tuple(out)

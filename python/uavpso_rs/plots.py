@@ -487,9 +487,16 @@ def plot_plan_3d(scenario: Scenario, result: PlanResult) -> Figure:
 
 def plot_flight(scenario: Scenario, check: FlightCheck) -> Figure:
     """Left: the planned track and the track flown by the flight-dynamics model on the map. Right:
-    the cross-track error (flown frame) and the bank angle along the flight."""
+    the cross-track error (flown frame) and the bank angle along the flight; below them, for a
+    flown altitude profile, the planned and flown altitudes over the ground under the flight."""
     plt = _pyplot()
-    fig, (ax, ax2) = plt.subplots(1, 2, figsize=(14, 6.2), gridspec_kw={"width_ratios": [1.1, 1]})
+    if check.flown_altitude_m is None:
+        fig, (ax, ax2) = plt.subplots(1, 2, figsize=(14, 6.2), gridspec_kw={"width_ratios": [1.1, 1]})
+    else:
+        fig = plt.figure(figsize=(14, 9.5))
+        grid = fig.add_gridspec(2, 2, width_ratios=[1.1, 1], height_ratios=[1.5, 1])
+        ax, ax2, ax3 = fig.add_subplot(grid[0, 0]), fig.add_subplot(grid[0, 1]), fig.add_subplot(grid[1, :])
+        _flown_profile(ax3, scenario, check)
     draw_scenario(ax, scenario)
     ax.plot(check.planned_km[:, 0], check.planned_km[:, 1], color="tab:blue", lw=2.5, label="planned")
     ax.plot(
@@ -516,3 +523,26 @@ def plot_flight(scenario: Scenario, check: FlightCheck) -> Figure:
     ax2.set_title(f"{check.aircraft} at {check.speed_ms:.1f} m/s, track scaled by {check.scale:.3f}")
     fig.tight_layout()
     return fig
+
+
+def _flown_profile(ax: Axes, scenario: Scenario, check: FlightCheck) -> None:
+    """The planned and flown altitudes (planned frame) against flight time, over the ground under
+    the flight."""
+    t = check.flown_km[:, 0]
+    planned = check.flown_altitude_m - check.vertical_error_m / check.scale
+    if check.terrain_clearance_m is not None:
+        ground = check.flown_altitude_m - check.terrain_clearance_m
+        ax.fill_between(t, np.nanmin(ground) - 50.0, ground, color="0.75", label="ground under the flight")
+        low, _ = scenario.band_m
+        ax.plot(t, ground + low, color="0.45", lw=0.8, ls=":", label=f"band's floor ({low:g} m)")
+    ax.plot(t, planned, color="tab:blue", lw=2.0, label="planned (at the closest point of the track)")
+    ax.plot(t, check.flown_altitude_m, color="k", lw=1.0, ls="--", label=f"flown ({check.aircraft})")
+    s = check.summary()
+    clear = s.get("min_terrain_clearance_m", math.nan)
+    ax.set_title(
+        f"altitude: max vertical error {s['max_vertical_error_m']:.1f} m (flown frame), "
+        f"least height above the ground {clear:.1f} m"
+    )
+    ax.set_xlabel("flight time (s)")
+    ax.set_ylabel("altitude (m AMSL)")
+    ax.legend(loc="upper right", fontsize=8)
