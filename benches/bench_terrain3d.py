@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import os
 import statistics
 import time
@@ -214,11 +215,44 @@ def zone_table(seeds: int) -> None:
         )
 
 
+def turn_radius_table(seeds: int, references: dict[str, float], radii: tuple[float, ...]) -> None:
+    """The same crossings under a turn radius: a track counts only when its horizontal projection
+    turns no tighter and it keeps a checked profile of its own."""
+    print(
+        "\n| start -> goal | turn radius km | seeds | feasible | independent | median km | median gap "
+        "| min radius km |"
+    )
+    print("|---|---|---|---|---|---|---|---|")
+    config = up.PlannerConfig()
+    for start, goal in PAIRS:
+        for radius in radii:
+            sc = jacksboro(start, goal).replace(min_turn_radius_km=radius)
+            rs = [up.plan(sc, config.replace(seed=seed)) for seed in range(seeds)]
+            ok = [r for r in rs if r.feasible]
+            indep = sum(independent_check(sc, r, config).feasible for r in ok)
+            ref_km = references[f"{start}->{goal}"]
+            med = statistics.median(r.length_km for r in ok) if ok else math.nan
+            least = min((r.min_turn_radius_km for r in ok), default=math.nan)
+            print(
+                f"| {start} -> {goal} | {radius:g} | {seeds} | {len(ok)}/{seeds} | {indep}/{len(ok)} "
+                f"| {med:.3f} | {med / ref_km - 1:+.2%} | {least:.3f} |"
+            )
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seeds", type=int, default=10)
     parser.add_argument("--recompute", action="store_true", help="rebuild the cached lattice references")
+    parser.add_argument(
+        "--turn-radius",
+        type=float,
+        nargs="*",
+        help="only the table of the crossings under these turn radii, km",
+    )
     args = parser.parse_args()
+    if args.turn_radius:
+        turn_radius_table(args.seeds, reference_lengths(False), tuple(args.turn_radius))
+        return
     references = reference_lengths(args.recompute)
     print(
         f"# {os.cpu_count()} cores, {args.seeds} seeds, band {BAND_M} m AGL, climb/descent {CLIMB_DEG} deg\n"
