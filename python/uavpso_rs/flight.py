@@ -23,7 +23,9 @@ descent keeps its angle. The vertical error is the flown altitude less the scale
 closest point of the track (flown frame); the clearance above the ground is the flown trajectory's,
 scaled back to the planned frame, over the scenario's DEM at every row of the flight (20 Hz).
 JSBSim's own ground stays at sea level: the DEM is this check's, never the aircraft's, so nothing
-hides a flight into the ground.
+hides a flight into the ground. The set point is the c172x's altitude hold's (``c172ap.xml``,
+``ap/altitude_setpoint``): an aircraft without that autopilot does not follow the profile, and the
+vertical error says so.
 
 Needs the ``flight`` extra: ``pip install 'uavpso_rs[flight]'`` (JSBSim from the Python package
 index, with its aircraft).
