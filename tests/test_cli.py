@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import json
 
-from uavpso_rs import named_scenario
 from uavpso_rs.cli import main
 
 
@@ -125,18 +124,35 @@ def test_plan_in_3d_from_a_file_reports_the_profile_and_exports_altitudes(tmp_pa
 
 
 def test_fly_flies_a_3d_plans_profile_and_fails_a_flight_into_the_ground(tmp_path, capsys):
-    # jacksboro-3d climbs at up to 15 degrees; the c172x climbs at about 3.5: it meets the ground.
-    assert main(["fly", "--scenario", "jacksboro-3d", "--seed", "1", "--out", str(tmp_path)]) == 3
+    import numpy as np
+
+    import uavpso_rs as up
+
+    # A 300 m hill climbed at up to 15 degrees; the c172x climbs at about 3.5: it meets the hill.
+    y, x = (np.mgrid[0:60, 0:120] + 0.5) * 0.1
+    ground = 150.0 + 300.0 * np.exp(-((x - 6.0) ** 2 + (y - 3.0) ** 2) / 4.0)
+    sc = up.Scenario(
+        (0.5, 3.0),
+        (11.5, 3.0),
+        bounds=(0.0, 12.0, 0.0, 6.0),
+        terrain=up.terrain.Dem(ground, 0.1),
+        agl_limits_m=(30.0, 120.0),
+        max_climb_deg=15.0,
+        max_descent_deg=15.0,
+        name="hill",
+    )
+    sc.to_file(tmp_path / "hill.toml")
+    out = tmp_path / "out"
+    assert main(["fly", "--scenario", str(tmp_path / "hill.toml"), "--seed", "1", "--out", str(out)]) == 3
     text = capsys.readouterr().out
     assert "NOT above the ground throughout" in text and "vertical     max" in text
-    summary = json.loads((tmp_path / "summary.json").read_text())["flight"]
+    summary = json.loads((out / "summary.json").read_text())["flight"]
     assert summary["above_ground"] is False and summary["min_terrain_clearance_m"] < 0
-    header, first = (tmp_path / "flown.csv").read_text().splitlines()[:2]
+    header, first = (out / "flown.csv").read_text().splitlines()[:2]
     assert header == "t_s,x_km,y_km,altitude_m"
     # The flight starts at the plan's start altitude (the ground under the start plus the band's floor).
-    start_altitude = named_scenario("jacksboro-3d").start_altitude
-    assert abs(float(first.split(",")[3]) - start_altitude) < 1.0
-    assert (tmp_path / "flight.png").stat().st_size > 10_000
+    assert abs(float(first.split(",")[3]) - sc.start_altitude) < 1.0
+    assert (out / "flight.png").stat().st_size > 10_000
 
 
 def test_fly_refuses_a_climb_limit_on_a_2d_scenario(capsys):

@@ -151,14 +151,15 @@ def test_heights_scale_with_the_track_so_climb_angles_are_kept():
 
 
 def test_a_zone_counts_only_where_the_flight_is_within_its_floor_and_ceiling():
-    # A 1 km zone astride the line at x = 6 km: a ceiling at 250 m is flown over at 300 m, a floor
-    # at 250 m is flown into; unbounded, the zone is crossed (its clearance negative).
-    profile = np.full(111, 300.0)
+    # A 1 km zone astride a 5 km line at x = 3 km: a ceiling at 250 m is flown over at 300 m, a
+    # floor at 250 m is flown into; unbounded, the zone is crossed (its clearance negative).
+    line = LINE[:51]
+    profile = np.full(len(line), 300.0)
     cases = {"ceiling": {"ceiling_m": 250.0}, "floor": {"floor_m": 250.0}, "unbounded": {}}
     got = {}
     for name, limits in cases.items():
-        sc = scenario_3d().replace(threats=(up.CircleThreat(6.0, 6.0, 1.0, **limits),))
-        got[name] = flight.fly(LINE, sc, altitude_profile_m=profile).clearance_km[0]
+        sc = scenario_3d().replace(threats=(up.CircleThreat(3.0, 6.0, 1.0, **limits),))
+        got[name] = flight.fly(line, sc, altitude_profile_m=profile).clearance_km[0]
     assert got["ceiling"] == math.inf
     # Crossing the centre: the clearance is about minus the radius, as unbounded.
     assert got["floor"] == pytest.approx(-1.0, abs=0.02) and got["unbounded"] == pytest.approx(-1.0, abs=0.02)
