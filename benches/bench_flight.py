@@ -17,6 +17,7 @@ import argparse
 import time
 
 import numpy as np
+from bench_terrain3d import jacksboro
 
 import uavpso_rs as up
 from uavpso_rs import flight
@@ -64,19 +65,13 @@ def three_d(seeds: int) -> None:
     (15 degree climbs, no turn radius), and plans within what a c172 at 100 kt flies (3 degrees, a
     0.75 km radius: its 30 degree bank at 51 m/s is 0.47 km)."""
     named = up.named_scenario("jacksboro-3d")
-    dem = up.terrain.jacksboro_dem()
-    local = up.terrain.Dem(dem.elevation, dem.cell_size_km)
-    width, height = local.extent_km
-    gentle = up.Scenario(
-        (2.0, 2.0),
-        (26.0, 16.0),
-        bounds=(0.0, width, 0.0, height),
-        terrain=local,
+    gentle = jacksboro((2.0, 2.0), (26.0, 16.0)).replace(
         agl_limits_m=(100.0, 600.0),
         max_climb_deg=3.0,
         max_descent_deg=3.0,
         uav_speed=100 * flight.KNOT_MS / 1000.0,
         min_turn_radius_km=0.75,
+        name="jacksboro-gentle",
     )
     rows = {
         "jacksboro-3d (band 30-120 m, 15 deg, no turn radius)": named,
@@ -98,7 +93,7 @@ def three_d(seeds: int) -> None:
             cpu.append(time.process_time() - t)
             cross.append(c.max_cross_track_m)
             vert.append(c.max_vertical_error_m)
-            rms.append(float(np.sqrt(np.mean(c.vertical_error_m**2))))
+            rms.append(c.rms_vertical_error_m)
             planned = float(np.min(r.altitude_m - sc.ground_m(r.path)))
             clear.append((c.min_terrain_clearance_m, planned))
             above.append(bool(c.above_ground))

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import json
 
+import numpy as np
+
 from uavpso_rs.cli import main
 
 
@@ -87,14 +89,14 @@ def test_simulate_reports_every_loss_and_exits_3(tmp_path, capsys):
     assert "separation from obstacle 0" in text
 
 
-def test_plan_in_3d_from_a_file_reports_the_profile_and_exports_altitudes(tmp_path, capsys):
-    import numpy as np
-
+def hill(**fields):
+    """A 3-D scenario over a 300 m hill, 12 x 6 km of 0.1 km cells, band 30-120 m, climbs within 15
+    degrees."""
     import uavpso_rs as up
 
     y, x = (np.mgrid[0:60, 0:120] + 0.5) * 0.1
     ground = 150.0 + 300.0 * np.exp(-((x - 6.0) ** 2 + (y - 3.0) ** 2) / 4.0)
-    sc = up.Scenario(
+    return up.Scenario(
         (0.5, 3.0),
         (11.5, 3.0),
         bounds=(0.0, 12.0, 0.0, 6.0),
@@ -102,9 +104,13 @@ def test_plan_in_3d_from_a_file_reports_the_profile_and_exports_altitudes(tmp_pa
         agl_limits_m=(30.0, 120.0),
         max_climb_deg=15.0,
         max_descent_deg=15.0,
-        origin=(47.4, 8.5, 400.0),
         name="hill",
+        **fields,
     )
+
+
+def test_plan_in_3d_from_a_file_reports_the_profile_and_exports_altitudes(tmp_path, capsys):
+    sc = hill(origin=(47.4, 8.5, 400.0))
     sc.to_file(tmp_path / "hill.toml")
     plan = tmp_path / "m.plan"
     args = ["plan", "--scenario", str(tmp_path / "hill.toml"), "--seed", "0", "--out", str(tmp_path)]
@@ -124,23 +130,8 @@ def test_plan_in_3d_from_a_file_reports_the_profile_and_exports_altitudes(tmp_pa
 
 
 def test_fly_flies_a_3d_plans_profile_and_fails_a_flight_into_the_ground(tmp_path, capsys):
-    import numpy as np
-
-    import uavpso_rs as up
-
-    # A 300 m hill climbed at up to 15 degrees; the c172x climbs at about 3.5: it meets the hill.
-    y, x = (np.mgrid[0:60, 0:120] + 0.5) * 0.1
-    ground = 150.0 + 300.0 * np.exp(-((x - 6.0) ** 2 + (y - 3.0) ** 2) / 4.0)
-    sc = up.Scenario(
-        (0.5, 3.0),
-        (11.5, 3.0),
-        bounds=(0.0, 12.0, 0.0, 6.0),
-        terrain=up.terrain.Dem(ground, 0.1),
-        agl_limits_m=(30.0, 120.0),
-        max_climb_deg=15.0,
-        max_descent_deg=15.0,
-        name="hill",
-    )
+    # The hill is climbed at up to 15 degrees; the c172x climbs at about 3.5: it meets the hill.
+    sc = hill()
     sc.to_file(tmp_path / "hill.toml")
     out = tmp_path / "out"
     assert main(["fly", "--scenario", str(tmp_path / "hill.toml"), "--seed", "1", "--out", str(out)]) == 3

@@ -107,6 +107,12 @@ class FlightCheck:
         return math.nan if self.vertical_error_m is None else float(np.abs(self.vertical_error_m).max())
 
     @property
+    def rms_vertical_error_m(self) -> float:
+        """Root-mean-square altitude error off the profile in the flown frame (m; NaN without one)."""
+        e = self.vertical_error_m
+        return math.nan if e is None else float(np.sqrt(np.mean(e**2)))
+
+    @property
     def min_terrain_clearance_m(self) -> float:
         """The flown trajectory's least height above the ground (m, planned frame; NaN without
         terrain, or where the flight left the DEM)."""
@@ -126,7 +132,7 @@ class FlightCheck:
         if self.vertical_error_m is not None:
             vertical = {
                 "max_vertical_error_m": self.max_vertical_error_m,
-                "rms_vertical_error_m": float(np.sqrt(np.mean(self.vertical_error_m**2))),
+                "rms_vertical_error_m": self.rms_vertical_error_m,
                 "max_vertical_error_planned_m": self.max_vertical_error_m / self.scale,
             }
         if self.terrain_clearance_m is not None:
