@@ -142,22 +142,45 @@ impl Guidance {
     /// The 3-D guidance: the terrain-aware field (`TerrainField`) and its route from the start; none
     /// when `until` came first (the plan then goes on with the straight-line cost-to-go).
     fn terrain(problem: &Problem, v: &Vertical, config: &PlannerConfig, key: GuidanceKey, until: Until<'_>) -> Self {
-        let Some(field) = TerrainField::build_until(v, &problem.world, problem.goal, problem.safety_margin, until)
-        else {
-            return Self { field: None, guide: None, terrain: None, departure: None, tangent_graphs: 0, key };
-        };
+        let none = Self { field: None, guide: None, terrain: None, departure: None, tangent_graphs: 0, key };
+        let build =
+            |start| TerrainField::build_until(v, &problem.world, start, problem.goal, problem.safety_margin, until);
+        let Some(mut field) = build(Some(problem.start)) else { return none };
+        let mut found = Self::terrain_guide(problem, v, &field, true);
+        // A goal-directed field that finds no way from the start (none at all, or no departure
+        // where one is needed) may have stopped short of it: the whole sweep decides.
+        if field.is_focused() && found.is_none() {
+            let Some(full) = build(None) else { return none };
+            field = full;
+            found = Self::terrain_guide(problem, v, &field, false);
+        }
+        let (departure, guide) = found.unwrap_or((None, None));
+        let guide = guide.filter(|g| problem.world.path_bounds_margin(g) >= 0.0);
+        let terrain = (config.cost_to_go != CostToGo::StraightLine).then_some(field);
+        Self { field: None, guide, terrain, departure, tangent_graphs: 0, key }
+    }
+
+    /// The departure (when the start needs one) and the guide of `field` from the start, string-pulled
+    /// (a route the start cannot leave at its altitude is kept as it is); None when it has no route
+    /// from the start, or, when `strict`, no departure where one is needed.
+    #[allow(clippy::type_complexity)]
+    fn terrain_guide(
+        problem: &Problem,
+        v: &Vertical,
+        field: &TerrainField,
+        strict: bool,
+    ) -> Option<(Option<(Vec<Point>, f64)>, Option<Vec<Point>>)> {
         let departure = field.departure(v, problem.start, v.start_altitude);
+        if strict && departure.is_none() && field.needs_departure(problem.start, v.start_altitude) {
+            return None;
+        }
         let (from, z) = match &departure {
             Some((points, z)) => (points[points.len() - 1], *z),
             None => (problem.start, v.start_altitude),
         };
-        let guide = field.route(from, z).map(|mut g| {
-            g.dedup(); // a departure ends on a cell's centre, where the route's first step goes
-            pull(problem, v, &g, z)
-        });
-        let guide = guide.filter(|g| problem.world.path_bounds_margin(g) >= 0.0);
-        let terrain = (config.cost_to_go != CostToGo::StraightLine).then_some(field);
-        Self { field: None, guide, terrain, departure, tangent_graphs: 0, key }
+        let mut route = field.route(from, z)?;
+        route.dedup(); // a departure ends on a cell's centre, where the route's first step goes
+        Some((departure, Some(pull(problem, v, &route, z))))
     }
 }
 

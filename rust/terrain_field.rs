@@ -15,6 +15,13 @@
 //! (inflated by the margin and half a cell's diagonal) come near are closed. Bounded volumes are
 //! left to the profile (above or below them is the swarm's choice).
 //!
+//! Given the start, the sweep is goal-directed (A*: a label's priority is its distance plus the
+//! straight distance from its cell to the start, a consistent bound) and stops once the priorities
+//! pass `FOCUS_SLACK` beyond the start's first route: a cell left unlabelled then costs at least
+//! what the sweep reached less its distance from the start, a bound that no path through it can
+//! beat, so the search never prefers one. On a 30 km crossing of Jacksboro it labels a fifth of the
+//! cells a full sweep does.
+//!
 //! Carrying a couple of intervals per cell is a heuristic (a longer route with a wider interval can be
 //! lost to a shorter, narrower one); it is a guide, and every path is checked exactly. What it
 //! finds is what the 2-D field cannot: passes through ridges, valleys along them, and where the
@@ -48,6 +55,20 @@ struct Label {
 
 const NONE: u32 = u32::MAX;
 
+/// A goal-directed sweep goes on past the start's first route by this fraction of its length plus
+/// `FOCUS_SLACK_KM`: the cells of paths that much longer keep exact labels (the departure's circle
+/// near the start and the routes a little off the best among them).
+const FOCUS_SLACK: f64 = 0.01;
+const FOCUS_SLACK_KM: f64 = 0.5;
+
+/// Where a goal-directed sweep stopped: every label whose priority (distance plus the straight
+/// distance from its cell to `start`) was below `reached` was settled.
+#[derive(Clone, Copy, Debug)]
+struct Focus {
+    start: Point,
+    reached: f64,
+}
+
 /// The terrain-aware distance to the goal (see the module docs).
 #[derive(Clone, Debug)]
 pub struct TerrainField {
@@ -63,15 +84,20 @@ pub struct TerrainField {
     /// The climb and descent gradients the field was built for.
     climb: f64,
     descent: f64,
+    /// Cells closed to every altitude (their band empty: a threat, no data).
+    closed: Vec<bool>,
+    /// Set when the sweep was goal-directed and stopped short of the whole grid.
+    focus: Option<Focus>,
     /// What an unreachable point costs to go, km.
     pub unreachable: f64,
 }
 
 impl TerrainField {
     /// The field over `vertical`'s ground toward `goal` (at the goal altitude), avoiding `world`'s
-    /// threats inflated by `margin`.
-    pub fn build(vertical: &Vertical, world: &World, goal: Point, margin: f64) -> Self {
-        match Self::build_until(vertical, world, goal, margin, Until::NEVER) {
+    /// threats inflated by `margin`; goal-directed toward `start` when given (see the module docs),
+    /// else over every cell.
+    pub fn build(vertical: &Vertical, world: &World, start: Option<Point>, goal: Point, margin: f64) -> Self {
+        match Self::build_until(vertical, world, start, goal, margin, Until::NEVER) {
             Some(field) => field,
             None => unreachable!("a build that never gives up always finishes"),
         }
@@ -79,7 +105,14 @@ impl TerrainField {
 
     /// As `build`, giving up (`None`) once `until` is reached (a deadline, a cancel): the sweep
     /// checks it after each distance bucket.
-    pub fn build_until(vertical: &Vertical, world: &World, goal: Point, margin: f64, until: Until<'_>) -> Option<Self> {
+    pub fn build_until(
+        vertical: &Vertical,
+        world: &World,
+        start: Option<Point>,
+        goal: Point,
+        margin: f64,
+        until: Until<'_>,
+    ) -> Option<Self> {
         let g = &vertical.ground;
         let (rows, cols) = (g.rows, g.cols);
         let n = rows * cols;
@@ -120,6 +153,8 @@ impl TerrainField {
             goal,
             climb: vertical.climb,
             descent: vertical.descent,
+            closed: bands.iter().map(|b| b.0 > b.1).collect(),
+            focus: None,
             unreachable: UNREACHABLE_DIAGONALS * (width * width + height * height).sqrt(),
         };
         let Some(goal_cell) = field.cell_of(&goal) else { return Some(field) };
@@ -133,7 +168,11 @@ impl TerrainField {
         }
         let d0 = (centre(goal_cell) - goal).norm();
         field.labels[goal_cell * LABELS] = Label { distance: d0, interval: first, next: NONE };
-        let mut queue = BucketQueue::new(g.dx.min(g.dy));
+        // The priority's bound: the straight distance from a cell's centre to the start (none
+        // without a start, or one off the grid: a full sweep).
+        let start_cell = start.and_then(|s| field.cell_of(&s).map(|k| (s, k)));
+        let toward = start_cell.map(|(s, _)| Toward { start: s, x0: g.x0, y0: g.y0, dx: g.dx, dy: g.dy, cols });
+        let mut queue = BucketQueue::new(g.dx.min(g.dy), n * LABELS, toward);
         queue.push(d0, (goal_cell * LABELS) as u32);
         // (row step, column step, length km); a knight move's two crossed cells follow from its signs.
         let steps: Vec<(isize, isize, f64)> = [
@@ -157,14 +196,24 @@ impl TerrainField {
         .into_iter()
         .map(|(dr, dc): (isize, isize)| (dr, dc, ((dr as f64 * g.dy).powi(2) + (dc as f64 * g.dx).powi(2)).sqrt()))
         .collect();
-        while let Some((bucket, slots)) = queue.next_bucket() {
+        let mut stop = f64::INFINITY;
+        while let Some(slots) = queue.next_bucket() {
             if until.reached() {
                 return None;
             }
+            if queue.floor() > stop {
+                field.focus = start_cell.map(|(s, _)| Focus { start: s, reached: queue.floor() });
+                break;
+            }
             for slot in slots {
                 let label = field.labels[slot as usize];
-                if !queue.holds(bucket, label.distance) {
-                    continue; // replaced since it was queued
+                let cell = slot as usize / LABELS;
+                if let Some((s, k)) = start_cell
+                    && k == cell
+                    && stop.is_infinite()
+                {
+                    let first = label.distance + (centre(k) - s).norm();
+                    stop = (1.0 + FOCUS_SLACK) * first + FOCUS_SLACK_KM;
                 }
                 field.relax(&bands, &steps, vertical, slot, label, &mut queue);
             }
@@ -298,12 +347,24 @@ impl TerrainField {
     /// The cost to go from `p` at altitude `z` (m): the distance to the goal from its cell's centre
     /// plus the way there, and the altitude the climb limits leave it short of the route's interval
     /// (counted like length); `unreachable` where no route was found.
+    /// A cell a goal-directed sweep left unlabelled (open, but beyond where it stopped) costs the
+    /// bound the sweep proved: at least the straight way to the goal, and at least what it reached
+    /// less the way from the start.
     pub fn value(&self, p: &Point, z: f64) -> f64 {
         let Some(k) = self.cell_of(p) else { return self.unreachable };
-        match self.best(k, p, z, self.climb, self.descent) {
-            Some((l, off)) => l.distance + (self.centre(k) - *p).norm() + off / 1000.0,
-            None => self.unreachable,
+        let centre = self.centre(k);
+        match (self.best(k, p, z, self.climb, self.descent), self.focus) {
+            (Some((l, off)), _) => l.distance + (centre - *p).norm() + off / 1000.0,
+            (None, Some(f)) if !self.closed[k] => {
+                (centre - self.goal).norm().max(f.reached - (centre - f.start).norm()) + (centre - *p).norm()
+            }
+            (None, _) => self.unreachable,
         }
+    }
+
+    /// Whether the sweep stopped short of the whole grid (goal-directed, see the module docs).
+    pub fn is_focused(&self) -> bool {
+        self.focus.is_some()
     }
 
     /// Whether a route to the goal was found from `p`'s cell.
@@ -365,6 +426,13 @@ const DEPARTURE_LAYER_M: f64 = 5.0;
 const DEPARTURE_RADIUS_KM: f64 = 2.0;
 
 impl TerrainField {
+    /// Whether no route of the field leaves `start` at altitude `z` within the climb limits (true
+    /// where it has none there at all).
+    pub fn needs_departure(&self, start: Point, z: f64) -> bool {
+        let Some(k) = self.cell_of(&start) else { return true };
+        !self.best(k, &start, z, self.climb, self.descent).is_some_and(|(_, short)| short == 0.0)
+    }
+
     /// A way out of a start the field's routes cannot leave at its altitude `z` (the band's floor on
     /// a slope, a cell edge too close to climb over): the shortest path over the cell centres within
     /// `DEPARTURE_RADIUS_KM` of `start`, its altitude on layers `DEPARTURE_LAYER_M` apart, to a
@@ -374,7 +442,7 @@ impl TerrainField {
     /// None when the field's own route leaves the start (no departure needed) or no way out is found.
     pub fn departure(&self, vertical: &Vertical, start: Point, z: f64) -> Option<(Vec<Point>, f64)> {
         let k0 = self.cell_of(&start)?;
-        if self.best(k0, &start, z, self.climb, self.descent).is_some_and(|(_, short)| short == 0.0) {
+        if !self.needs_departure(start, z) {
             return None;
         }
         let g = &vertical.ground;
@@ -418,6 +486,13 @@ impl TerrainField {
         let mut parent = vec![u32::MAX; n];
         let id = |r: usize, c: usize, j: usize| ((r - r0) * nc + (c - c0)) * layers + j;
         let (up, down) = (vertical.climb * (1.0 - 1e-9), vertical.descent * (1.0 - 1e-9));
+        // A* toward the goal: a state's priority is its distance plus its cell centre's straight
+        // distance to the goal, a consistent bound on what any field route from there adds.
+        let to_goal = |r: usize, c: usize| (self.centre(r * self.cols + c) - self.goal).norm();
+        let priority = |s: usize, d: f64| {
+            let cell = s / layers;
+            d + to_goal(r0 + cell / nc, c0 + cell % nc)
+        };
         let mut heap = BinaryHeap::new();
         // From the start to its own cell's centre (inside the cell: its band alone).
         let run = (self.centre(k0) - start).norm();
@@ -425,18 +500,20 @@ impl TerrainField {
             for j in j0..=j1 {
                 let dz = (altitude(j) - z) / 1000.0;
                 let d = (run * run + dz * dz).sqrt();
-                dist[id(rc, cc, j)] = d;
-                heap.push((Reverse(d.to_bits()), id(rc, cc, j) as u32));
+                let s = id(rc, cc, j);
+                dist[s] = d;
+                heap.push((Reverse(priority(s, d).to_bits()), s as u32));
             }
         }
         let steps: [(isize, isize); 8] = [(-1, -1), (-1, 0), (-1, 1), (0, -1), (0, 1), (1, -1), (1, 0), (1, 1)];
         let mut best: Option<(f64, u32)> = None;
         while let Some((Reverse(bits), s)) = heap.pop() {
-            let d = f64::from_bits(bits);
-            if d > dist[s as usize] {
-                continue;
+            let d = dist[s as usize];
+            let p = f64::from_bits(bits);
+            if p != priority(s as usize, d) {
+                continue; // shortened since it was queued
             }
-            if best.is_some_and(|(b, _)| d >= b) {
+            if best.is_some_and(|(b, _)| p >= b) {
                 break; // every route on from here is longer than the best found
             }
             let (cell, j) = (s as usize / layers, s as usize % layers);
@@ -474,7 +551,7 @@ impl TerrainField {
                     if next < dist[t] {
                         dist[t] = next;
                         parent[t] = s;
-                        heap.push((Reverse(next.to_bits()), t as u32));
+                        heap.push((Reverse(priority(t, next).to_bits()), t as u32));
                     }
                 }
             }
@@ -499,50 +576,82 @@ impl TerrainField {
     }
 }
 
-/// Dial's bucket queue for the field's sweep: buckets narrower than the shortest step, so no label
-/// settled from a bucket lands in it and the labels of one bucket cannot shorten each other. Each
-/// bucket is swept in slot order (memory order: the frontier's cells near each other are visited
-/// together, where a heap's order jumps along the whole frontier), which also makes the sweep's
-/// order, and so its result, independent of ties.
+/// Dial's bucket queue for the field's sweep, by priority (the distance, plus the bound to the start
+/// when goal-directed): buckets narrower than the shortest step, so in a full sweep no label settled
+/// from a bucket lands in it and the labels of one bucket cannot shorten each other; a goal-directed
+/// step can keep its priority (toward the start), so a bucket is swept again until nothing new lands
+/// in it. Each pass over a bucket goes in slot order (memory order: the frontier's cells near each
+/// other are visited together, where a heap's order jumps along the whole frontier), which also
+/// makes the sweep's order, and so its result, independent of ties.
 struct BucketQueue {
     width: f64,
     buckets: Vec<Vec<u32>>,
     at: usize,
+    /// The bucket each slot was last queued in (`NONE` once its label is taken out): an entry left
+    /// in another bucket is a label since replaced.
+    queued: Vec<u32>,
+    toward: Option<Toward>,
+}
+
+/// A goal-directed sweep's bound: the straight distance from a cell's centre to the start.
+struct Toward {
+    start: Point,
+    x0: f64,
+    y0: f64,
+    dx: f64,
+    dy: f64,
+    cols: usize,
+}
+
+impl Toward {
+    fn distance_of(&self, k: usize) -> f64 {
+        let centre = Point::new(
+            self.x0 + ((k % self.cols) as f64 + 0.5) * self.dx,
+            self.y0 + ((k / self.cols) as f64 + 0.5) * self.dy,
+        );
+        (centre - self.start).norm()
+    }
 }
 
 impl BucketQueue {
-    fn new(shortest_step: f64) -> Self {
+    fn new(shortest_step: f64, slots: usize, toward: Option<Toward>) -> Self {
         // Narrower than the step by a margin, so rounding never puts a step's end in its own bucket.
-        Self { width: 0.999 * shortest_step, buckets: Vec::new(), at: 0 }
+        Self { width: 0.999 * shortest_step, buckets: Vec::new(), at: 0, queued: vec![NONE; slots], toward }
     }
 
-    fn index(&self, distance: f64) -> usize {
-        (distance / self.width) as usize
-    }
-
+    /// Queues the label in `slot` at `distance` from the goal, by its priority.
     fn push(&mut self, distance: f64, slot: u32) {
-        let b = self.index(distance);
+        let priority = distance + self.toward.as_ref().map_or(0.0, |t| t.distance_of(slot as usize / LABELS));
+        // Never behind the bucket being swept (a consistent bound's rounding could put it there).
+        let b = ((priority / self.width) as usize).max(self.at);
         if b >= self.buckets.len() {
             self.buckets.resize_with(b + 1, Vec::new);
         }
         self.buckets[b].push(slot);
+        self.queued[slot as usize] = b as u32;
     }
 
-    /// Whether a label at `distance` belongs to `bucket` (one replaced since it was queued does not).
-    fn holds(&self, bucket: usize, distance: f64) -> bool {
-        self.index(distance) == bucket
+    /// The lowest priority a label still queued can have.
+    fn floor(&self) -> f64 {
+        self.at as f64 * self.width
     }
 
-    /// The next non-empty bucket, its slots sorted and deduplicated.
-    fn next_bucket(&mut self) -> Option<(usize, Vec<u32>)> {
+    /// The labels queued in the lowest non-empty bucket, in slot order, each once, taken out.
+    fn next_bucket(&mut self) -> Option<Vec<u32>> {
         while self.at < self.buckets.len() {
             let mut slots = std::mem::take(&mut self.buckets[self.at]);
-            self.at += 1;
-            if !slots.is_empty() {
-                slots.sort_unstable();
-                slots.dedup();
-                return Some((self.at - 1, slots));
+            slots.sort_unstable();
+            slots.dedup();
+            let at = self.at as u32;
+            slots.retain(|&s| self.queued[s as usize] == at);
+            if slots.is_empty() {
+                self.at += 1;
+                continue;
             }
+            for &s in &slots {
+                self.queued[s as usize] = NONE;
+            }
+            return Some(slots);
         }
         None
     }
@@ -585,12 +694,72 @@ mod tests {
         let v = over(60, 60, vec![100.0; 60 * 60]);
         let world = World::new(Bounds::new(0.0, 6.0, 0.0, 6.0).expect("bounds"), vec![], vec![]);
         let goal = Point::new(0.55, 0.55);
-        let f = TerrainField::build(&v, &world, goal, 0.0);
+        let f = TerrainField::build(&v, &world, None, goal, 0.0);
         for k in [1usize, 5, 20] {
             let p = Point::new(0.55 + 0.2 * k as f64, 0.55 + 0.1 * k as f64);
             let value = f.value(&p, 130.0);
             assert!((value - (p - goal).norm()).abs() < 1e-9, "k = {k}: {value}");
         }
+    }
+
+    /// Rolling ground (0.1 km cells) with a wall and its pass between the ends.
+    fn hills(rows: usize, cols: usize) -> Vec<f64> {
+        (0..rows * cols)
+            .map(|k| {
+                let (r, c) = (k / cols, k % cols);
+                let (x, y) = ((c as f64 + 0.5) * 0.1, (r as f64 + 0.5) * 0.1);
+                let wall = if (6.0..7.0).contains(&x) && !(2.5..3.5).contains(&y) { 500.0 } else { 0.0 };
+                100.0 + 40.0 * (x * 0.9).sin() * (y * 0.7).cos() + wall
+            })
+            .collect()
+    }
+
+    #[test]
+    fn a_goal_directed_sweep_labels_fewer_cells_and_gives_the_start_the_full_sweeps_route() {
+        let (rows, cols) = (80, 140);
+        let v = over(rows, cols, hills(rows, cols));
+        let world = World::new(Bounds::new(0.0, 14.0, 0.0, 8.0).expect("bounds"), vec![], vec![]);
+        let (start, goal) = (Point::new(1.05, 2.05), Point::new(12.95, 2.05));
+        let full = TerrainField::build(&v, &world, None, goal, 0.0);
+        let focused = TerrainField::build(&v, &world, Some(start), goal, 0.0);
+        assert!(!full.is_focused() && focused.is_focused());
+        let labelled = |f: &TerrainField| f.labels.iter().step_by(LABELS).filter(|l| l.distance.is_finite()).count();
+        assert!(labelled(&focused) < labelled(&full) / 2, "{} of {}", labelled(&focused), labelled(&full));
+        // The start's cost to go and route: the same as the whole sweep's (through the pass).
+        let (a, b) = (full.value(&start, 130.0), focused.value(&start, 130.0));
+        assert!((a - b).abs() < 1e-9, "full {a}, focused {b}");
+        let route = focused.route(start, 130.0).expect("a route");
+        assert!(route.iter().any(|p| (6.0..7.0).contains(&p.x) && (2.5..3.5).contains(&p.y)));
+    }
+
+    #[test]
+    fn an_unlabelled_cell_costs_a_lower_bound_no_path_through_it_beats() {
+        // Flat ground: every label holds the whole band, so both sweeps find the 16-connected
+        // distances exactly and the bound can be held against the whole sweep's.
+        let (rows, cols) = (80, 140);
+        let v = over(rows, cols, vec![100.0; rows * cols]);
+        let world = World::new(Bounds::new(0.0, 14.0, 0.0, 8.0).expect("bounds"), vec![], vec![]);
+        let (start, goal) = (Point::new(1.05, 2.05), Point::new(12.95, 3.05));
+        let full = TerrainField::build(&v, &world, None, goal, 0.0);
+        let focused = TerrainField::build(&v, &world, Some(start), goal, 0.0);
+        let reached = focused.focus.expect("focused").reached;
+        let best = focused.value(&start, 130.0);
+        assert!((best - full.value(&start, 130.0)).abs() < 1e-9);
+        let mut unlabelled = 0;
+        for k in 0..rows * cols {
+            let p = focused.centre(k);
+            let (value, truth) = (focused.value(&p, 130.0), full.value(&p, 130.0));
+            if focused.labels[k * LABELS].distance.is_finite() {
+                assert!(value >= truth - 1e-9, "cell {k}: {value} below the whole sweep's {truth}");
+                continue;
+            }
+            unlabelled += 1;
+            // Never above the true distance, and every path through the cell at least as long as
+            // where the sweep stopped, beyond the start's best.
+            assert!(value <= truth + 1e-9, "cell {k}: bound {value} above {truth}");
+            assert!((p - start).norm() + value >= reached - 1e-9 && reached > best, "cell {k}");
+        }
+        assert!(unlabelled > rows * cols / 2, "{unlabelled}");
     }
 
     #[test]
@@ -599,9 +768,9 @@ mod tests {
         let world = World::new(Bounds::new(0.0, 6.0, 0.0, 6.0).expect("bounds"), vec![], vec![]);
         let cancel = crate::termination::Cancel::new();
         let until = Until { deadline: None, cancel: Some(cancel.flag()) };
-        assert!(TerrainField::build_until(&v, &world, Point::new(0.55, 0.55), 0.0, until).is_some());
+        assert!(TerrainField::build_until(&v, &world, None, Point::new(0.55, 0.55), 0.0, until).is_some());
         cancel.cancel();
-        assert!(TerrainField::build_until(&v, &world, Point::new(0.55, 0.55), 0.0, until).is_none());
+        assert!(TerrainField::build_until(&v, &world, None, Point::new(0.55, 0.55), 0.0, until).is_none());
     }
 
     #[test]
@@ -616,7 +785,7 @@ mod tests {
             .collect();
         let v = over(rows, cols, z);
         let world = World::new(Bounds::new(0.0, 20.0, 0.0, 10.0).expect("bounds"), vec![], vec![]);
-        let f = TerrainField::build(&v, &world, Point::new(19.0, 2.0), 0.1);
+        let f = TerrainField::build(&v, &world, None, Point::new(19.0, 2.0), 0.1);
         let route = f.route(Point::new(1.0, 2.0), 130.0).expect("a route");
         let crossing = route.iter().find(|p| p.x >= 9.0).expect("crosses");
         assert!((7.0..8.0).contains(&crossing.y), "{crossing:?}");
