@@ -162,7 +162,8 @@ impl Guidance {
 
     /// The departure (when the start needs one) and the guide of `field` from the start, string-pulled
     /// (a route the start cannot leave at its altitude is kept as it is); None when it has no route
-    /// from the start, or, when `strict`, no departure where one is needed.
+    /// from the start, or, when `strict`, no departure where one is needed and the field's focus
+    /// left part of the departure's window unlabelled.
     #[allow(clippy::type_complexity)]
     fn terrain_guide(
         problem: &Problem,
@@ -171,7 +172,11 @@ impl Guidance {
         strict: bool,
     ) -> Option<(Option<(Vec<Point>, f64)>, Option<Vec<Point>>)> {
         let departure = field.departure(v, problem.start, v.start_altitude);
-        if strict && departure.is_none() && field.needs_departure(problem.start, v.start_altitude) {
+        if strict
+            && departure.is_none()
+            && field.needs_departure(problem.start, v.start_altitude)
+            && !field.complete_near(problem.start)
+        {
             return None;
         }
         let (from, z) = match &departure {

@@ -423,7 +423,11 @@ fn step_back(
 
 /// The departure search: altitude layers this far apart (m), within this radius of the start (km).
 const DEPARTURE_LAYER_M: f64 = 5.0;
+/// The radius is at most `DEPARTURE_RADIUS_CELLS` cells: on a fine grid (a metre a cell) a way out
+/// is a few cells long, and a window of kilometres would hold millions of states to search when
+/// none exists.
 const DEPARTURE_RADIUS_KM: f64 = 2.0;
+const DEPARTURE_RADIUS_CELLS: f64 = 32.0;
 
 impl TerrainField {
     /// Whether no route of the field leaves `start` at altitude `z` within the climb limits (true
@@ -433,9 +437,37 @@ impl TerrainField {
         !self.best(k, &start, z, self.climb, self.descent).is_some_and(|(_, short)| short == 0.0)
     }
 
+    /// Whether every open cell of the departure's window round `start` holds a label: a departure
+    /// the field did not find there is not one the focus cut off.
+    pub fn complete_near(&self, start: Point) -> bool {
+        let Some(k0) = self.cell_of(&start) else { return true };
+        if self.focus.is_none() {
+            return true;
+        }
+        let (r0, c0, r1, c1) = self.departure_window(k0);
+        (r0..=r1).all(|r| {
+            (c0..=c1).all(|c| {
+                let k = r * self.cols + c;
+                self.closed[k] || self.labels[k * LABELS].distance.is_finite()
+            })
+        })
+    }
+
+    /// The rows and columns (first and last) of the departure's window round cell `k0`.
+    fn departure_window(&self, k0: usize) -> (usize, usize, usize, usize) {
+        let (rc, cc) = (k0 / self.cols, k0 % self.cols);
+        let (wr, wc) = (
+            (DEPARTURE_RADIUS_KM / self.dy).ceil().min(DEPARTURE_RADIUS_CELLS) as usize,
+            (DEPARTURE_RADIUS_KM / self.dx).ceil().min(DEPARTURE_RADIUS_CELLS) as usize,
+        );
+        let (r0, c0) = (rc.saturating_sub(wr), cc.saturating_sub(wc));
+        let (r1, c1) = ((rc + wr).min(self.rows - 1), (cc + wc).min(self.cols - 1));
+        (r0, c0, r1, c1)
+    }
+
     /// A way out of a start the field's routes cannot leave at its altitude `z` (the band's floor on
     /// a slope, a cell edge too close to climb over): the shortest path over the cell centres within
-    /// `DEPARTURE_RADIUS_KM` of `start`, its altitude on layers `DEPARTURE_LAYER_M` apart, to a
+    /// `DEPARTURE_RADIUS_KM` (and `DEPARTURE_RADIUS_CELLS`) of `start`, its altitude on layers `DEPARTURE_LAYER_M` apart, to a
     /// centre at an altitude one of the field's routes holds from there. Each step keeps the band of
     /// both cells at the edge it crosses (all four at a corner) and the climb limits, so the polyline
     /// admits a feasible profile. Returns its points (the start first) and the altitude it ends at, or
@@ -447,10 +479,7 @@ impl TerrainField {
         }
         let g = &vertical.ground;
         let (rc, cc) = (k0 / self.cols, k0 % self.cols);
-        let (wr, wc) =
-            ((DEPARTURE_RADIUS_KM / self.dy).ceil() as usize, (DEPARTURE_RADIUS_KM / self.dx).ceil() as usize);
-        let (r0, c0) = (rc.saturating_sub(wr), cc.saturating_sub(wc));
-        let (r1, c1) = ((rc + wr).min(self.rows - 1), (cc + wc).min(self.cols - 1));
+        let (r0, c0, r1, c1) = self.departure_window(k0);
         let (nr, nc) = (r1 - r0 + 1, c1 - c0 + 1);
         let band = |r: usize, c: usize| {
             let (top, bottom) = g.cell(r, c);
@@ -760,6 +789,26 @@ mod tests {
             assert!((p - start).norm() + value >= reached - 1e-9 && reached > best, "cell {k}");
         }
         assert!(unlabelled > rows * cols / 2, "{unlabelled}");
+    }
+
+    #[test]
+    fn the_departure_window_is_two_km_on_a_coarse_grid_and_at_most_32_cells_on_a_fine_one() {
+        let world = World::new(Bounds::new(0.0, 20.0, 0.0, 20.0).expect("bounds"), vec![], vec![]);
+        // 0.1 km cells: 2 km is 20 cells each way (41 x 41), clipped at the grid's edge.
+        let coarse =
+            TerrainField::build(&over(200, 200, vec![100.0; 40_000]), &world, None, Point::new(15.0, 15.0), 0.0);
+        assert_eq!(coarse.departure_window(100 * 200 + 100), (80, 80, 120, 120));
+        assert_eq!(coarse.departure_window(5 * 200 + 3), (0, 0, 25, 23));
+        // 1 m cells: 2 km would be the whole 900 x 900 grid; 32 cells each way instead.
+        let fine = Vertical {
+            ground: Arc::new(
+                Ground::from_elevation(0.0, 0.0, 0.001, 0.001, 900, 900, vec![100.0; 810_000]).expect("grid"),
+            ),
+            ..over(1, 1, vec![100.0])
+        };
+        let world = World::new(Bounds::new(0.0, 0.9, 0.0, 0.9).expect("bounds"), vec![], vec![]);
+        let f = TerrainField::build(&fine, &world, Some(Point::new(0.1, 0.1)), Point::new(0.8, 0.8), 0.0);
+        assert_eq!(f.departure_window(450 * 900 + 450), (418, 418, 482, 482));
     }
 
     #[test]
