@@ -145,10 +145,12 @@ impl Guidance {
         let none = Self { field: None, guide: None, terrain: None, departure: None, tangent_graphs: 0, key };
         let build =
             |start| TerrainField::build_until(v, &problem.world, start, problem.goal, problem.safety_margin, until);
-        let Some(mut field) = build(Some(problem.start)) else { return none };
-        let mut found = Self::terrain_guide(problem, v, &field, true);
-        // A goal-directed field that finds no way from the start (none at all, or no departure
-        // where one is needed) may have stopped short of it: the whole sweep decides.
+        let focused = focus_pays(problem, v);
+        let Some(mut field) = build(focused.then_some(problem.start)) else { return none };
+        let mut found = Self::terrain_guide(problem, v, &field, field.is_focused());
+        // A goal-directed field that finds no feasible way from the start (no route, a route no
+        // profile flies, no departure where one is needed) may have stopped short of it, or kept
+        // other labels than the whole sweep would: the whole sweep decides.
         if field.is_focused() && found.is_none() {
             let Some(full) = build(None) else { return none };
             field = full;
@@ -162,8 +164,8 @@ impl Guidance {
 
     /// The departure (when the start needs one) and the guide of `field` from the start, string-pulled
     /// (a route the start cannot leave at its altitude is kept as it is); None when it has no route
-    /// from the start, or, when `strict`, no departure where one is needed and the field's focus
-    /// left part of the departure's window unlabelled.
+    /// from the start, or, when `strict`, when that route is infeasible or there is no departure
+    /// where one is needed and the field's focus left part of the departure's window unlabelled.
     #[allow(clippy::type_complexity)]
     fn terrain_guide(
         problem: &Problem,
@@ -185,16 +187,34 @@ impl Guidance {
         };
         let mut route = field.route(from, z)?;
         route.dedup(); // a departure ends on a cell's centre, where the route's first step goes
-        Some((departure, Some(pull(problem, v, &route, z))))
+        let (guide, feasible) = pull(problem, v, &route, z);
+        if strict && !feasible {
+            return None;
+        }
+        Some((departure, Some(guide)))
     }
+}
+
+/// Whether a goal-directed terrain field saves much over the whole sweep: when the ellipse of paths
+/// 10% longer than the straight line between the ends (about what such a sweep labels where the
+/// route is nearly straight) covers under two fifths of the grid (Jacksboro's 25-30 km crossings:
+/// 32-35%). Where the ends span the map (MetaBox's corner to corner: about half) it would label most
+/// cells anyway, at a goal-directed sweep's higher cost a cell, and the labels it keeps, in another
+/// order than the whole sweep's, gave worse guides there.
+fn focus_pays(problem: &Problem, v: &Vertical) -> bool {
+    let g = &v.ground;
+    let half = 0.5 * (problem.goal - problem.start).norm();
+    let a = 1.1 * half;
+    let ellipse = std::f64::consts::PI * a * (a * a - half * half).sqrt();
+    ellipse < 0.4 * (g.rows as f64 * g.dy) * (g.cols as f64 * g.dx)
 }
 
 /// The route through cell centres string-pulled: from each kept point, the farthest later point it
 /// can go straight to with the whole path still admitting a feasible profile (from altitude `z` at
 /// its first point to the goal's) and clear of the threats, found by doubling the jump and then
 /// halving it (each try one exact profile of the whole path). A route that is not feasible itself
-/// is returned as it is.
-fn pull(problem: &Problem, v: &Vertical, route: &[Point], z: f64) -> Vec<Point> {
+/// is returned as it is; with whether it was.
+fn pull(problem: &Problem, v: &Vertical, route: &[Point], z: f64) -> (Vec<Point>, bool) {
     let margin = problem.safety_margin;
     let mut scratch = DecodeScratch::default();
     let mut targets = Vec::new();
@@ -203,8 +223,11 @@ fn pull(problem: &Problem, v: &Vertical, route: &[Point], z: f64) -> Vec<Point> 
         targets.resize(path.len(), v.agl_low);
         v.decode(path, z, Some(v.goal_altitude), &targets, margin, &mut scratch).violation == 0.0
     };
-    if route.len() < 3 || !feasible(route) {
-        return route.to_vec();
+    if !feasible(route) {
+        return (route.to_vec(), false);
+    }
+    if route.len() < 3 {
+        return (route.to_vec(), true);
     }
     let world = &problem.world;
     let mut out = vec![route[0]];
@@ -235,7 +258,7 @@ fn pull(problem: &Problem, v: &Vertical, route: &[Point], z: f64) -> Vec<Point> 
         out.push(route[good]);
         i = good;
     }
-    out
+    (out, true)
 }
 
 /// Where the straight line `from`-`to` crosses station `i`'s normal line, as an offset.
