@@ -333,3 +333,15 @@ def test_a_3d_plan_is_never_feasible_with_a_turn_tighter_than_its_limit(band, cl
         assert reference_check(sc, r.path, r.altitude_m, margin=0.0).feasible
     else:
         assert r.status == up.PlannerStatus.INFEASIBLE and "turn_radius_infeasible" in r.reason
+
+
+def test_the_real_time_loop_refuses_a_3d_scenario_rather_than_fly_it_unchecked_in_2d():
+    # The loop plans the horizontal problem: over the wall it would neither see the ground nor the
+    # band, and would report the flight safe.
+    sc = scenario()
+    for fly in (lambda: up.simulate(sc, seed=1), lambda: up.RealtimePlanner(sc, seed=1)):
+        with pytest.raises(up.InvalidScenarioError, match=r"scenario\.terrain = a DEM of \(\d+, \d+\) cells"):
+            fly()
+    # The same scenario without its terrain is the loop's 2-D problem, and flies.
+    flat = sc.replace(terrain=None, agl_limits_m=None, max_climb_deg=None, max_descent_deg=None)
+    assert up.RealtimePlanner(flat, seed=1).scenario is flat

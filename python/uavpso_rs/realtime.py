@@ -63,6 +63,15 @@ class RealtimePlanner:
             raise InvalidConfigError(f"clock = {clock!r}: must be 'simulated' or 'wall'")
         if config is not None and not isinstance(config, PlannerConfig):
             raise TypeError(f"config: expected PlannerConfig or None, got {type(config).__name__}")
+        if scenario.terrain is not None:  # a 3-D scenario
+            # The loop plans and flies the horizontal problem: over terrain it would check neither
+            # the ground, nor the band, nor a zone's floor and ceiling, and call the flight safe.
+            raise InvalidScenarioError(
+                f"scenario.terrain = a DEM of {scenario.terrain.elevation.shape} cells: the real-time "
+                "loop plans and flies in 2-D "
+                "(at the scenario's altitude, among 3-D traffic); it does not check a flight over "
+                "terrain, so a 3-D scenario is refused: plan it with plan()"
+            )
         self.scenario = scenario
         self.clock: Clock = clock
         self.settings = scenario.simulation
