@@ -171,9 +171,9 @@ impl TerrainField {
         // The priority's bound: the straight distance from a cell's centre to the start (none
         // without a start, or one off the grid: a full sweep).
         let start_cell = start.and_then(|s| field.cell_of(&s).map(|k| (s, k)));
-        let toward = start_cell.map(|(s, _)| Toward { start: s, x0: g.x0, y0: g.y0, dx: g.dx, dy: g.dy, cols });
-        let mut queue = BucketQueue::new(g.dx.min(g.dy), n * LABELS, toward);
-        queue.push(d0, (goal_cell * LABELS) as u32);
+        let mut queue = BucketQueue::new(g.dx.min(g.dy), n * LABELS);
+        let toward = start_cell.map(|(s, _)| s);
+        queue.push(d0 + field.to_start(toward, goal_cell), (goal_cell * LABELS) as u32);
         // (row step, column step, length km); a knight move's two crossed cells follow from its signs.
         let steps: Vec<(isize, isize, f64)> = [
             (-1, -1),
@@ -196,41 +196,39 @@ impl TerrainField {
         .into_iter()
         .map(|(dr, dc): (isize, isize)| (dr, dc, ((dr as f64 * g.dy).powi(2) + (dc as f64 * g.dx).powi(2)).sqrt()))
         .collect();
+        let sweep = Sweep { bands: &bands, steps: &steps, vertical, toward };
         let mut stop = f64::INFINITY;
         while let Some(slots) = queue.next_bucket() {
             if until.reached() {
                 return None;
             }
             if queue.floor() > stop {
-                field.focus = start_cell.map(|(s, _)| Focus { start: s, reached: queue.floor() });
+                field.focus = toward.map(|s| Focus { start: s, reached: queue.floor() });
                 break;
             }
             for slot in slots {
                 let label = field.labels[slot as usize];
                 let cell = slot as usize / LABELS;
-                if let Some((s, k)) = start_cell
-                    && k == cell
-                    && stop.is_infinite()
-                {
-                    let first = label.distance + (centre(k) - s).norm();
+                if start_cell.is_some_and(|(_, k)| k == cell) && stop.is_infinite() {
+                    // The start's first route: its priority is its length from the start.
+                    let first = label.distance + field.to_start(toward, cell);
                     stop = (1.0 + FOCUS_SLACK) * first + FOCUS_SLACK_KM;
                 }
-                field.relax(&bands, &steps, vertical, slot, label, &mut queue);
+                field.relax(&sweep, slot, label, &mut queue);
             }
         }
         Some(field)
     }
 
+    /// A goal-directed sweep's bound for cell `k`: the straight distance from its centre to the start
+    /// (`toward`; none in a full sweep).
+    fn to_start(&self, toward: Option<Point>, k: usize) -> f64 {
+        toward.map_or(0.0, |s| (self.centre(k) - s).norm())
+    }
+
     /// Relaxes the steps from the label in `slot` (settled) to its cell's neighbours.
-    fn relax(
-        &mut self,
-        bands: &[(f64, f64)],
-        steps: &[(isize, isize, f64)],
-        vertical: &Vertical,
-        slot: u32,
-        label: Label,
-        queue: &mut BucketQueue,
-    ) {
+    fn relax(&mut self, sweep: &Sweep<'_>, slot: u32, label: Label, queue: &mut BucketQueue) {
+        let Sweep { bands, steps, vertical, toward } = *sweep;
         let (rows, cols) = (self.rows, self.cols);
         let at = |r: isize, c: isize| r as usize * cols + c as usize;
         let u = slot as usize / LABELS;
@@ -278,7 +276,7 @@ impl TerrainField {
             let Some(iv) = iv else { continue };
             let candidate = Label { distance, interval: iv, next: slot };
             if let Some(at) = self.admit(v, candidate) {
-                queue.push(candidate.distance, (v * LABELS + at) as u32);
+                queue.push(candidate.distance + self.to_start(toward, v), (v * LABELS + at) as u32);
             }
         }
     }
@@ -619,38 +617,26 @@ struct BucketQueue {
     /// The bucket each slot was last queued in (`NONE` once its label is taken out): an entry left
     /// in another bucket is a label since replaced.
     queued: Vec<u32>,
-    toward: Option<Toward>,
 }
 
-/// A goal-directed sweep's bound: the straight distance from a cell's centre to the start.
-struct Toward {
-    start: Point,
-    x0: f64,
-    y0: f64,
-    dx: f64,
-    dy: f64,
-    cols: usize,
-}
-
-impl Toward {
-    fn distance_of(&self, k: usize) -> f64 {
-        let centre = Point::new(
-            self.x0 + ((k % self.cols) as f64 + 0.5) * self.dx,
-            self.y0 + ((k / self.cols) as f64 + 0.5) * self.dy,
-        );
-        (centre - self.start).norm()
-    }
+/// What a sweep's steps read: the cells' bands, the 16 steps, the limits, and the start a
+/// goal-directed sweep heads for.
+#[derive(Clone, Copy)]
+struct Sweep<'a> {
+    bands: &'a [(f64, f64)],
+    steps: &'a [(isize, isize, f64)],
+    vertical: &'a Vertical,
+    toward: Option<Point>,
 }
 
 impl BucketQueue {
-    fn new(shortest_step: f64, slots: usize, toward: Option<Toward>) -> Self {
+    fn new(shortest_step: f64, slots: usize) -> Self {
         // Narrower than the step by a margin, so rounding never puts a step's end in its own bucket.
-        Self { width: 0.999 * shortest_step, buckets: Vec::new(), at: 0, queued: vec![NONE; slots], toward }
+        Self { width: 0.999 * shortest_step, buckets: Vec::new(), at: 0, queued: vec![NONE; slots] }
     }
 
-    /// Queues the label in `slot` at `distance` from the goal, by its priority.
-    fn push(&mut self, distance: f64, slot: u32) {
-        let priority = distance + self.toward.as_ref().map_or(0.0, |t| t.distance_of(slot as usize / LABELS));
+    /// Queues the label in `slot` by its priority.
+    fn push(&mut self, priority: f64, slot: u32) {
         // Never behind the bucket being swept (a consistent bound's rounding could put it there).
         let b = ((priority / self.width) as usize).max(self.at);
         if b >= self.buckets.len() {

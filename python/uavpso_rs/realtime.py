@@ -68,9 +68,8 @@ class RealtimePlanner:
             # the ground, nor the band, nor a zone's floor and ceiling, and call the flight safe.
             raise InvalidScenarioError(
                 f"scenario.terrain = a DEM of {scenario.terrain.elevation.shape} cells: the real-time "
-                "loop plans and flies in 2-D "
-                "(at the scenario's altitude, among 3-D traffic); it does not check a flight over "
-                "terrain, so a 3-D scenario is refused: plan it with plan()"
+                "loop plans and flies in 2-D (at the scenario's altitude, among 3-D traffic); it does "
+                "not check a flight over terrain, so a 3-D scenario is refused: plan it with plan()"
             )
         self.scenario = scenario
         self.clock: Clock = clock
