@@ -14,7 +14,7 @@ use uavpso_rs::observe::Observers;
 use uavpso_rs::swarm::{BlockSearch, NoOperator};
 use uavpso_rs::termination::BlockBudget;
 use uavpso_rs::world::CorridorThreats;
-use uavpso_rs::{CostToGo, Encoding, Evaluator, Frame, PlannerConfig, Point, Problem, Threat, World, plan};
+use uavpso_rs::{Evaluator, Frame, PlannerConfig, Point, Problem, Threat, World, plan};
 
 /// The straight frame of `problem` at the default configuration, and a fixed wavy path on it (its
 /// 20 control points offset by 10 sin(0.7 i) km).
@@ -73,6 +73,7 @@ fn benches(c: &mut Criterion) {
                 upper: &frame.upper[..5],
                 seeds: &[],
                 budget: BlockBudget { deadline: None, max_evaluations: None, cancel: None },
+                infeasible_from: evaluator.penalty_floor(),
             };
             let mut rng = Xoshiro256PlusPlus::seed_from_u64(1);
             let mut pts = Vec::with_capacity(7);
@@ -94,8 +95,7 @@ fn benches(c: &mut Criterion) {
         })
     });
     // The paper's algorithm as written (the configuration benches/bench_peers.py races PySwarms with).
-    let paper =
-        PlannerConfig { cost_to_go: CostToGo::StraightLine, encoding: Encoding::Straight, seed_guess: false, ..config };
+    let paper = PlannerConfig::paper();
     c.bench_function("plan/paper scenario, paper mode", |b| {
         let mut seed = 0;
         b.iter(|| {

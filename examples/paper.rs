@@ -3,8 +3,8 @@
 //!
 //! `cargo run --release --example paper [algorithm] [seeds] [control_points] [block_size] [paper]`
 //! (`algorithm`: standard, linear, improved or immune; a fifth argument `paper` selects the paper's
-//! mode: straight axis, straight-line cost-to-go, random initial swarms.)
-use uavpso_rs::{Algorithm, CostToGo, Encoding, PlannerConfig, plan};
+//! mode, `PlannerConfig::paper()`.)
+use uavpso_rs::{Algorithm, PlannerConfig, plan};
 
 const OPTIMUM_KM: f64 = 146.2488;
 
@@ -13,17 +13,14 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let algorithm = Algorithm::parse(args.get(1).map_or("improved", String::as_str))?;
     let seeds: u64 = args.get(2).map_or(Ok(10), |s| s.parse())?;
     let problem = uavpso_rs::scenarios::paper_problem()?;
-    let mut config = PlannerConfig { algorithm, ..PlannerConfig::default() };
+    let base =
+        if args.get(5).is_some_and(|m| m == "paper") { PlannerConfig::paper() } else { PlannerConfig::default() };
+    let mut config = PlannerConfig { algorithm, ..base };
     if let Some(n) = args.get(3) {
         config.control_points = n.parse()?;
     }
     if let Some(b) = args.get(4) {
         config.block_size = b.parse()?;
-    }
-    if args.get(5).is_some_and(|m| m == "paper") {
-        config.cost_to_go = CostToGo::StraightLine;
-        config.encoding = Encoding::Straight;
-        config.seed_guess = false;
     }
     for seed in 0..seeds {
         let out = plan(&problem, &config, Some(seed))?;

@@ -508,6 +508,7 @@ fn search(
             upper: &upper,
             seeds: &seeds,
             budget,
+            infeasible_from: evaluator.penalty_floor(),
         };
         let corridors = block_corridors(problem, frame, &chain, lo, hi, is_last);
         let mut scratch: Vec<Point> = Vec::with_capacity(hi - lo + 2);

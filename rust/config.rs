@@ -6,7 +6,7 @@ use std::time::Duration;
 use crate::algorithm::Algorithm;
 use crate::error::{MAX_COORDINATE, PlanError, Result};
 use crate::swarm::PsoParams;
-use crate::termination::Termination;
+use crate::termination::{PAPER_STALL_TOLERANCE, Termination};
 
 /// Most control points a plan accepts (far beyond any useful path; bounds the allocations).
 pub const MAX_CONTROL_POINTS: usize = 10_000;
@@ -121,6 +121,20 @@ impl Default for PlannerConfig {
 }
 
 impl PlannerConfig {
+    /// The paper's algorithm as written: control points on the straight start-goal axis, blocks
+    /// scored by their polyline plus the straight-line distance to the goal, swarms started at
+    /// random, iterations run out unless the swarm finds nothing at all (`PAPER_STALL_TOLERANCE`).
+    pub fn paper() -> Self {
+        let mut c = Self {
+            cost_to_go: CostToGo::StraightLine,
+            encoding: Encoding::Straight,
+            seed_guess: false,
+            ..Self::default()
+        };
+        c.termination.stall_tolerance = PAPER_STALL_TOLERANCE;
+        c
+    }
+
     pub fn validate(&self) -> Result<()> {
         self.pso.validate()?;
         self.algorithm.validate()?;

@@ -288,6 +288,10 @@ pub struct BlockSearch<'a> {
     /// Positions placed in the initial swarm before the random ones (at most `particles`).
     pub seeds: &'a [Vec<f64>],
     pub budget: BlockBudget<'a>,
+    /// Costs from here up are of infeasible positions (the evaluator's penalty floor; infinity
+    /// where the objective has none): the stall tolerance of an infeasible best is relative to its
+    /// cost above it.
+    pub infeasible_from: f64,
 }
 
 /// The chaos step's logistic map and its candidate buffer, allocated once per block.
@@ -361,7 +365,10 @@ impl BlockSearch<'_> {
                 status = Status::Cancelled;
                 break;
             }
-            let improved = before - swarm.global_cost > self.termination.stall_tolerance * before.abs().max(1.0);
+            // Relative to the cost above the penalty floor when the best is infeasible: relative to
+            // the floor itself a tolerance would stop a swarm still working its way out of a collision.
+            let scale = if before >= self.infeasible_from { before - self.infeasible_from } else { before.abs() };
+            let improved = before - swarm.global_cost > self.termination.stall_tolerance * scale.max(1.0);
             stall = if improved { 0 } else { stall + 1 };
             if self.termination.stall_iterations.is_some_and(|s| stall >= s) {
                 status = Status::Stalled;
@@ -583,6 +590,7 @@ mod tests {
             upper: &upper,
             seeds: &[],
             budget: BlockBudget { deadline: None, max_evaluations: None, cancel: None },
+            infeasible_from: f64::INFINITY,
         };
         let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
         let mut f = |x: &[f64]| x.iter().map(|v| (v - 1.0) * (v - 1.0)).sum::<f64>();
@@ -601,6 +609,40 @@ mod tests {
         assert_eq!(a.evaluations as usize, p.particles + 200 * (p.particles + p.chaos_candidates));
     }
 
+    /// A sphere lifted by a penalty floor (every position "infeasible"), searched under the default
+    /// stall tolerance with the floor known or not.
+    fn penalised_sphere(infeasible_from: f64) -> BlockOutcome {
+        const FLOOR: f64 = 1e6;
+        let p = params();
+        let term = Termination { iterations: 50, ..Termination::default() };
+        let (lower, upper) = (vec![-5.0; 4], vec![5.0; 4]);
+        let search = BlockSearch {
+            schedule: Schedule::Linear,
+            params: &p,
+            termination: &term,
+            lower: &lower,
+            upper: &upper,
+            seeds: &[],
+            budget: BlockBudget { deadline: None, max_evaluations: None, cancel: None },
+            infeasible_from,
+        };
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(3);
+        let mut f = |x: &[f64]| FLOOR + 1e3 * x.iter().map(|v| (v - 1.0) * (v - 1.0)).sum::<f64>();
+        search.run(&mut f, &mut rng, &mut Observers::new(), &mut NoOperator)
+    }
+
+    #[test]
+    fn an_infeasible_best_stalls_relative_to_its_cost_above_the_floor() {
+        // Relative to the whole cost a step counts only above 3e-4 of 1e6 (300): the search stalls
+        // far from the minimum. Relative to what lies above the floor it searches on until it has
+        // settled there.
+        let blind = penalised_sphere(f64::INFINITY);
+        let aware = penalised_sphere(1e6);
+        assert_eq!(blind.status, Status::Stalled);
+        assert!(aware.iterations > blind.iterations, "{}", aware.iterations);
+        assert!(aware.cost - 1e6 < 1e-2 * (blind.cost - 1e6), "{} against {}", aware.cost, blind.cost);
+    }
+
     #[test]
     fn evaluation_budget_stops_the_block() {
         let p = params();
@@ -615,6 +657,7 @@ mod tests {
             upper: &upper,
             seeds: &[vec![0.5, 0.5]],
             budget: BlockBudget { deadline: None, max_evaluations: Some(45), cancel: None },
+            infeasible_from: f64::INFINITY,
         };
         let mut rng = Xoshiro256PlusPlus::seed_from_u64(1);
         let mut f = |x: &[f64]| x[0] * x[0] + x[1] * x[1];

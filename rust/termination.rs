@@ -40,12 +40,24 @@ impl Status {
     }
 }
 
+/// The default stall tolerance: a block whose best improved by less than 0.03% an iteration for
+/// `stall_iterations` iterations stops (44 m an iteration on the paper's 147 km route). Measured in
+/// docs/benchmarks.md ("Stopping a settled block"): over 1e-9 it halves the evaluations on every
+/// map family at the same gaps, since past that point the guide-seeded swarm only polishes.
+pub const DEFAULT_STALL_TOLERANCE: f64 = 3e-4;
+
+/// The paper's mode's stall tolerance: a block stops only when its swarm found nothing at all for
+/// `stall_iterations` iterations (the paper runs its iterations out; this keeps its results).
+pub const PAPER_STALL_TOLERANCE: f64 = 1e-9;
+
 /// Limits on one plan. Iteration and stall limits apply to each chain block; the deadline and the
 /// evaluation budget apply to the whole plan and are shared out among the blocks still to search.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Termination {
     pub iterations: usize,
-    /// Stop a block after this many iterations without a relative improvement above `stall_tolerance`.
+    /// Stop a block after this many iterations in a row without a relative improvement above
+    /// `stall_tolerance` (of its best cost) while its best is feasible: a block still in collision
+    /// searches on.
     pub stall_iterations: Option<usize>,
     pub stall_tolerance: f64,
     /// Stop a block once its estimate of the whole path's cost is at or below this.
@@ -59,7 +71,7 @@ impl Default for Termination {
         Self {
             iterations: 50,
             stall_iterations: Some(10),
-            stall_tolerance: 1e-9,
+            stall_tolerance: DEFAULT_STALL_TOLERANCE,
             target_cost: None,
             deadline: None,
             max_evaluations: None,

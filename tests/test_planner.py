@@ -121,6 +121,33 @@ def test_target_cost_stops_early(paper):
     assert r.iterations == 0
 
 
+def test_a_settled_block_stops_and_the_plan_keeps_its_quality(paper):
+    # The default stall tolerance stops a block whose best improves by under 0.03% an iteration;
+    # the paper's (1e-9) stops only a swarm that finds nothing. Over the same seeds the default
+    # must spend fewer evaluations for plans as close to the exact optimum (its guide-seeded swarm
+    # only polishes past that point), and each stalled block's curve really is flat by the rule.
+    optimum, _ = up.reference.shortest_path(paper)
+    default, strict = (
+        up.PlannerConfig(),
+        up.PlannerConfig(stall_tolerance=up.PlannerConfig.paper().stall_tolerance),
+    )
+    assert default.stall_tolerance > strict.stall_tolerance
+    loose_evals, strict_evals, loose_gaps, strict_gaps = [], [], [], []
+    for seed in range(8):
+        loose, tight = up.plan(paper, default.replace(seed=seed)), up.plan(paper, strict.replace(seed=seed))
+        assert loose.feasible and tight.feasible
+        loose_evals.append(loose.evaluations)
+        strict_evals.append(tight.evaluations)
+        loose_gaps.append(loose.gap(optimum))
+        strict_gaps.append(tight.gap(optimum))
+        if "stalled" in loose.reason:
+            curve = loose.convergence[-(default.stall_iterations + 1) :]
+            drops = -np.diff(curve)
+            assert np.all(drops <= default.stall_tolerance * np.abs(curve[:-1]) + 1e-12)
+    assert np.median(loose_evals) < 0.7 * np.median(strict_evals)
+    assert np.median(loose_gaps) < np.median(strict_gaps) + 0.001
+
+
 def test_convergence_never_worsens_within_a_block(paper):
     cfg = up.PlannerConfig(seed=4, stall_iterations=None, iterations=30)
     r = up.plan(paper, cfg)

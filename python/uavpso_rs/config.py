@@ -13,6 +13,8 @@ from . import _core
 from .errors import InvalidConfigError
 
 _D = _core.default_config()
+#: The settings in which the paper's mode differs from the defaults (the core's `PlannerConfig::paper`).
+_PAPER = {k: v for k, v in _core.default_config(paper=True).items() if v != _D[k]}
 #: The allowed names of each enumerated setting and the core's limits, from the core.
 CHOICES = _core.config_choices()
 
@@ -165,8 +167,9 @@ class PlannerConfig:
     def paper(cls, **changes: Any) -> PlannerConfig:
         """The paper's algorithm as written: control points on the straight start-goal axis, blocks
         scored by their polyline plus the straight-line distance to the goal, swarms initialised at
-        random (no guide)."""
-        return cls(**{"cost_to_go": "straight", "seed_guess": False, "encoding": "straight", **changes})
+        random (no guide), iterations run out unless a swarm finds nothing at all (its
+        ``stall_tolerance``)."""
+        return cls(**{**_PAPER, **changes})
 
     def replace(self, **changes: Any) -> PlannerConfig:
         """A copy with some fields changed."""

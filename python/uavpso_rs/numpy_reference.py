@@ -247,7 +247,9 @@ def plan(scenario: Scenario, config: PlannerConfig | None = None, seed: int = 0)
                     x[worst], f[worst] = candidate, fc
                     best_x[worst], best_f[worst] = candidate, fc
                     gx, gf = candidate.copy(), fc
-            improved = before - gf > c.stall_tolerance * max(abs(before), 1.0)
+            # As the core's: an infeasible best's tolerance is relative to its cost above the floor.
+            scale = before - cost.floor if before >= cost.floor else abs(before)
+            improved = before - gf > c.stall_tolerance * max(scale, 1.0)
             stall = 0 if improved else stall + 1
             if c.stall_iterations is not None and stall >= c.stall_iterations:
                 break

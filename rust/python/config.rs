@@ -116,10 +116,12 @@ impl CoreConfig {
     }
 }
 
-/// The core's defaults, every setting `config_from` reads (so the Python layer keeps no copy).
+/// The core's defaults, every setting `config_from` reads (so the Python layer keeps no copy); with
+/// `paper`, those of the paper's mode (`PlannerConfig::paper`).
 #[pyfunction]
-pub(super) fn default_config(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
-    let c = PlannerConfig::default();
+#[pyo3(signature = (paper = false))]
+pub(super) fn default_config(py: Python<'_>, paper: bool) -> PyResult<Bound<'_, PyDict>> {
+    let c = if paper { PlannerConfig::paper() } else { PlannerConfig::default() };
     let w = CostWeights::default();
     let d = PyDict::new(py);
     macro_rules! put {
