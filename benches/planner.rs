@@ -12,7 +12,7 @@ use rand::rngs::Xoshiro256PlusPlus;
 use uavpso_rs::field::DistanceField;
 use uavpso_rs::observe::Observers;
 use uavpso_rs::swarm::{BlockSearch, NoOperator};
-use uavpso_rs::termination::BlockBudget;
+use uavpso_rs::termination::{BlockBudget, Termination};
 use uavpso_rs::world::CorridorThreats;
 use uavpso_rs::{Evaluator, Frame, PlannerConfig, Point, Problem, Threat, World, plan};
 
@@ -63,12 +63,14 @@ fn benches(c: &mut Criterion) {
     });
     let field = DistanceField::build(&problem.world, problem.goal, 0.5, 64);
     c.bench_function("field/lookup", |b| b.iter(|| field.value(black_box(&Point::new(37.3, 61.7)))));
+    // All its iterations, as its name in docs/benchmarks.md says (no stall stop).
+    let every_iteration = Termination { stall_iterations: None, ..config.termination };
     c.bench_function("search/one block (N = 5)", |b| {
         b.iter(|| {
             let search = BlockSearch {
                 schedule: config.algorithm.schedule(),
                 params: &config.pso,
-                termination: &config.termination,
+                termination: &every_iteration,
                 lower: &frame.lower[..5],
                 upper: &frame.upper[..5],
                 seeds: &[],

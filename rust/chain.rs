@@ -159,7 +159,6 @@ fn guided(
         _ => Frame::straight(problem.start, problem.goal, config.control_points, &problem.world.bounds)?,
     };
     restrict_frame(problem, &mut frame, restrictions)?;
-    let (swarm, effort) = search(problem, &frame, config, seed, guidance, run)?;
     // The guide is a route too: returned when the swarm's path is infeasible or costs more (after
     // the departure, when the path has one).
     let route = guidance.guide.as_ref().map(|g| match &guidance.departure {
@@ -167,6 +166,11 @@ fn guided(
         _ => g.clone(),
     });
     let guide = route.as_ref().map(|g| Candidate::of(problem, g.clone(), Vec::new(), Vec::new()));
+    // In 2-D a fixed prefix that enters a threat stays in the swarm's final path (the same
+    // segments, costed the same), so once one does, a feasible guide is what will be returned and
+    // the blocks after it are not searched. (In 3-D the final profile is flown anew: no such proof.)
+    let fallback_proven = problem.vertical.is_none() && guide.as_ref().is_some_and(|g| g.feasible(problem));
+    let (swarm, effort) = search(problem, &frame, config, seed, guidance, run, fallback_proven)?;
     let (chosen, source) = match guide {
         Some(g) if g.feasible(problem) && !swarm.feasible(problem) => (g, Source::GuideFallback),
         Some(g) if g.feasible(problem) && g.cost < swarm.cost => (g, Source::Guide),
@@ -181,7 +185,8 @@ pub fn plan_in_frame(problem: &Problem, frame: &Frame, config: &PlannerConfig, s
     config.validate()?;
     let began = Instant::now();
     let guidance = Guidance::build(problem, config, guidance_until(config, began, None));
-    let (swarm, effort) = search(problem, frame, config, seed, &guidance, Run { began, cancel: None, observer: None })?;
+    let run = Run { began, cancel: None, observer: None };
+    let (swarm, effort) = search(problem, frame, config, seed, &guidance, run, false)?;
     Ok(Outcome::new(problem, swarm, effort, Source::Swarm, guidance.guide, began))
 }
 
@@ -431,7 +436,10 @@ fn height_above_ground(v: &Vertical, p: Point, altitude: f64) -> f64 {
 }
 
 /// The block search of the whole chain: blocks of stations searched in turn, each scored by the
-/// fixed prefix, its own polyline and the cost-to-go from its last point.
+/// fixed prefix, its own polyline and the cost-to-go from its last point. With `fallback_proven`
+/// (a feasible guide will be returned for any infeasible path) the search ends at the first block
+/// whose fixing leaves the prefix in collision: the later blocks keep the guide's offsets, with
+/// status `InfeasiblePrefix`.
 fn search(
     problem: &Problem,
     frame: &Frame,
@@ -439,6 +447,7 @@ fn search(
     seed: Option<u64>,
     guidance: &Guidance,
     run: Run<'_, '_>,
+    fallback_proven: bool,
 ) -> Result<(Candidate, Effort)> {
     let Run { began, cancel, observer } = run;
     let seed = seed.unwrap_or_else(|| rand::make_rng::<Xoshiro256PlusPlus>().next_u64_value());
@@ -558,6 +567,11 @@ fn search(
         if let Some(v) = vertical {
             chain.fix_vertical(problem, v, &out.best[nb..], is_last, &mut targets, &mut decode);
         }
+        if let Some(g) = guide_offsets.as_deref().filter(|_| fallback_proven && chain.prefix.violation > 0.0) {
+            chain.offsets.extend_from_slice(&g[hi..]);
+            effort.block_status.extend(std::iter::repeat_n(Status::InfeasiblePrefix, blocks.len() - b - 1));
+            break;
+        }
     }
     drop(observers);
     effort.convergence = convergence.0;
@@ -628,5 +642,42 @@ impl NextU64 for Xoshiro256PlusPlus {
     fn next_u64_value(mut self) -> u64 {
         use rand::RngExt;
         self.random::<u64>()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scenarios::scattered_problem;
+
+    #[test]
+    fn a_prefix_in_collision_ends_the_search_with_the_guide_it_would_have_returned() {
+        // 3,000 discs of 0.33 km: the swarm's 7 km chords cannot thread them, the guide can.
+        let problem = scattered_problem(3000, 0.1, 3).expect("map");
+        let config = PlannerConfig::default();
+        let out = plan(&problem, &config, Some(1)).expect("plan");
+        assert_eq!(out.source, Source::GuideFallback);
+        assert!(out.feasible && Some(&out.control_points) == out.guide.as_ref());
+        let searched = out.block_status.iter().take_while(|s| **s != Status::InfeasiblePrefix).count();
+        assert!(searched < out.block_status.len(), "{:?}", out.block_status);
+        assert_eq!(out.status, Status::InfeasiblePrefix);
+        // The same search run to its end (in the same frame, with no guide to fall back on) searches
+        // the same blocks bit for bit (the same curve) and still ends in collision: the stop lost
+        // nothing.
+        let guidance = Guidance::build(&problem, &config, Until::NEVER);
+        let Encoding::Guide { corridor } = config.encoding else { panic!("the default encodes along the guide") };
+        let frame = Frame::along_route(
+            guidance.guide.as_ref().expect("guide"),
+            config.control_points,
+            &problem.world.bounds,
+            corridor,
+        )
+        .expect("frame");
+        let full = plan_in_frame(&problem, &frame, &config, Some(1)).expect("plan");
+        assert!(!full.feasible && full.min_clearance < 0.0);
+        assert!(full.block_status.iter().all(|s| *s != Status::InfeasiblePrefix));
+        assert!(!out.convergence.is_empty());
+        assert_eq!(full.convergence[..out.convergence.len()], out.convergence[..]);
+        assert!(full.evaluations > out.evaluations);
     }
 }

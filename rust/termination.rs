@@ -20,6 +20,9 @@ pub enum Status {
     Deadline,
     /// Cancelled from outside (`Cancel::cancel`); the result is the best found so far.
     Cancelled,
+    /// Not searched: the blocks before it already fixed a path into a threat, and a feasible
+    /// guide is returned in its place.
+    InfeasiblePrefix,
 }
 
 impl Status {
@@ -31,6 +34,7 @@ impl Status {
             Self::EvaluationBudget => "evaluation_budget",
             Self::Deadline => "deadline",
             Self::Cancelled => "cancelled",
+            Self::InfeasiblePrefix => "infeasible_prefix",
         }
     }
 

@@ -26,9 +26,13 @@ def test_a_set_flag_stops_the_search_at_once_and_the_track_is_still_checked():
     assert flag.is_set() and "set=True" in repr(flag)
     r = up.plan(sc, cfg, cancel=flag)
     assert r.reason.startswith("cancelled")
-    # Every block scores one particle before it reads the flag: one evaluation per block.
+    # Every block searched scores one particle before it reads the flag: one evaluation each. (A
+    # block after a prefix fixed into a threat is not searched: the feasible guide comes back.)
     blocks = -(-cfg.control_points // cfg.block_size)
-    assert r.evaluations == blocks
+    searched = [s for s in r.block_status if s != "infeasible_prefix"]
+    assert len(r.block_status) == blocks and set(searched) == {"cancelled"}
+    assert r.evaluations == len(searched)
+    assert len(searched) == blocks or r.source == "guide_fallback"
     # What comes back is checked like any plan: feasible only if it keeps the margin.
     assert r.feasible == (r.min_clearance_km >= cfg.safety_margin and r.bounds_margin_km >= 0)
 

@@ -107,8 +107,10 @@ class PlanResult:
     closer than the safety margin to anything, checked exactly (and, with a turn radius, turns no
     tighter). ``status`` (:class:`PlannerStatus`) says what the plan achieved and ``reason`` why:
     the search's stop (``max_iterations``, ``stalled``, ``target_cost``, ``evaluation_budget``,
-    ``deadline`` or ``cancelled``; the last three return the best path found so far), followed by
-    ``guide_fallback`` when the swarm's path was infeasible and the guide route (the exact route
+    ``deadline`` or ``cancelled``; the last three return the best path found so far; or
+    ``infeasible_prefix``: in 2-D, once the blocks searched so far had fixed a path into a threat,
+    which no later block can undo, the rest were not searched and the feasible guide came back),
+    followed by ``guide_fallback`` when the swarm's path was infeasible and the guide route (the exact route
     graph's, or the distance field's), feasible, is returned instead (``source`` says which path came back:
     ``swarm``, ``guide`` or ``guide_fallback``), or ``turn_radius_infeasible``.
     ``route_known`` is False when no guide route clear of the static threats was found: up to the
