@@ -6,7 +6,7 @@ use std::time::Duration;
 use crate::algorithm::Algorithm;
 use crate::error::{MAX_COORDINATE, PlanError, Result};
 use crate::swarm::PsoParams;
-use crate::termination::{PAPER_STALL_TOLERANCE, Termination};
+use crate::termination::{PAPER_STALL_ITERATIONS, PAPER_STALL_TOLERANCE, Termination};
 
 /// Most control points a plan accepts (far beyond any useful path; bounds the allocations).
 pub const MAX_CONTROL_POINTS: usize = 10_000;
@@ -132,6 +132,7 @@ impl PlannerConfig {
             ..Self::default()
         };
         c.termination.stall_tolerance = PAPER_STALL_TOLERANCE;
+        c.termination.stall_iterations = Some(PAPER_STALL_ITERATIONS);
         c
     }
 

@@ -633,7 +633,7 @@ mod tests {
 
     #[test]
     fn an_infeasible_best_stalls_relative_to_its_cost_above_the_floor() {
-        // Relative to the whole cost a step counts only above 3e-4 of 1e6 (300): the search stalls
+        // Relative to the whole cost a step counts only above 1e-3 of 1e6 (1,000): the search stalls
         // far from the minimum. Relative to what lies above the floor it searches on until it has
         // settled there.
         let blind = penalised_sphere(f64::INFINITY);

@@ -44,15 +44,18 @@ impl Status {
     }
 }
 
-/// The default stall tolerance: a block whose best improved by less than 0.03% an iteration for
-/// `stall_iterations` iterations stops (44 m an iteration on the paper's 147 km route). Measured in
-/// docs/benchmarks.md ("Stopping a settled block"): over 1e-9 it halves the evaluations on every
-/// map family at the same gaps, since past that point the guide-seeded swarm only polishes.
-pub const DEFAULT_STALL_TOLERANCE: f64 = 3e-4;
+/// The default stall rule: a block whose best improved by less than 0.1% an iteration for 12
+/// iterations in a row stops (147 m an iteration on the paper's 147 km route). Measured in
+/// docs/benchmarks.md ("Stopping a settled block"): against 1e-9 over 10 iterations it halves the
+/// evaluations on every map family at the same gaps (past that point the guide-seeded swarm only
+/// polishes), and the longer patience keeps the jumps to a better gap of a maze.
+pub const DEFAULT_STALL_TOLERANCE: f64 = 1e-3;
+pub const DEFAULT_STALL_ITERATIONS: usize = 12;
 
-/// The paper's mode's stall tolerance: a block stops only when its swarm found nothing at all for
-/// `stall_iterations` iterations (the paper runs its iterations out; this keeps its results).
+/// The paper's mode's stall rule: a block stops only when its swarm found nothing at all for 10
+/// iterations (the paper runs its iterations out; this keeps its results).
 pub const PAPER_STALL_TOLERANCE: f64 = 1e-9;
+pub const PAPER_STALL_ITERATIONS: usize = 10;
 
 /// Limits on one plan. Iteration and stall limits apply to each chain block; the deadline and the
 /// evaluation budget apply to the whole plan and are shared out among the blocks still to search.
@@ -74,7 +77,7 @@ impl Default for Termination {
     fn default() -> Self {
         Self {
             iterations: 50,
-            stall_iterations: Some(10),
+            stall_iterations: Some(DEFAULT_STALL_ITERATIONS),
             stall_tolerance: DEFAULT_STALL_TOLERANCE,
             target_cost: None,
             deadline: None,

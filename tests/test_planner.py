@@ -122,14 +122,16 @@ def test_target_cost_stops_early(paper):
 
 
 def test_a_settled_block_stops_and_the_plan_keeps_its_quality(paper):
-    # The default stall tolerance stops a block whose best improves by under 0.03% an iteration;
-    # the paper's (1e-9) stops only a swarm that finds nothing. Over the same seeds the default
-    # must spend fewer evaluations for plans as close to the exact optimum (its guide-seeded swarm
-    # only polishes past that point), and each stalled block's curve really is flat by the rule.
+    # The default stall rule stops a block whose best improved by under 0.1% an iteration for 12
+    # iterations; the paper's (1e-9 over 10) stops only a swarm that finds nothing. Over the same
+    # seeds the default must spend fewer evaluations for plans as close to the exact optimum (its
+    # guide-seeded swarm only polishes past that point), and each stalled block's curve really is
+    # flat by the rule.
     optimum, _ = up.reference.shortest_path(paper)
-    default, strict = (
-        up.PlannerConfig(),
-        up.PlannerConfig(stall_tolerance=up.PlannerConfig.paper().stall_tolerance),
+    paper_mode = up.PlannerConfig.paper()
+    default = up.PlannerConfig()
+    strict = default.replace(
+        stall_tolerance=paper_mode.stall_tolerance, stall_iterations=paper_mode.stall_iterations
     )
     assert default.stall_tolerance > strict.stall_tolerance
     loose_evals, strict_evals, loose_gaps, strict_gaps = [], [], [], []

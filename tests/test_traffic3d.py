@@ -230,8 +230,12 @@ def corridor(limits: tuple[float, float] | None) -> up.Scenario:
 def test_escapes_descend_where_no_turn_keeps_the_margin():
     level = up.simulate(corridor(None), seed=1)
     vertical = up.simulate(corridor((40.0, 400.0)), seed=1)
-    # Level only, the UAV squeezes past inside the margins of both the traffic and the walls.
-    assert level.min_separation_km < 0.1 and level.min_static_clearance_km < 0.1
+    # Level only, no pass keeps both margins: beside the 0.3 km obstacle in the 0.9 km corridor the
+    # separation and the clearance from a wall add up to at most 0.45 - 0.3 = 0.15 km, under the two
+    # 0.1 km margins. The UAV gives up some of one or both (never entering a wall).
+    assert level.min_separation_km + level.min_static_clearance_km <= 0.15 + 1e-6
+    assert min(level.min_separation_km, level.min_static_clearance_km) < 0.1
+    assert level.min_static_clearance_km >= 0.0
     assert np.all(level.uav_trajectory[:, 3] == 120.0)
     # With vertical escapes it descends to the corridor's floor of 40 m and stays clear of the walls.
     assert any(r.flown == "escape" for r in vertical.replans)
