@@ -7,7 +7,7 @@ Each rule is ``stall_tolerance/stall_iterations`` on top of the default configur
 the paper's mode's rule, the default's before 2026-12-17). Per family and rule: collision-free
 share, median / p90 / p99 / worst gap to the reference shortest path over ``maps`` maps times
 ``seeds`` planner seeds, how many plans are over 8% (issue 13's worst-case target on mazes), and
-the median evaluation count; and the same over 50 seeds of the paper's scenario.
+the median evaluation count ("evaluations"); and the same over 50 seeds of the paper's scenario.
 """
 
 from __future__ import annotations
@@ -45,7 +45,8 @@ def main() -> None:
     args = parser.parse_args()
     rules = [(float(t), int(n)) for t, n in (r.split("/") for r in args.rules.split(","))]
     print(f"{args.maps} maps x {args.seeds} seeds per family; the paper's scenario over 50 seeds")
-    print("| map | stall rule | collision-free | median gap | p90 | p99 | worst | over 8% | median evaluations |")
+    columns = "map | stall rule | collision-free | median gap | p90 | p99 | worst | over 8% | evaluations"
+    print(f"| {columns} |")
     print("|---|---|---|---|---|---|---|---|---|")
     paper = up.Scenario.paper()
     families = [("paper's scenario", [paper], [up.reference.shortest_path(paper)[0]], 50)]
@@ -55,7 +56,8 @@ def main() -> None:
     for name, scenarios, optima, seeds in families:
         for tolerance, iterations in rules:
             config = up.PlannerConfig(stall_tolerance=tolerance, stall_iterations=iterations)
-            print(f"| {name} | {tolerance:g} / {iterations} | {rows(scenarios, optima, config, seeds)} |", flush=True)
+            figures = rows(scenarios, optima, config, seeds)
+            print(f"| {name} | {tolerance:g} / {iterations} | {figures} |", flush=True)
 
 
 if __name__ == "__main__":
