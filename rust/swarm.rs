@@ -577,11 +577,16 @@ mod tests {
         assert!((w - 0.65).abs() < 1e-15 && c1 == 2.0 && c2 == 2.0 && !chaos);
     }
 
-    fn sphere_search(schedule: Schedule, seed: u64) -> BlockOutcome {
+    /// The sphere about (1, 1, 1, 1) in [-5, 5]^4, scaled by `scale` and lifted by `floor`.
+    fn lifted_sphere(
+        schedule: Schedule,
+        term: Termination,
+        seed: u64,
+        (floor, scale): (f64, f64),
+        infeasible_from: f64,
+    ) -> BlockOutcome {
         let p = params();
-        let term = Termination { iterations: 200, stall_iterations: None, ..Termination::default() };
-        let lower = vec![-5.0; 4];
-        let upper = vec![5.0; 4];
+        let (lower, upper) = (vec![-5.0; 4], vec![5.0; 4]);
         let search = BlockSearch {
             schedule,
             params: &p,
@@ -590,11 +595,16 @@ mod tests {
             upper: &upper,
             seeds: &[],
             budget: BlockBudget { deadline: None, max_evaluations: None, cancel: None },
-            infeasible_from: f64::INFINITY,
+            infeasible_from,
         };
         let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
-        let mut f = |x: &[f64]| x.iter().map(|v| (v - 1.0) * (v - 1.0)).sum::<f64>();
+        let mut f = |x: &[f64]| floor + scale * x.iter().map(|v| (v - 1.0) * (v - 1.0)).sum::<f64>();
         search.run(&mut f, &mut rng, &mut Observers::new(), &mut NoOperator)
+    }
+
+    fn sphere_search(schedule: Schedule, seed: u64) -> BlockOutcome {
+        let term = Termination { iterations: 200, stall_iterations: None, ..Termination::default() };
+        lifted_sphere(schedule, term, seed, (0.0, 1.0), f64::INFINITY)
     }
 
     #[test]
@@ -610,25 +620,10 @@ mod tests {
     }
 
     /// A sphere lifted by a penalty floor (every position "infeasible"), searched under the default
-    /// stall tolerance with the floor known or not.
+    /// stall rule with the floor known or not.
     fn penalised_sphere(infeasible_from: f64) -> BlockOutcome {
-        const FLOOR: f64 = 1e6;
-        let p = params();
         let term = Termination { iterations: 50, ..Termination::default() };
-        let (lower, upper) = (vec![-5.0; 4], vec![5.0; 4]);
-        let search = BlockSearch {
-            schedule: Schedule::Linear,
-            params: &p,
-            termination: &term,
-            lower: &lower,
-            upper: &upper,
-            seeds: &[],
-            budget: BlockBudget { deadline: None, max_evaluations: None, cancel: None },
-            infeasible_from,
-        };
-        let mut rng = Xoshiro256PlusPlus::seed_from_u64(3);
-        let mut f = |x: &[f64]| FLOOR + 1e3 * x.iter().map(|v| (v - 1.0) * (v - 1.0)).sum::<f64>();
-        search.run(&mut f, &mut rng, &mut Observers::new(), &mut NoOperator)
+        lifted_sphere(Schedule::Linear, term, 3, (1e6, 1e3), infeasible_from)
     }
 
     #[test]
