@@ -32,7 +32,10 @@ def latency(seeds: int, clock: str) -> None:
         "| case | flights | re-plans | p50 ms | p99 ms | max ms | budget ms | overruns | min separation km |"
     )
     print("|---|---|---|---|---|---|---|---|---|")
-    every = []
+    static = up.Scenario.paper()
+    config = up.PlannerConfig(safety_margin=static.simulation.safety_margin_km)
+    up.plan(static, config)  # the warm plans' guidance, kept with the scenario
+    every, warm, cold = [], [], []
     for case in (1, 2, 3, 4):
         sc = up.named_scenario(f"paper-case{case}")
         lat, seps, budget, overruns = [], [], 0.0, 0
@@ -42,29 +45,26 @@ def latency(seeds: int, clock: str) -> None:
             overruns += sum(p.latency_ms > p.budget_ms for p in r.replans)
             budget = r.replans[0].budget_ms if r.replans else budget
             seps.append(r.min_separation_km)
+            # The plans it is measured against, between the flights, so that a load that comes and
+            # goes falls on both. Warm: the scenario's guidance kept. Cold: a fresh scenario, whose
+            # guidance is built (a re-plan builds its graphs and guide from its new start).
+            t = time.perf_counter()
+            up.plan(static, config.replace(seed=seed))
+            warm.append((time.perf_counter() - t) * 1e3)
+            fresh = static.replace()
+            t = time.perf_counter()
+            up.plan(fresh, config.replace(seed=seed))
+            cold.append((time.perf_counter() - t) * 1e3)
         every += lat
         print(
             f"| {case} | {seeds} | {len(lat)} | {np.percentile(lat, 50):.1f} | {np.percentile(lat, 99):.1f} "
             f"| {max(lat):.1f} | {budget:.0f} | {overruns} | {min(seps):.2f} |"
         )
-    static = up.Scenario.paper()
-    config = up.PlannerConfig(safety_margin=static.simulation.safety_margin_km)
-    warm, cold = [], []
-    for seed in range(max(seeds, 10)):
-        # Warm: the scenario's guidance kept from its first plan. Cold: a fresh scenario, whose
-        # guidance is built, as every re-plan builds its own (its start is new).
-        t = time.perf_counter()
-        up.plan(static, config.replace(seed=seed))
-        warm.append((time.perf_counter() - t) * 1e3)
-        fresh = static.replace()
-        t = time.perf_counter()
-        up.plan(fresh, config.replace(seed=seed))
-        cold.append((time.perf_counter() - t) * 1e3)
     replan = float(np.median(every))
     print(
         f"\nmedian re-plan {replan:.2f} ms; median plan of the static paper map (same margin): "
-        f"warm {np.median(warm):.2f} ms (ratio {replan / np.median(warm):.1f}), "
-        f"cold {np.median(cold):.2f} ms (ratio {replan / np.median(cold):.1f})"
+        f"warm {np.median(warm):.2f} ms (ratio {replan / np.median(warm):.2f}), "
+        f"cold {np.median(cold):.2f} ms (ratio {replan / np.median(cold):.2f})"
     )
 
 

@@ -1,6 +1,8 @@
 //! Guidance for one plan: the obstacle-aware cost-to-go (the distance field, anchored on the exact
 //! tangent graph) and the guide route that gives the control points their frame and seeds the swarm.
 
+use std::sync::Arc;
+
 use crate::config::{CostToGo, Encoding, PlannerConfig};
 use crate::cost::Problem;
 use crate::encoding::Frame;
@@ -10,6 +12,7 @@ use crate::termination::Until;
 use crate::terrain_field::TerrainField;
 use crate::vertical::{DecodeScratch, Vertical};
 use crate::visibility::TangentGraph;
+use crate::world::{Bounds, Threat};
 
 /// The field and guide keep this fraction of the danger band clear on top of the safety margin: a
 /// taut guide touches the inflated threats, so chords between its station crossings would cut into
@@ -31,7 +34,8 @@ const ARC_STEP: f64 = 0.1;
 /// obstacles: the attempts of one re-plan share one (`chain::plan_guided`).
 #[derive(Clone, Debug)]
 pub struct Guidance {
-    pub(crate) field: Option<DistanceField>,
+    /// Shared: a later build from another start may keep it (`build_reusing`).
+    pub(crate) field: Option<Arc<DistanceField>>,
     pub(crate) guide: Option<Vec<Point>>,
     /// In 3-D: the terrain-aware field, the cost-to-go in place of `field` (which is then None), and
     /// a departure (`TerrainField::departure`) when its routes cannot leave the start at its
@@ -42,7 +46,12 @@ pub struct Guidance {
     /// How many tangent graphs the build made (2 under the limit, 1 where the field alone could not
     /// find a route past it, else 0): what the real-time loop's simulated clock charges for.
     tangent_graphs: u8,
+    /// Whether `field` came from an earlier build (`build_reusing`) rather than this one.
+    reused_field: bool,
     key: GuidanceKey,
+    /// The static world the field was built in: kept only for the same threats (shared, not equal:
+    /// a re-plan's world shares them) and bounds.
+    world: Option<(Arc<[Threat]>, Bounds)>,
 }
 
 /// What a guidance was built for: a plan may use it only for the same.
@@ -86,6 +95,20 @@ impl Guidance {
         self.tangent_graphs
     }
 
+    /// Whether the distance field was kept from an earlier build (`build_reusing`), not built.
+    pub fn reused_field(&self) -> bool {
+        self.reused_field
+    }
+
+    /// This guidance's distance field, when `problem` (from any start) among the same static
+    /// threats and bounds, with `config`'s guidance settings, may keep it.
+    fn field_for(&self, problem: &Problem, config: &PlannerConfig) -> Option<Arc<DistanceField>> {
+        let (threats, bounds) = self.world.as_ref()?;
+        let key = GuidanceKey { start: self.key.start, ..GuidanceKey::of(problem, config) };
+        let same_world = problem.world.shares_threats(threats) && problem.world.bounds == *bounds;
+        (key == self.key && same_world && problem.vertical.is_none()).then(|| self.field.clone()).flatten()
+    }
+
     /// The exact tangent graph at the safety margin gives the field its anchors and a guide; the
     /// graph at margin + slack gives a guide whose station chords stay clear, preferred unless the
     /// slack closes a gap and costs more than 2% of length. Last resort: the field's own grid route.
@@ -93,17 +116,33 @@ impl Guidance {
     /// does without it (the straight-line cost-to-go), so a tight real-time budget is kept on maps
     /// where the field is slow, and a cancel stops the build as it stops the search.
     pub fn build(problem: &Problem, config: &PlannerConfig, until: Until<'_>) -> Self {
+        Self::build_reusing(problem, config, until, None)
+    }
+
+    /// As `build`, keeping `previous`'s distance field where it was built among the same static
+    /// threats and bounds, for the same goal, margin, band and guidance settings, from any start:
+    /// a re-plan from where the UAV is then rebuilds only the tangent graphs and the guides. The
+    /// field is the distance to the goal. Its anchors are tangent points with their exact
+    /// distances to the goal, which no start changes, so it stays a valid cost-to-go; it differs
+    /// from a fresh build's only by the anchors at each start's own tangent points.
+    pub fn build_reusing(
+        problem: &Problem,
+        config: &PlannerConfig,
+        until: Until<'_>,
+        previous: Option<&Guidance>,
+    ) -> Self {
         let key = GuidanceKey::of(problem, config);
         let cells = match (config.cost_to_go, config.encoding) {
             (CostToGo::Field { cells }, _) => cells,
             (CostToGo::StraightLine, Encoding::Guide { .. }) => 64,
             (CostToGo::StraightLine, Encoding::Straight) => {
-                return Self { field: None, guide: None, terrain: None, departure: None, tangent_graphs: 0, key };
+                return Self::without_field(None, None, key);
             }
         };
         if let Some(v) = &problem.vertical {
             return Self::terrain(problem, v, config, key, until);
         }
+        let kept = previous.and_then(|g| g.field_for(problem, config));
         let (world, margin) = (&problem.world, problem.safety_margin);
         let clear = |g: &Vec<Point>| world.static_path_clear(g, margin) && world.path_bounds_margin(g) >= 0.0;
         let mut candidates = Vec::with_capacity(3);
@@ -115,13 +154,22 @@ impl Guidance {
             // A hair beyond the margin, so tangent segments that touch a disc clear it by rounding too.
             let exact = graph(margin + 1e-6);
             let slack = graph(margin + FIELD_SLACK * problem.weights.danger_band);
-            anchors.extend(exact.anchors());
+            if kept.is_none() {
+                anchors.extend(exact.anchors());
+            }
             if slack.start_distance() <= 1.02 * exact.start_distance() {
                 candidates.push(slack.route(ARC_STEP));
             }
             candidates.push(exact.route(ARC_STEP));
         }
-        let (field, complete) = DistanceField::build_until(world, problem.goal, margin, cells, &anchors, until);
+        let reused_field = kept.is_some();
+        let (field, complete) = match kept {
+            Some(field) => (field, true),
+            None => {
+                let (field, complete) = DistanceField::build_until(world, problem.goal, margin, cells, &anchors, until);
+                (Arc::new(field), complete)
+            }
+        };
         if complete {
             candidates.push(field.guide(world, problem.start, margin));
         }
@@ -136,13 +184,20 @@ impl Guidance {
             guide = exact.and_then(|g| g.route(ARC_STEP)).filter(clear);
         }
         let field = (complete && config.cost_to_go != CostToGo::StraightLine).then_some(field);
-        Self { field, guide, terrain: None, departure: None, tangent_graphs, key }
+        let world = Some((world.threats_shared(), world.bounds));
+        Self { field, guide, terrain: None, departure: None, tangent_graphs, reused_field, key, world }
+    }
+
+    /// A guidance with no distance field (the 3-D one's terrain field and departure added by the
+    /// caller).
+    fn without_field(guide: Option<Vec<Point>>, terrain: Option<TerrainField>, key: GuidanceKey) -> Self {
+        Self { field: None, guide, terrain, departure: None, tangent_graphs: 0, reused_field: false, key, world: None }
     }
 
     /// The 3-D guidance: the terrain-aware field (`TerrainField`) and its route from the start; none
     /// when `until` came first (the plan then goes on with the straight-line cost-to-go).
     fn terrain(problem: &Problem, v: &Vertical, config: &PlannerConfig, key: GuidanceKey, until: Until<'_>) -> Self {
-        let none = Self { field: None, guide: None, terrain: None, departure: None, tangent_graphs: 0, key };
+        let none = Self::without_field(None, None, key);
         let build =
             |start| TerrainField::build_until(v, &problem.world, start, problem.goal, problem.safety_margin, until);
         let focused = focus_pays(problem, v);
@@ -159,7 +214,7 @@ impl Guidance {
         let (departure, guide) = found.unwrap_or((None, None));
         let guide = guide.filter(|g| problem.world.path_bounds_margin(g) >= 0.0);
         let terrain = (config.cost_to_go != CostToGo::StraightLine).then_some(field);
-        Self { field: None, guide, terrain, departure, tangent_graphs: 0, key }
+        Self { departure, ..Self::without_field(guide, terrain, key) }
     }
 
     /// The departure (when the start needs one) and the guide of `field` from the start, string-pulled
@@ -291,4 +346,81 @@ pub(crate) fn offset_on_route(frame: &Frame, i: usize, route: &[Point]) -> f64 {
     }
     let nearest = route.iter().min_by(|a, b| (*a - s).norm().total_cmp(&(*b - s).norm())).copied().unwrap_or(s);
     frame.offset_of(i, &nearest)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::chain::plan_guided;
+    use crate::scenarios::paper_problem;
+    use crate::world::World;
+
+    fn from(problem: &Problem, x: f64, y: f64) -> Problem {
+        // As the loop's `from_here`: the same world (its threats shared), another start, validated.
+        let p = problem;
+        Problem::new(p.world.clone(), Point::new(x, y), p.goal, p.start_time, p.speed, p.safety_margin, p.weights)
+            .expect("a start clear of the threats")
+    }
+
+    #[test]
+    fn a_new_start_keeps_the_field_and_rebuilds_the_graphs_and_the_guide() {
+        let config = PlannerConfig::default();
+        let first_problem = paper_problem().expect("the paper's scenario is valid");
+        let first = Guidance::build(&first_problem, &config, Until::NEVER);
+        assert!(!first.reused_field());
+        for (x, y) in [(10.0, 30.0), (60.0, 10.0), (70.0, 85.0)] {
+            let moved = from(&first_problem, x, y);
+            let kept = Guidance::build_reusing(&moved, &config, Until::NEVER, Some(&first));
+            let fresh = Guidance::build(&moved, &config, Until::NEVER);
+            assert!(kept.reused_field() && !fresh.reused_field());
+            let (Some(k), Some(f)) = (&kept.field, &first.field) else { panic!("both have a field") };
+            assert!(Arc::ptr_eq(k, f), "the field is shared, not rebuilt");
+            // The guide is the new start's (the tangent graph's route, as a fresh build picks it).
+            assert_eq!(kept.guide, fresh.guide);
+            assert_eq!(kept.guide.as_ref().and_then(|g| g.first()), Some(&moved.start));
+            assert!(kept.fits(&moved, &config));
+            // The kept field is still the distance to the goal from the new start: within 1% of the
+            // exact shortest route (the tangent graph's), as the fresh field is.
+            let exact =
+                TangentGraph::build(&moved.world, moved.safety_margin + 1e-6, moved.start, moved.goal).start_distance();
+            for field in [k, fresh.field.as_ref().expect("a field")] {
+                let v = field.value(&moved.start);
+                assert!((v - exact).abs() <= 0.01 * exact, "({x}, {y}): field {v} against exact {exact}");
+            }
+            // And it plans as well: feasible, within 0.5% of the fresh guidance's plan.
+            let with_kept = plan_guided(&moved, &config, Some(7), &[], &kept).expect("plans");
+            let with_fresh = plan_guided(&moved, &config, Some(7), &[], &fresh).expect("plans");
+            assert!(with_kept.feasible && with_fresh.feasible);
+            let (a, b) = (with_kept.terms.length, with_fresh.terms.length);
+            assert!((a - b).abs() <= 0.005 * b, "({x}, {y}): {a} km with the kept field, {b} fresh");
+        }
+    }
+
+    #[test]
+    fn a_field_is_kept_only_for_the_same_goal_margin_band_settings_and_shared_threats() {
+        let config = PlannerConfig::default();
+        let problem = paper_problem().expect("the paper's scenario is valid");
+        let first = Guidance::build(&problem, &config, Until::NEVER);
+        let moved = from(&problem, 10.0, 30.0);
+        let kept =
+            |p: &Problem, c: &PlannerConfig| Guidance::build_reusing(p, c, Until::NEVER, Some(&first)).reused_field();
+        assert!(kept(&moved, &config));
+        assert!(!kept(&Problem { goal: Point::new(95.0, 99.0), ..moved.clone() }, &config));
+        assert!(!kept(&Problem { safety_margin: 0.5, ..moved.clone() }, &config));
+        let mut wider = moved.clone();
+        wider.weights.danger_band = 2.0;
+        assert!(!kept(&wider, &config));
+        let coarser = PlannerConfig { cost_to_go: CostToGo::Field { cells: 32 }, ..config };
+        assert!(!kept(&moved, &coarser));
+        // Equal threats in a world of their own: not the same world as far as a kept field knows.
+        let rebuilt = World::new(moved.world.bounds, moved.world.threats().to_vec(), vec![]);
+        assert!(!kept(&Problem { world: rebuilt, ..moved.clone() }, &config));
+        // A re-plan's world among moving obstacles shares the threats: kept.
+        let among = moved.world.with_moving(vec![]);
+        assert!(kept(&Problem { world: among, ..moved.clone() }, &config));
+        // No field to keep: the straight-line cost-to-go keeps none.
+        let straight = PlannerConfig { cost_to_go: CostToGo::StraightLine, ..config };
+        let without = Guidance::build(&problem, &straight, Until::NEVER);
+        assert!(!Guidance::build_reusing(&moved, &straight, Until::NEVER, Some(&without)).reused_field());
+    }
 }

@@ -327,6 +327,17 @@ impl World {
         &self.threats
     }
 
+    /// The static threats, shared (a handle, not a copy).
+    pub(crate) fn threats_shared(&self) -> Arc<[Threat]> {
+        Arc::clone(&self.threats)
+    }
+
+    /// Whether this world's static threats are `threats` itself (shared by `with_moving`), not
+    /// merely equal.
+    pub(crate) fn shares_threats(&self, threats: &Arc<[Threat]>) -> bool {
+        Arc::ptr_eq(&self.threats, threats)
+    }
+
     pub fn index(&self) -> &ThreatIndex {
         &self.index
     }

@@ -73,3 +73,25 @@ def test_a_config_pickles_and_copies_with_its_core_settings():
 def test_planner_config_refuses_the_core_rules_where_it_is_made(kwargs, message):
     with pytest.raises(up.InvalidConfigError, match=message):
         up.PlannerConfig(**kwargs)
+
+
+def test_replace_is_a_new_config_checked_as_one_is():
+    base = up.PlannerConfig(safety_margin=0.5, particles=30)
+    changes = {"seed": 7, "max_evaluations": 500, "deadline_ms": 12.5, "inertia": np.float32(0.5)}
+    fast = base.replace(**changes)
+    made = up.PlannerConfig(**{**dataclasses.asdict(base), **changes})
+    assert fast == made and hash(fast) == hash(made) and base.max_evaluations is None
+    assert type(fast.inertia) is float and fast.core_dict() == made.core_dict()
+    # The core's settings are the new ones: the plan keeps the new evaluation budget.
+    capped = base.replace(max_evaluations=300, seed=1)
+    assert (
+        up.plan(up.Scenario.paper(), capped).evaluations
+        <= 300
+        < up.plan(up.Scenario.paper(), base).evaluations
+    )
+    with pytest.raises(up.InvalidConfigError, match=r"particles = 0: must be >= 1"):
+        base.replace(particles=0)
+    with pytest.raises(up.InvalidConfigError, match=r"inertia = True: must be a number"):
+        base.replace(inertia=True)
+    with pytest.raises(TypeError, match="no field named bogus"):
+        base.replace(bogus=1)

@@ -182,6 +182,27 @@ def test_an_infeasible_replan_spends_its_whole_budget():
     assert infeasible
 
 
+def test_re_plans_keep_the_static_plans_distance_field_and_their_own_start():
+    # The field is the goal's, the same from any start: built once with the off-line plan, kept by
+    # every re-plan; the graphs and the guide are each re-plan's own.
+    from uavpso_rs.realtime import RealtimePlanner
+
+    loop = RealtimePlanner(up.named_scenario("paper-case2"), None, 0)
+    initial = loop.guidance
+    assert initial is not None and initial.has_field and not initial.reused_field
+    while not loop.done and not loop.replans:
+        loop.step()
+    assert loop.replans and loop.guidance is not initial and loop.guidance.reused_field
+    first = loop.replans[0]
+    search = first.search
+    assert search.feasible and math.dist(search.path[0], first.position) < 1e-9
+    # The binding keeps a field only for the same static threats, goal, margin and band.
+    here = loop.static.from_here(first.position, first.time_s)
+    assert here.guidance(loop.config.core, reuse=initial).reused_field
+    other = up.Scenario.paper().problem(loop.config.replace(safety_margin=0.3))
+    assert not other.guidance(loop.config.replace(safety_margin=0.3).core, reuse=initial).reused_field
+
+
 def test_wall_clock_mode_keeps_deadlines():
     r = up.simulate(up.named_scenario("paper-case4"), seed=0, clock="wall")
     assert r.clock == "wall" and r.reached_goal and r.min_separation_km > 0.0

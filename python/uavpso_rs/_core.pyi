@@ -118,7 +118,11 @@ class Problem:
     def with_moving(self, moving: list[tuple[_F64, float, float, float]]) -> Problem: ...
     def from_here(self, position: tuple[float, float], t: float) -> Problem: ...
     def guidance(
-        self, config: CoreConfig, deadline_ms: float | None = None, cancel: Cancel | None = None
+        self,
+        config: CoreConfig,
+        deadline_ms: float | None = None,
+        cancel: Cancel | None = None,
+        reuse: CoreGuidance | None = None,
     ) -> CoreGuidance: ...
     def plan(
         self,
@@ -210,6 +214,8 @@ class CoreGuidance:
     def has_field(self) -> bool: ...
     @property
     def tangent_graphs(self) -> int: ...
+    @property
+    def reused_field(self) -> bool: ...
 
 @final
 class CoreOutcome:

@@ -4,6 +4,7 @@ are kept; the core also checks every value and names the field it rejects."""
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 import numbers
 from dataclasses import dataclass
@@ -36,6 +37,29 @@ def check_seed(name: str, value: object) -> None:
         return
     if isinstance(value, bool) or not isinstance(value, numbers.Integral) or not 0 <= int(value) < 2**64:
         raise InvalidConfigError(f"{name} = {value!r}: must be an integer in [0, 2**64) or None")
+
+
+def _is_integer(value: object) -> bool:
+    """An int, or numpy's (``numbers.Integral``); not a bool. The ABC check only past the common case."""
+    return type(value) is int or (not isinstance(value, bool) and isinstance(value, numbers.Integral))
+
+
+def _is_number(value: object) -> bool:
+    """A float, or another real (``numbers.Real``: ints, numpy's floats); not a bool."""
+    return type(value) is float or (not isinstance(value, bool) and isinstance(value, numbers.Real))
+
+
+@functools.cache
+def _field_kinds() -> tuple[tuple[str, str, bool], ...]:
+    """Each field of :class:`PlannerConfig` with the kind its value is checked as (``bool``, ``int``,
+    ``float`` or ``other``) and whether it may be None: read once from the annotations, not at
+    every config made (the real-time loop makes one per planning attempt)."""
+    kinds = []
+    for f in dataclasses.fields(PlannerConfig):
+        annotation = f.type if isinstance(f.type, str) else str(f.type)
+        kind = next((k for k in ("bool", "int", "float") if k in annotation.split(" | ")), "other")
+        kinds.append((f.name, kind, "None" in annotation))
+    return tuple(kinds)
 
 
 @dataclass(frozen=True)
@@ -103,29 +127,27 @@ class PlannerConfig:
     weight_climb: float = 1.0
 
     def __post_init__(self) -> None:
-        for f in dataclasses.fields(self):
-            value = getattr(self, f.name)
-            kind = f.type if isinstance(f.type, str) else str(f.type)
+        for name, kind, optional in _field_kinds():
+            value = getattr(self, name)
             if value is None:
-                if "None" not in kind:
-                    raise InvalidConfigError(f"{f.name} = None: a value is required")
+                if not optional:
+                    raise InvalidConfigError(f"{name} = None: a value is required")
                 continue
-            if "bool" in kind:
+            if kind == "bool":
                 if not isinstance(value, bool):
-                    raise InvalidConfigError(f"{f.name} = {value!r}: must be True or False")
-            elif kind.startswith("int"):
-                # numpy's integers are integers (numbers.Integral); bools are not.
-                if isinstance(value, bool) or not isinstance(value, numbers.Integral):
-                    raise InvalidConfigError(f"{f.name} = {value!r}: must be an integer")
-                if f.name == "seed":
+                    raise InvalidConfigError(f"{name} = {value!r}: must be True or False")
+            elif kind == "int":
+                if not _is_integer(value):
+                    raise InvalidConfigError(f"{name} = {value!r}: must be an integer")
+                if name == "seed":
                     check_seed("seed", value)
-                elif value < 0 or (value == 0 and f.name != "chaos_candidates"):
-                    raise InvalidConfigError(f"{f.name} = {value!r}: must be >= 1")
-                object.__setattr__(self, f.name, int(value))
-            elif kind.startswith("float"):
-                if isinstance(value, bool) or not isinstance(value, numbers.Real):
-                    raise InvalidConfigError(f"{f.name} = {value!r}: must be a number")
-                object.__setattr__(self, f.name, float(value))
+                elif value < 0 or (value == 0 and name != "chaos_candidates"):
+                    raise InvalidConfigError(f"{name} = {value!r}: must be >= 1")
+                object.__setattr__(self, name, int(value))
+            elif kind == "float":
+                if not _is_number(value):
+                    raise InvalidConfigError(f"{name} = {value!r}: must be a number")
+                object.__setattr__(self, name, float(value))
         for name in ("algorithm", "cost_to_go", "encoding", "boundary"):
             allowed = CHOICES[name]
             if getattr(self, name) not in allowed:
@@ -172,8 +194,17 @@ class PlannerConfig:
         return cls(**{**_PAPER, **changes})
 
     def replace(self, **changes: Any) -> PlannerConfig:
-        """A copy with some fields changed."""
-        return dataclasses.replace(self, **changes)
+        """A copy with some fields changed, checked as a new config is."""
+        unknown = changes.keys() - self.__dataclass_fields__.keys()
+        if unknown:
+            raise TypeError(f"PlannerConfig.replace: no field named {', '.join(sorted(unknown))}")
+        # The fields copied and changed, then checked: what dataclasses.replace does, without a call
+        # to the frozen __init__ of 40-odd fields (the real-time loop makes one per attempt).
+        new = object.__new__(PlannerConfig)
+        new.__dict__.update(self.__dict__)
+        new.__dict__.update(changes)
+        new.__post_init__()
+        return new
 
     def weights(self) -> tuple[float, float, float, float, float]:
         """Cost weights in the core's order."""

@@ -81,9 +81,11 @@ class RealtimePlanner:
         self.static = static_problem(scenario, self.config)
         self.static_world = self.static.world
         self.static_disc_count = self.static_world.disc_count()
-        # The static plan, made off-line: moving obstacles are unknown until sensed.
+        # The static plan, made off-line: moving obstacles are unknown until sensed. Its distance field
+        # (the goal's, the same from any start) serves the re-plans; under a deadline, the first's.
         plan_config = self.config.replace(seed=self._plan_seed())
-        self.initial, first = initial_plan(scenario, self.static, plan_config)
+        self.guidance = self.static.guidance(plan_config.core) if plan_config.deadline_ms is None else None
+        self.initial, first = initial_plan(scenario, self.static, plan_config, self.guidance)
         self.track = FlownTrack(first, scenario.start_time, scenario.uav_speed)
         self.t = scenario.start_time
         self.position = np.array(scenario.start, dtype=np.float64)
@@ -179,12 +181,15 @@ class RealtimePlanner:
         results: list[tuple[str, PlanResult]] = []
         try:
             here = self.static.from_here((float(self.position[0]), float(self.position[1])), self.t)
-            # Moving obstacles never enter the guidance: the attempts share one.
-            guidance = here.guidance(self.config.core, budget.guidance_deadline_ms())
+            # Moving obstacles never enter the guidance: the attempts share one. Its distance field
+            # is the loop's (the goal's, whatever the start); only the graphs and guide are new.
+            guidance = here.guidance(self.config.core, budget.guidance_deadline_ms(), reuse=self.guidance)
         except InvalidScenarioError:
             return results  # no plan from here (the UAV is inside a threat): the escapes remain
         problem, _ = self.replan_problem(here, predictions, encounters)
         strategies = ["restricted"] if s.avoidance and restricted else []
+        self.guidance = guidance if guidance.has_field else self.guidance
+        # Charged as if its field were built: the simulated clock stays an upper bound of the wall's.
         budget.spend_guidance(self.static_disc_count, len(self.scenario.threats), guidance.tangent_graphs)
         while not budget.exhausted():
             strategy = strategies.pop(0) if strategies else "unrestricted"
@@ -216,14 +221,10 @@ class RealtimePlanner:
         budget = Budget(self.clock, budget_ms, s.max_evaluations, len(predictions))
         results = self._attempts(predictions, encounters, budget)
         margin = s.safety_margin_km
+        sc = self.scenario
+        stacked = Stacked.of(predictions)
         assessor = Assessor(
-            self.static_world,
-            self.scenario.bounds,
-            Stacked.of(predictions),
-            self.t,
-            self.scenario.uav_speed,
-            margin,
-            self.altitude,
+            self.static_world, sc.bounds, stacked, self.t, sc.uav_speed, margin, self.altitude
         )
         current = assessor.assess("current", self.track.remainder(self.t))
         plans = [assessor.assess("plan", r.path) for _, r in results]
@@ -238,18 +239,16 @@ class RealtimePlanner:
         self.last_replan = self.t
         best = max(range(len(results)), key=lambda k: assessor.rank(plans[k]), default=None)
         strategy, result = results[best] if best is not None else ("unrestricted", None)
+        evaluations = sum(r.evaluations for _, r in results)
+        elapsed_ms = (time.perf_counter() - budget.began) * 1e3
+        timing = ReplanTiming(elapsed_ms, budget_ms, evaluations, len(results))
         self.replans.append(
             Replan(
                 time_s=self.t,
                 position=(float(self.position[0]), float(self.position[1])),
                 encounters=tuple(encounters),
                 tracks=tuple(sorted({predictions[e.obstacle].track for e in encounters})),
-                timing=ReplanTiming(
-                    (time.perf_counter() - budget.began) * 1e3,
-                    budget_ms,
-                    sum(r.evaluations for _, r in results),
-                    len(results),
-                ),
+                timing=timing,
                 search=ReplanSearch.of(strategy, result, chosen.path),
                 decision=ReplanDecision.of(chosen, reason(chosen, candidates, margin)),
             )

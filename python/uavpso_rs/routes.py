@@ -121,10 +121,14 @@ def static_problem(scenario: Scenario, config: PlannerConfig) -> _core.Problem:
 
 
 def initial_plan(
-    scenario: Scenario, static: _core.Problem, config: PlannerConfig
+    scenario: Scenario,
+    static: _core.Problem,
+    config: PlannerConfig,
+    guidance: _core.CoreGuidance | None = None,
 ) -> tuple[PlanResult, FloatArray]:
     """The loop's plan of ``static`` (:func:`static_problem`; ``config`` with the loop's margin and
-    the plan's seed), and its first track (:func:`initial_track`)."""
+    the plan's seed), with ``guidance`` (``static.guidance(config.core)``) when given, and its first
+    track (:func:`initial_track`)."""
     radius, margin = scenario.min_turn_radius_km, config.safety_margin
     plan = plan_problem(
         static,
@@ -132,5 +136,6 @@ def initial_plan(
         turn_radius_km=radius,
         start_heading_rad=scenario.start_heading_rad,
         route_around=None if radius is None else (lambda: rounded_route(scenario, radius, margin)),
+        guidance=guidance,
     )
     return plan, initial_track(scenario, static, plan)

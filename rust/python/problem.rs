@@ -158,21 +158,26 @@ impl CoreProblem {
 
     /// The guidance of a plan of this problem with `config` (see `CoreGuidance`); `deadline_ms` and
     /// `cancel` stop building the fields (a plan without a finished field uses the straight-line
-    /// cost-to-go).
-    #[pyo3(signature = (config, deadline_ms=None, cancel=None))]
+    /// cost-to-go). `reuse`: an earlier guidance whose distance field this one keeps where it was
+    /// built among the same static threats (this problem's, shared by `from_here` and
+    /// `with_moving`) for the same goal, margin, band and settings, from any start: a re-plan then
+    /// builds only the tangent graphs and the guide (`CoreGuidance.reused_field`).
+    #[pyo3(signature = (config, deadline_ms=None, cancel=None, reuse=None))]
     fn guidance(
         &self,
         py: Python<'_>,
         config: &CoreConfig,
         deadline_ms: Option<f64>,
         cancel: Option<PyRef<'_, CancelFlag>>,
+        reuse: Option<PyRef<'_, CoreGuidance>>,
     ) -> PyResult<CoreGuidance> {
         let deadline = deadline_after(py, "deadline_ms", deadline_ms)?;
         let (problem, config) = (Arc::clone(&self.inner), config.inner);
         let stop = cancel.map(|c| c.inner.clone());
+        let previous = reuse.map(|g| Arc::clone(&g.inner));
         let built = guarded(py, move || {
             let until = Until { deadline, cancel: stop.as_ref().map(Cancel::flag) };
-            crate::guidance::Guidance::build(&problem, &config, until)
+            crate::guidance::Guidance::build_reusing(&problem, &config, until, previous.as_deref())
         })?;
         Ok(CoreGuidance { inner: Arc::new(built) })
     }
@@ -320,6 +325,12 @@ impl CoreGuidance {
     #[getter]
     fn tangent_graphs(&self) -> u8 {
         self.inner.tangent_graphs()
+    }
+
+    /// Whether the distance field was kept from the guidance passed as `reuse`, not built.
+    #[getter]
+    fn reused_field(&self) -> bool {
+        self.inner.reused_field()
     }
 }
 
