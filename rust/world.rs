@@ -262,7 +262,8 @@ impl MovingObstacle {
         if s >= last {
             return self.positions[k - 1] + self.last_velocity() * ((s - last) * self.dt);
         }
-        let i = s.floor() as usize;
+        // s is in (0, last): truncation is the floor (and no libm call where the target lacks SSE4.1).
+        let i = s as usize;
         let f = s - i as f64;
         self.positions[i] * (1.0 - f) + self.positions[i + 1] * f
     }
@@ -274,13 +275,36 @@ impl MovingObstacle {
         if tb <= ta {
             return (a - self.position_at(ta)).norm().min((b - self.position_at(ta)).norm()) - self.radius;
         }
+        let mut best = f64::INFINITY;
+        self.linear_pieces(a, ta, b, tb, |p0, p1, q0, q1, _| best = best.min(closest_approach(&p0, &p1, &q0, &q1)));
+        best - self.radius
+    }
+
+    /// The pieces of a flight straight from `a` at time `ta` to `b` at `tb > ta` over which both it
+    /// and the obstacle move linearly (split at the obstacle's sample times), in order:
+    /// `visit(uav_from, uav_to, centre_from, centre_to, share)`, `share` the piece's part of the flight.
+    pub(crate) fn linear_pieces(
+        &self,
+        a: &Point,
+        ta: f64,
+        b: &Point,
+        tb: f64,
+        mut visit: impl FnMut(Point, Point, Point, Point, f64),
+    ) {
         let at = |t: f64| a + (b - a) * ((t - ta) / (tb - ta));
+        // Each breakpoint's positions are worked out once: a piece starts where the last ended.
+        let (mut p_prev, mut q_prev) = (at(ta), self.position_at(ta));
+        let mut piece = |t0: f64, t1: f64| {
+            let (p1, q1) = (at(t1), self.position_at(t1));
+            visit(p_prev, p1, q_prev, q1, (t1 - t0) / (tb - ta));
+            (p_prev, q_prev) = (p1, q1);
+        };
         // Breakpoints: the sample times strictly inside (ta, tb), by integer sample index, so the
         // loop is bounded by the number of samples whatever the magnitudes of t0 and dt (a float
         // counter stops advancing past 2^53, and t0 + k dt stops changing when dt is below t0's ulp).
-        let first = ((ta - self.t0) / self.dt).floor() + 1.0;
-        let first = if first > 0.0 { first.min(self.positions.len() as f64) as usize } else { 0 };
-        let mut best = f64::INFINITY;
+        // (The floor of a non-negative u by truncation: no libm call where the target lacks SSE4.1.)
+        let u = (ta - self.t0) / self.dt;
+        let first = if u >= 0.0 { (u as usize).saturating_add(1).min(self.positions.len()) } else { 0 };
         let mut t_prev = ta;
         for i in first..self.positions.len() {
             let t_break = self.t0 + i as f64 * self.dt;
@@ -288,14 +312,11 @@ impl MovingObstacle {
                 break;
             }
             if t_break > t_prev {
-                let d =
-                    closest_approach(&at(t_prev), &at(t_break), &self.position_at(t_prev), &self.position_at(t_break));
-                best = best.min(d);
+                piece(t_prev, t_break);
                 t_prev = t_break;
             }
         }
-        best = best.min(closest_approach(&at(t_prev), &at(tb), &self.position_at(t_prev), &self.position_at(tb)));
-        best - self.radius
+        piece(t_prev, tb);
     }
 }
 

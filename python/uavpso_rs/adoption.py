@@ -38,7 +38,6 @@ import numpy.typing as npt
 from . import _core
 from .avoidance import segment_approaches
 from .flown import AltitudeProfile, FlownTrack
-from .polyline import polyline_length
 from .prediction import INFLATION_HORIZON_S, Stacked, depth_or_sigmas
 
 FloatArray = npt.NDArray[np.float64]
@@ -195,7 +194,8 @@ class Assessor:
 
     def assess(self, kind: str, path: FloatArray, altitude: AltitudeProfile | None = None) -> Candidate:
         """One track, exactly; flown at ``altitude`` (default: the flight's profile)."""
-        sep, kept = self.intervals(self.positions(path)[None], None, self.altitudes(1, altitude))
+        track = FlownTrack(path, self.t, self.speed)
+        sep, kept = self.intervals(track.at(self.stacked.times)[None], None, self.altitudes(1, altitude))
         times = self.stacked.times
         soon = times[1:] <= self.t + INFLATION_HORIZON_S
         near = float(sep[0, soon].min(initial=math.inf))
@@ -207,7 +207,7 @@ class Assessor:
             near,
             float(sep[0].min(initial=math.inf)),
             self.static_clearance(path),
-            polyline_length(path),
+            float(track.arc[-1]),
             near_k,
             float(kept[0].min(initial=math.inf)),
             altitude,
