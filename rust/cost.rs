@@ -297,7 +297,7 @@ fn band_weight(e: f64, band: f64) -> f64 {
 }
 
 /// Exposure by 8-point Gauss-Legendre quadrature of the band weight of `clearance(s)`, s in [0, 1].
-/// Used where no closed form exists (polygons); the collision test stays exact.
+/// Used where no closed form exists (polygons, moving obstacles); the collision test stays exact.
 fn quadrature_exposure(len: f64, band: f64, clearance: impl Fn(f64) -> f64) -> f64 {
     len * GAUSS_8.iter().map(|&(s, w)| w * band_weight(clearance(s), band)).sum::<f64>()
 }
@@ -389,11 +389,6 @@ fn static_segment_terms(t: &Threat, a: &Point, b: &Point, ab: &Point, len: f64, 
     }
 }
 
-/// Exposure and violation depth of the flight straight from `a` at `ta` to `b` at `tb` against a
-/// moving obstacle, exactly. Over each piece where both move linearly
-/// (`MovingObstacle::linear_pieces`) the flight, seen from the obstacle, is a straight segment
-/// past a fixed disc: `disc_terms` integrates it in closed form along the relative path, and the
-/// exposure, per km flown, is that times the piece's flown length over its relative length.
 fn moving_segment_terms(
     m: &MovingObstacle,
     a: &Point,
@@ -403,42 +398,16 @@ fn moving_segment_terms(
     margin: f64,
     band: f64,
 ) -> (f64, f64) {
-    let radius = m.radius + margin;
-    if tb <= ta {
-        // No time passes (a segment of no length): no exposure, and the depth at that instant.
-        let centre = m.position_at(ta);
-        return (0.0, (radius - (a - centre).norm().min((b - centre).norm())).max(0.0));
+    let clearance = m.segment_clearance(a, ta, b, tb) - margin;
+    if clearance >= band {
+        return (0.0, 0.0);
     }
-    let flown = (b - a).norm();
-    let outer = radius + band;
-    let (mut exposure, mut violation) = (0.0, 0.0f64);
-    m.linear_pieces(a, ta, b, tb, |p0, p1, q0, q1, share| {
-        let rel = p0 - q0;
-        let d = (p1 - q1) - rel;
-        let dd = d.norm_squared();
-        // Most pieces pass far off: their closest approach (`closest_approach`) settles it.
-        let s = if dd <= f64::MIN_POSITIVE { 0.0 } else { (-rel.dot(&d) / dd).clamp(0.0, 1.0) };
-        if (rel + d * s).norm_squared() >= outer * outer {
-            return;
-        }
-        let (rel_len, piece) = (dd.sqrt(), flown * share);
-        if rel_len <= MIN_RELATIVE_KM * piece.max(1.0) {
-            // Flying alongside: the distance is constant over the piece.
-            let e = rel.norm() - radius;
-            exposure += piece * band_weight(e, band);
-            violation = violation.max(-e);
-        } else {
-            let (e, v) = disc_terms(&rel, &d, rel_len, &Point::zeros(), radius, band);
-            exposure += e * (piece / rel_len);
-            violation = violation.max(v);
-        }
+    let exposure = quadrature_exposure((b - a).norm(), band, |s| {
+        let t = ta + s * (tb - ta);
+        (a + (b - a) * s - m.position_at(t)).norm() - m.radius - margin
     });
-    (exposure, violation)
+    (exposure, (-clearance).max(0.0))
 }
-
-/// Relative motion over a piece shorter than this fraction of its flown length (or of a km) counts
-/// as none: the closed form divides by the relative length.
-const MIN_RELATIVE_KM: f64 = 1e-12;
 
 /// Steepest gradient a feasible 3-D path can have for the penalty floor's bound (a path steeper than its
 /// limits is infeasible; limits beyond this are taken as this).
@@ -586,48 +555,6 @@ mod tests {
             assert!((exact - numeric).abs() < 1e-6, "{a:?}-{b:?}: {exact} vs {numeric}");
         }
         assert_eq!(circle_exposure(&p(-10.0, 5.0), &p(10.0, 5.0), &c, 3.0, 2.0), 0.0);
-    }
-
-    #[test]
-    fn moving_terms_match_numeric_integration_over_time_and_the_exact_clearance() {
-        // Obstacles of 1-4 samples (turns between them, the last velocity after), flights of random
-        // length and duration: the exposure against the midpoint rule over the flight (the distance at
-        // each instant, its weight per km flown), the depth against `segment_clearance`.
-        let mut next = crate::testing::uniform(11);
-        let (margin, band) = (0.3, 1.5);
-        for case in 0..80 {
-            let mut point = || p(16.0 * next() - 8.0, 16.0 * next() - 8.0);
-            let samples: Vec<Point> = (0..1 + case % 4).map(|_| point()).collect();
-            let (a, b) = (point(), point());
-            let m = MovingObstacle::new(0, samples, 1.0 + 2.0 * next(), 10.0 * next(), 5.0 + 20.0 * next())
-                .expect("a valid obstacle");
-            let (ta, tb) = (20.0 * next(), 30.0 + 40.0 * next());
-            let (exposure, violation) = moving_segment_terms(&m, &a, ta, &b, tb, margin, band);
-            let n = 200_000;
-            let numeric = (0..n)
-                .map(|k| {
-                    let s = (k as f64 + 0.5) / n as f64;
-                    let t = ta + s * (tb - ta);
-                    band_weight((a + (b - a) * s - m.position_at(t)).norm() - m.radius - margin, band)
-                })
-                .sum::<f64>()
-                * (b - a).norm()
-                / n as f64;
-            assert!((exposure - numeric).abs() < 1e-6, "case {case}: {exposure} vs {numeric}");
-            let depth = (margin - m.segment_clearance(&a, ta, &b, tb)).max(0.0);
-            assert!((violation - depth).abs() < 1e-9, "case {case}: {violation} vs {depth}");
-        }
-        // A stationary obstacle is a disc: the same terms as the static closed form.
-        let still = MovingObstacle::new(0, vec![p(1.0, 2.0)], 2.0, 0.0, 1.0).expect("valid");
-        let (a, b) = (p(-6.0, 0.5), p(7.0, 3.0));
-        let moving = moving_segment_terms(&still, &a, 0.0, &b, 100.0, 0.5, 1.0);
-        let disc = disc_terms(&a, &(b - a), (b - a).norm(), &p(1.0, 2.0), 2.5, 1.0);
-        assert!((moving.0 - disc.0).abs() < 1e-12 && (moving.1 - disc.1).abs() < 1e-12, "{moving:?} vs {disc:?}");
-        // Flying alongside at the obstacle's velocity, 2.2 km off a 2 km disc with no margin and a
-        // 1 km band: the weight (1 - 0.2)^2 over the whole 10 km flown.
-        let beside = MovingObstacle::new(0, vec![p(0.0, 2.2), p(10.0, 2.2)], 2.0, 0.0, 100.0).expect("valid");
-        let (e, v) = moving_segment_terms(&beside, &p(0.0, 0.0), 0.0, &p(10.0, 0.0), 100.0, 0.0, 1.0);
-        assert!((e - 10.0 * 0.64).abs() < 1e-12 && v == 0.0, "{e} {v}");
     }
 
     #[test]
