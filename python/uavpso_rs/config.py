@@ -50,12 +50,12 @@ def _is_number(value: object) -> bool:
 
 
 @functools.cache
-def _field_kinds() -> tuple[tuple[str, str, bool], ...]:
-    """Each field of :class:`PlannerConfig` with the kind its value is checked as (``bool``, ``int``,
-    ``float`` or ``other``) and whether it may be None: read once from the annotations, not at
-    every config made (the real-time loop makes one per planning attempt)."""
+def _field_kinds(cls: type) -> tuple[tuple[str, str, bool], ...]:
+    """Each field of the dataclass ``cls`` (:class:`PlannerConfig` or a subclass) with the kind its
+    value is checked as (``bool``, ``int``, ``float`` or ``other``) and whether it may be None: read
+    once from the annotations, not at every config made (the real-time loop makes one an attempt)."""
     kinds = []
-    for f in dataclasses.fields(PlannerConfig):
+    for f in dataclasses.fields(cls):
         annotation = f.type if isinstance(f.type, str) else str(f.type)
         kind = next((k for k in ("bool", "int", "float") if k in annotation.split(" | ")), "other")
         kinds.append((f.name, kind, "None" in annotation))
@@ -127,7 +127,7 @@ class PlannerConfig:
     weight_climb: float = 1.0
 
     def __post_init__(self) -> None:
-        for name, kind, optional in _field_kinds():
+        for name, kind, optional in _field_kinds(type(self)):
             value = getattr(self, name)
             if value is None:
                 if not optional:
@@ -200,7 +200,7 @@ class PlannerConfig:
             raise TypeError(f"PlannerConfig.replace: no field named {', '.join(sorted(unknown))}")
         # The fields copied and changed, then checked: what dataclasses.replace does, without a call
         # to the frozen __init__ of 40-odd fields (the real-time loop makes one per attempt).
-        new = object.__new__(PlannerConfig)
+        new = object.__new__(type(self))
         new.__dict__.update(self.__dict__)
         new.__dict__.update(changes)
         new.__post_init__()
