@@ -1,6 +1,7 @@
 """Memory over many re-plans: resident set size every 500 of 10,000 re-plans of the kind the
 real-time loop makes (predicted obstacle tracks added to the one static world with
-``World.with_moving``, a deadline, and an avoidance restriction on every other one).
+``World.with_moving``, the guidance built from each new start keeping the static plan's distance
+field, a deadline, and an avoidance restriction on every other one).
 
     .venv/bin/python benches/bench_memory.py [--replans 10000]
 
@@ -45,15 +46,18 @@ def main() -> None:
         config.safety_margin,
         config.weights(),
     )
+    kept = static.guidance(config.core)  # the off-line plan's, whose field every re-plan keeps
     series = []
     for k in range(args.replans):
         here = first[int(rng.integers(0, len(first) // 3))]
         track = np.column_stack([np.linspace(60, 20, 61), np.full(61, 50.0) + rng.normal(0, 1)])
         start = (float(here[0]), float(here[1]))
         moving = [(np.ascontiguousarray(track), 3.0, 10.0 * k, 1.0)]
-        problem = static.from_here(start, 10.0 * k).with_moving(moving)
+        replan = static.from_here(start, 10.0 * k)
+        guidance = replan.guidance(config.core, reuse=kept)
         restrictions = [(0, "left" if k % 4 else "right", 0.0)] if k % 2 else []
-        plan_problem(problem, config.replace(seed=k, deadline_ms=40.0), restrictions)
+        plan_config = config.replace(seed=k, deadline_ms=40.0)
+        plan_problem(replan.with_moving(moving), plan_config, restrictions, guidance=guidance)
         if (k + 1) % 500 == 0:
             series.append((k + 1, rss_mib()))
             print(f"{k + 1:6d} re-plans: RSS {series[-1][1]:.1f} MiB", flush=True)
