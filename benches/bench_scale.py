@@ -3,7 +3,8 @@
     .venv/bin/python benches/bench_scale.py [--maps 3] [--seeds 5] [--plot docs/img/scale.png]
 
 Threats: the scale family (``uavpso_rs.maps.scattered``: equal discs covering 10% of the map) from 8
-to 10,000 threats, default planner. Collision-free is checked exactly; the gap is to the exact
+to 10,000 threats, default planner, each plan cold (a fresh copy of the scenario: its guidance built
+in the plan, as a first plan of a map builds it). Collision-free is checked exactly; the gap is to the exact
 tangent-graph optimum, computed up to 1,000 threats (beyond, the graph itself takes minutes).
 Control points and particles: the paper's map and the 1,000-threat map, one knob varied at a time.
 """
@@ -39,7 +40,8 @@ def threat_curve(maps: int, seeds: int) -> list[dict[str, float]]:
             optimum = sc.world.shortest_distance(sc.start, sc.goal, 0.0) if count <= GAP_LIMIT else None
             up.plan(sc, up.PlannerConfig(seed=10_000))  # warm-up
             for s in range(seeds):
-                ms, r = timed(sc, up.PlannerConfig(seed=s))
+                # Cold: a fresh copy of the scenario, whose guidance the plan builds.
+                ms, r = timed(sc.replace(), up.PlannerConfig(seed=s))
                 wall.append(ms)
                 safe = r.feasible and sc.world.path_clearance(r.path, 0.0, sc.uav_speed) >= 0.0
                 ok.append(safe)
@@ -67,7 +69,8 @@ def knob_curve(knob: str, values: tuple[int, ...], seeds: int) -> dict[str, list
         for v in values:
             config = up.PlannerConfig(**{knob: v})
             up.plan(sc, config.replace(seed=10_000))
-            medians.append(float(np.median([timed(sc, config.replace(seed=s))[0] for s in range(seeds)])))
+            cold = [timed(sc.replace(), config.replace(seed=s))[0] for s in range(seeds)]
+            medians.append(float(np.median(cold)))
         out[name] = medians
         print(knob, name, [f"{m:.2f}" for m in medians], flush=True)
     return out
