@@ -275,28 +275,13 @@ impl MovingObstacle {
         if tb <= ta {
             return (a - self.position_at(ta)).norm().min((b - self.position_at(ta)).norm()) - self.radius;
         }
-        let mut best = f64::INFINITY;
-        self.linear_pieces(a, ta, b, tb, |p0, p1, q0, q1, _| best = best.min(closest_approach(&p0, &p1, &q0, &q1)));
-        best - self.radius
-    }
-
-    /// The pieces of a flight straight from `a` at time `ta` to `b` at `tb > ta` over which both it
-    /// and the obstacle move linearly (split at the obstacle's sample times), in order:
-    /// `visit(uav_from, uav_to, centre_from, centre_to, share)`, `share` the piece's part of the flight.
-    pub(crate) fn linear_pieces(
-        &self,
-        a: &Point,
-        ta: f64,
-        b: &Point,
-        tb: f64,
-        mut visit: impl FnMut(Point, Point, Point, Point, f64),
-    ) {
         let at = |t: f64| a + (b - a) * ((t - ta) / (tb - ta));
         // Each breakpoint's positions are worked out once: a piece starts where the last ended.
         let (mut p_prev, mut q_prev) = (at(ta), self.position_at(ta));
-        let mut piece = |t0: f64, t1: f64| {
+        let mut best = f64::INFINITY;
+        let mut piece_to = |t1: f64| {
             let (p1, q1) = (at(t1), self.position_at(t1));
-            visit(p_prev, p1, q_prev, q1, (t1 - t0) / (tb - ta));
+            best = best.min(closest_approach(&p_prev, &p1, &q_prev, &q1));
             (p_prev, q_prev) = (p1, q1);
         };
         // Breakpoints: the sample times strictly inside (ta, tb), by integer sample index, so the
@@ -312,11 +297,12 @@ impl MovingObstacle {
                 break;
             }
             if t_break > t_prev {
-                piece(t_prev, t_break);
+                piece_to(t_break);
                 t_prev = t_break;
             }
         }
-        piece(t_prev, tb);
+        piece_to(tb);
+        best - self.radius
     }
 }
 

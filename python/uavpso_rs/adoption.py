@@ -188,13 +188,9 @@ class Assessor:
             return None
         return np.broadcast_to(profile.at(self.stacked.times), (count, len(self.stacked.times)))
 
-    def positions(self, path: FloatArray) -> FloatArray:
-        """Where a track flown from now is at the predictions' times (K, 2)."""
-        return FlownTrack(path, self.t, self.speed).at(self.stacked.times)
-
     def assess(self, kind: str, path: FloatArray, altitude: AltitudeProfile | None = None) -> Candidate:
         """One track, exactly; flown at ``altitude`` (default: the flight's profile)."""
-        track = FlownTrack(path, self.t, self.speed)
+        track = FlownTrack(path, self.t, self.speed)  # flown from now; its arc lengths give the length
         sep, kept = self.intervals(track.at(self.stacked.times)[None], None, self.altitudes(1, altitude))
         times = self.stacked.times
         soon = times[1:] <= self.t + INFLATION_HORIZON_S
