@@ -247,10 +247,7 @@ impl Ground {
     /// neighbourhood).
     #[inline]
     fn near_corner(&self, p: &Point) -> bool {
-        let off = |v: f64, origin: f64, size: f64| {
-            let u = (v - origin) / size;
-            (u - u.round()).abs() * size <= CELL_TOLERANCE
-        };
+        let off = |v: f64, origin: f64, size: f64| distance_to_integer((v - origin) / size) * size <= CELL_TOLERANCE;
         off(p.x, self.x0, self.dx) && off(p.y, self.y0, self.dy)
     }
 
@@ -292,6 +289,15 @@ impl Ground {
         }
         g
     }
+}
+
+/// `(u - u.round()).abs()` bit for bit (each subtraction here is exact) without `round`, a libm
+/// call on the walk's every crossing: `as i64` truncates inline (u is a grid index, far within
+/// range).
+#[inline]
+fn distance_to_integer(u: f64) -> f64 {
+    let fraction = (u - (u as i64) as f64).abs();
+    fraction.min(1.0 - fraction)
 }
 
 /// The highest and lowest of two cells' ground (NaN when either is unknown).
@@ -337,6 +343,22 @@ mod tests {
         g.touching(&a, &b, &mut |t| out.push((t.row, t.col)));
         out.sort_unstable();
         out
+    }
+
+    #[test]
+    fn the_distance_to_an_integer_matches_round_bit_for_bit() {
+        let mut u: Vec<f64> = vec![0.0, -0.0, 0.5, -0.5, 1.5, 2.5, -2.5, 1e-12, -1e-12, 0.49999999999999994, 1e6 + 0.5];
+        u.extend([1.0, 3.0, 400.0].iter().flat_map(|&k: &f64| [k.next_up(), k.next_down(), k + 0.5, k - 0.5]));
+        // A spread of grid coordinates (a fixed linear congruential sequence).
+        let mut state = 12345u64;
+        for _ in 0..100_000 {
+            state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            u.push((state >> 11) as f64 / (1u64 << 53) as f64 * 2000.0 - 1000.0);
+        }
+        for v in u {
+            assert_eq!(distance_to_integer(v).to_bits(), (v - v.round()).abs().to_bits(), "u = {v:e}");
+        }
+        assert!(distance_to_integer(f64::NAN).is_nan());
     }
 
     #[test]

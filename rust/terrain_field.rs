@@ -17,7 +17,7 @@
 //!
 //! Given the start, the sweep is goal-directed (A*: a label's priority is its distance plus the
 //! straight distance from its cell to the start, a consistent bound) and stops once the priorities
-//! pass `FOCUS_SLACK` beyond the start's first route: a cell left unlabelled then costs at least
+//! pass the start's first route: a cell left unlabelled then costs at least
 //! what the sweep reached less its distance from the start, a bound that no path through it can
 //! beat, so the search never prefers one. On a 30 km crossing of Jacksboro it labels a fifth of the
 //! cells a full sweep does.
@@ -32,7 +32,7 @@ use std::collections::BinaryHeap;
 
 use crate::geometry::Point;
 use crate::termination::Until;
-use crate::vertical::Vertical;
+use crate::vertical::{Vertical, larger, meet, smaller};
 use crate::world::World;
 
 /// Distances of unreachable cells, as a multiple of the grid's diagonal.
@@ -54,12 +54,6 @@ struct Label {
 }
 
 const NONE: u32 = u32::MAX;
-
-/// A goal-directed sweep goes on past the start's first route by this fraction of its length plus
-/// `FOCUS_SLACK_KM`: the cells of paths that much longer keep exact labels (the departure's circle
-/// near the start and the routes a little off the best among them).
-const FOCUS_SLACK: f64 = 0.01;
-const FOCUS_SLACK_KM: f64 = 0.5;
 
 /// Where a goal-directed sweep stopped: every label whose priority (distance plus the straight
 /// distance from its cell to `start`) was below `reached` was settled.
@@ -168,6 +162,13 @@ impl TerrainField {
         }
         let d0 = (centre(goal_cell) - goal).norm();
         field.labels[goal_cell * LABELS] = Label { distance: d0, interval: first, next: NONE };
+        // Per cell, the shortest distance of a label holding the cell's whole band (-inf: closed,
+        // never entered): a step no shorter than it can add nothing there.
+        let mut covered: Vec<f64> =
+            bands.iter().map(|b| if b.0 > b.1 { f64::NEG_INFINITY } else { f64::INFINITY }).collect();
+        if first.0 <= lo && first.1 >= hi {
+            covered[goal_cell] = d0;
+        }
         // The priority's bound: the straight distance from a cell's centre to the start (none
         // without a start, or one off the grid: a full sweep).
         let start_cell = start.and_then(|s| field.cell_of(&s).map(|k| (s, k)));
@@ -210,11 +211,13 @@ impl TerrainField {
                 let label = field.labels[slot as usize];
                 let cell = slot as usize / LABELS;
                 if start_cell.is_some_and(|(_, k)| k == cell) && stop.is_infinite() {
-                    // The start's first route: its priority is its length from the start.
-                    let first = label.distance + field.to_start(toward, cell);
-                    stop = (1.0 + FOCUS_SLACK) * first + FOCUS_SLACK_KM;
+                    // The start's first route: its priority is its length from the start. Going on
+                    // past it (by 1% + 0.5 km until 2026-12-17, for exact labels on the routes a
+                    // little off it) labelled twice the cells and gave Jacksboro's crossings the
+                    // same plans: the swarm did not beat the guide either way.
+                    stop = label.distance + field.to_start(toward, cell);
                 }
-                field.relax(&sweep, slot, label, &mut queue);
+                field.relax(&sweep, slot, label, &mut queue, &mut covered);
             }
         }
         Some(field)
@@ -227,7 +230,7 @@ impl TerrainField {
     }
 
     /// Relaxes the steps from the label in `slot` (settled) to its cell's neighbours.
-    fn relax(&mut self, sweep: &Sweep<'_>, slot: u32, label: Label, queue: &mut BucketQueue) {
+    fn relax(&mut self, sweep: &Sweep<'_>, slot: u32, label: Label, queue: &mut BucketQueue, covered: &mut [f64]) {
         let Sweep { bands, steps, vertical, toward } = *sweep;
         let (rows, cols) = (self.rows, self.cols);
         let at = |r: isize, c: isize| r as usize * cols + c as usize;
@@ -240,15 +243,11 @@ impl TerrainField {
                 continue;
             }
             let v = at(rv, cv);
-            let band = bands[v];
-            if band.0 > band.1 {
-                continue;
-            }
             // A label there as short that holds the whole band holds whatever this step could give
-            // (`admit` would drop it): skip the step's work. Most steps end behind the frontier so.
+            // (`admit` would drop it): skip the step's work. Most steps end behind the frontier so,
+            // and `covered` answers for them from 8 bytes a cell (a closed cell's is -inf).
             let distance = label.distance + d;
-            let there = &self.labels[v * LABELS..(v + 1) * LABELS];
-            if there.iter().any(|l| l.distance <= distance && l.interval.0 <= band.0 && l.interval.1 >= band.1) {
+            if covered[v] <= distance {
                 continue;
             }
             let mut through = meet(bands[u], bands[v]);
@@ -276,7 +275,12 @@ impl TerrainField {
             let Some(iv) = iv else { continue };
             let candidate = Label { distance, interval: iv, next: slot };
             if let Some(at) = self.admit(v, candidate) {
-                queue.push(candidate.distance + self.to_start(toward, v), (v * LABELS + at) as u32);
+                let band = bands[v];
+                if iv.0 <= band.0 && iv.1 >= band.1 {
+                    covered[v] = covered[v].min(distance);
+                }
+                let bound = toward.map_or(0.0, |s| (self.centre_of(rv as usize, cv as usize) - s).norm());
+                queue.push(candidate.distance + bound, (v * LABELS + at) as u32);
             }
         }
     }
@@ -311,10 +315,11 @@ impl TerrainField {
     }
 
     fn centre(&self, k: usize) -> Point {
-        Point::new(
-            self.x0 + ((k % self.cols) as f64 + 0.5) * self.dx,
-            self.y0 + ((k / self.cols) as f64 + 0.5) * self.dy,
-        )
+        self.centre_of(k / self.cols, k % self.cols)
+    }
+
+    fn centre_of(&self, row: usize, col: usize) -> Point {
+        Point::new(self.x0 + (col as f64 + 0.5) * self.dx, self.y0 + (row as f64 + 0.5) * self.dy)
     }
 
     /// The label of cell `k` best from `p` (in the cell) at altitude `z`: the shortest one whose
@@ -406,15 +411,16 @@ fn step_back(
     let (c, d) = (climb * run, descent * run);
     // "There" (z1) is where "here" (z0) climbs or descends to: z1 - c <= z0 <= z1 + d; the midpoint in
     // `through`: 2 lo - z1 <= z0 <= 2 hi - z1. Where both leave room: z1 in [lo - d / 2, hi + c / 2].
-    let (a, b) = (ahead.0.max(through.0 - d / 2.0), ahead.1.min(through.1 + c / 2.0));
+    let (a, b) = (larger(ahead.0, through.0 - d / 2.0), smaller(ahead.1, through.1 + c / 2.0));
     if a > b || through.0 > through.1 {
         return None;
     }
     // Lowest z0: max(z1 - c, 2 lo - z1), least at z1 = lo + c / 2; highest: min(z1 + d, 2 hi - z1),
     // greatest at z1 = hi - d / 2.
-    let low = |z1: f64| (z1 - c).max(2.0 * through.0 - z1);
-    let high = |z1: f64| (z1 + d).min(2.0 * through.1 - z1);
-    let here = (low((through.0 + c / 2.0).clamp(a, b)), high((through.1 - d / 2.0).clamp(a, b)));
+    let low = |z1: f64| larger(z1 - c, 2.0 * through.0 - z1);
+    let high = |z1: f64| smaller(z1 + d, 2.0 * through.1 - z1);
+    let within = |z: f64| smaller(larger(z, a), b); // a <= b here
+    let here = (low(within(through.0 + c / 2.0)), high(within(through.1 - d / 2.0)));
     let here = meet(here, band);
     (here.0 <= here.1).then_some(here)
 }
@@ -670,10 +676,6 @@ impl BucketQueue {
         }
         None
     }
-}
-
-fn meet(a: (f64, f64), b: (f64, f64)) -> (f64, f64) {
-    (a.0.max(b.0), a.1.min(b.1))
 }
 
 #[cfg(test)]

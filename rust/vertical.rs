@@ -148,8 +148,26 @@ const MIN_PIECE_KM: f64 = 1e-6;
 const GRADE_SLACK: f64 = 1.0 - 1e-9;
 const GRADE_SLACK_BACK: f64 = 1.0 - 2e-9;
 
-fn meet(a: (f64, f64), b: (f64, f64)) -> (f64, f64) {
-    (a.0.max(b.0), a.1.min(b.1))
+/// The intersection of two altitude intervals (empty ones included), for the profile and the
+/// terrain field's sweep: their values are never NaN (bands are finite or empty, and an empty
+/// interval is tested before anything is subtracted from its ends), so `larger` and `smaller` do,
+/// one instruction each where `f64::max` and `min` take four in these innermost loops. The exact
+/// check, which must read NaN as failing, keeps the NaN-aware ones.
+#[inline]
+pub(crate) fn meet(a: (f64, f64), b: (f64, f64)) -> (f64, f64) {
+    (larger(a.0, b.0), smaller(a.1, b.1))
+}
+
+/// `f64::max` for values that are never NaN (see `meet`).
+#[inline]
+pub(crate) fn larger(a: f64, b: f64) -> f64 {
+    if a > b { a } else { b }
+}
+
+/// `f64::min` for values that are never NaN (see `meet`).
+#[inline]
+pub(crate) fn smaller(a: f64, b: f64) -> f64 {
+    if a < b { a } else { b }
 }
 
 /// Whether an interval holds nothing (its ends crossed, or NaN).
