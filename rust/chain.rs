@@ -11,6 +11,11 @@
 //!   end in a pocket is charged the detour out of it. The field's guide route also seeds each block's
 //!   swarm with the offsets where the guide crosses the block's stations.
 //!
+//! - In 3-D, where the guide flies, the guide's own rest from the block's last station (and the way
+//!   back onto it), the block's altitudes ending where that rest can be flown from (`lookahead`):
+//!   the terrain field's value leaves out the climbing still to come and the altitude a block must
+//!   end at for the next ridge.
+//!
 //! Every block's score therefore estimates the whole path's cost, so the per-iteration best costs of
 //! all blocks, concatenated, form one convergence curve.
 
@@ -19,12 +24,13 @@ use rand::rngs::Xoshiro256PlusPlus;
 use std::sync::atomic::AtomicBool;
 use std::time::{Duration, Instant};
 
-use crate::config::{Encoding, PlannerConfig};
+use crate::config::{CostToGo, Encoding, PlannerConfig};
 use crate::cost::{CostTerms, Evaluator, Problem};
 use crate::encoding::Frame;
 use crate::error::{PlanError, Result};
 use crate::geometry::Point;
 use crate::guidance::{Guidance, offset_on_route, offset_toward};
+use crate::lookahead::Lookahead;
 use crate::observe::{Convergence, Every, Observer, Observers};
 use crate::restriction::{SideRestriction, restrict_frame};
 use crate::swarm::BlockSearch;
@@ -396,20 +402,22 @@ impl Chain {
     }
 
     /// Fixes the altitudes of the block just fixed (`block_points`, preferences `best`): decoded from
-    /// the anchor's altitude as its search scored it; the prefix gets its 3-D length and violation.
+    /// the anchor's altitude to end within `end` (the goal's altitude for the last block, the
+    /// lookahead's window or nothing for the others), as its search scored it; the prefix gets its
+    /// 3-D length and violation.
     fn fix_vertical(
         &mut self,
         problem: &Problem,
-        v: &Vertical,
         best: &[f64],
         is_last: bool,
+        end: Option<(f64, f64)>,
         targets: &mut Vec<f64>,
         decode: &mut DecodeScratch,
     ) {
+        let Some(v) = problem.vertical.as_deref() else { return };
         block_targets(v, self, best, is_last, targets);
-        let end_altitude = is_last.then_some(v.goal_altitude);
         let profile =
-            v.decode(&self.block_points, self.anchor_altitude, end_altitude, targets, problem.safety_margin, decode);
+            v.decode_within(&self.block_points, self.anchor_altitude, end, targets, problem.safety_margin, decode);
         let flat = crate::cost::length(&self.block_points);
         self.prefix.length += profile.length - flat;
         self.prefix.violation += profile.violation;
@@ -487,6 +495,24 @@ fn search(
         }
         _ => None,
     };
+    // In 3-D a block is scored by the guide's own rest from its last station, where the guide flies
+    // (see `lookahead`); the terrain field otherwise.
+    let lookahead = match (vertical, &guidance.guide, guide_offsets.as_deref()) {
+        (Some(v), Some(route), Some(offsets))
+            if config.cost_to_go != CostToGo::StraightLine && route.first() == Some(&chain.anchor) =>
+        {
+            let anchor_target = chain.targets.last().copied().unwrap_or(v.agl_low);
+            let (z, goal_target) = (chain.anchor_altitude, chain.goal_target);
+            Lookahead::build(problem, v, route, frame, offsets, z, anchor_target, goal_target)
+        }
+        _ => None,
+    };
+    // The altitudes a 3-D block ending at station `hi - 1` must end within.
+    let end_window = |is_last: bool, hi: usize| match (&lookahead, vertical) {
+        (_, Some(v)) if is_last => Some((v.goal_altitude, v.goal_altitude)),
+        (Some(l), _) => Some(l.window(hi - 1)),
+        _ => None,
+    };
     let mut effort = Effort { evaluations: 0, iterations: 0, convergence: Vec::new(), block_status: Vec::new(), seed };
     // The convergence curve is an observer like any other, told of every iteration.
     let mut convergence = Convergence::default();
@@ -541,12 +567,17 @@ fn search(
                 return evaluator.total(&terms, to_go_2d);
             };
             block_targets(v, &chain, &x[nb..], is_last, &mut targets);
-            let end_altitude = is_last.then_some(v.goal_altitude);
+            let end_at = end_window(is_last, hi);
             let profile =
-                v.decode(&scratch, chain.anchor_altitude, end_altitude, &targets, problem.safety_margin, &mut decode);
+                v.decode_within(&scratch, chain.anchor_altitude, end_at, &targets, problem.safety_margin, &mut decode);
             terms.length = profile.length;
             terms.violation += profile.violation;
             terms.add(&chain.prefix);
+            let climbed = v.climb_weight * (chain.climb + profile.climb);
+            if let Some(l) = lookahead.as_ref().filter(|_| !is_last) {
+                let rest = l.cost_to_go(hi - 1, &end, profile.end_altitude, problem.weights.length, v.climb_weight);
+                return evaluator.total(&terms, 0.0) + rest + climbed;
+            }
             let to_go = match &guidance.terrain {
                 _ if is_last => 0.0,
                 Some(t) => t.value(&end, profile.end_altitude),
@@ -555,7 +586,7 @@ fn search(
                     (to_go_2d * to_go_2d + rise * rise).sqrt()
                 }
             };
-            evaluator.total(&terms, to_go) + v.climb_weight * (chain.climb + profile.climb)
+            evaluator.total(&terms, to_go) + climbed
         };
         observers.begin(b, lower.len(), effort.evaluations);
         let out = block.run(&mut objective, &mut rng, &mut observers, config.algorithm.operator().as_mut());
@@ -564,8 +595,8 @@ fn search(
         effort.iterations += out.iterations;
         effort.block_status.push(out.status);
         chain.fix(problem, frame, &evaluator, lo, &out.best[..nb], is_last);
-        if let Some(v) = vertical {
-            chain.fix_vertical(problem, v, &out.best[nb..], is_last, &mut targets, &mut decode);
+        if vertical.is_some() {
+            chain.fix_vertical(problem, &out.best[nb..], is_last, end_window(is_last, hi), &mut targets, &mut decode);
         }
         if let Some(g) = guide_offsets.as_deref().filter(|_| fallback_proven && chain.prefix.violation > 0.0) {
             chain.offsets.extend_from_slice(&g[hi..]);

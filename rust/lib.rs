@@ -19,6 +19,7 @@ pub mod geometry;
 pub mod guidance;
 pub mod immune;
 pub mod index;
+pub mod lookahead;
 pub mod observe;
 pub mod polygon;
 pub mod restriction;

@@ -132,6 +132,25 @@ pub struct DecodeScratch {
     altitudes: Vec<f64>,
 }
 
+impl DecodeScratch {
+    /// After a `decode`: the knots (the polyline's vertices and its cell-edge crossings) and their
+    /// altitudes.
+    pub fn knots(&self) -> (&[Point], &[f64]) {
+        (&self.knots, &self.altitudes)
+    }
+
+    /// After a `decode`: where input vertex `i` is among the knots.
+    pub fn vertex_knot(&self, i: usize) -> usize {
+        self.vertex_knots[i]
+    }
+
+    /// After a `decode`: the altitudes at knot `k` from which the end can still be reached (a union
+    /// of intervals, in order).
+    pub fn reach_at(&self, k: usize) -> &[(f64, f64)] {
+        &self.reach[self.reach_first[k]..self.reach_first[k + 1]]
+    }
+}
+
 const EMPTY: (f64, f64) = (f64::INFINITY, f64::NEG_INFINITY);
 
 /// The profile keeps this far (m) inside the band's limits: the exact check grows cells by the
@@ -318,18 +337,31 @@ impl Vertical {
         margin: f64,
         scratch: &mut DecodeScratch,
     ) -> ProfileTerms {
+        self.decode_within(points, start_altitude, end_altitude.map(|z| (z, z)), target_agl, margin, scratch)
+    }
+
+    /// `decode` to an end altitude anywhere in `end` (an interval) when given.
+    pub fn decode_within(
+        &self,
+        points: &[Point],
+        start_altitude: f64,
+        end: Option<(f64, f64)>,
+        target_agl: &[f64],
+        margin: f64,
+        scratch: &mut DecodeScratch,
+    ) -> ProfileTerms {
         self.knots(points, target_agl, margin, scratch);
         if scratch.pieces.iter().all(|p| p.count == 1) {
-            self.feasible_back_single(end_altitude, scratch);
+            self.feasible_back_single(end, scratch);
         } else {
-            self.feasible_back(end_altitude, scratch);
+            self.feasible_back(end, scratch);
         }
-        self.forward(start_altitude, end_altitude, scratch)
+        self.forward(start_altitude, end, scratch)
     }
 
     /// `feasible_back` where every piece allows one interval (no volume near the polyline, the common
     /// case): one interval per knot, no unions to merge.
-    fn feasible_back_single(&self, end_altitude: Option<f64>, s: &mut DecodeScratch) {
+    fn feasible_back_single(&self, end: Option<(f64, f64)>, s: &mut DecodeScratch) {
         let n = s.knots.len();
         s.reach.clear();
         s.reach.resize(n, EMPTY);
@@ -338,8 +370,8 @@ impl Vertical {
         if n == 0 {
             return;
         }
-        s.reach[n - 1] = match end_altitude {
-            Some(z) => meet(s.knot_band[n - 1], (z, z)),
+        s.reach[n - 1] = match end {
+            Some(window) => meet(s.knot_band[n - 1], window),
             None => s.knot_band[n - 1],
         };
         for k in (0..n - 1).rev() {
@@ -454,7 +486,7 @@ impl Vertical {
     /// The altitudes at each knot from which the end can be reached (unions of intervals, stored
     /// flattened in `reach`, knot k's from `reach_first[k]` to `reach_first[k + 1]`), built from the
     /// end backwards.
-    fn feasible_back(&self, end_altitude: Option<f64>, s: &mut DecodeScratch) {
+    fn feasible_back(&self, end: Option<(f64, f64)>, s: &mut DecodeScratch) {
         let n = s.knots.len();
         s.reach.clear();
         s.reach_first.clear();
@@ -466,8 +498,8 @@ impl Vertical {
         let mut layers: Vec<(usize, usize)> = Vec::with_capacity(n);
         let last = s.knot_band[n - 1];
         let start = s.reach.len();
-        let end = match end_altitude {
-            Some(z) => meet(last, (z, z)),
+        let end = match end {
+            Some(window) => meet(last, window),
             None => last,
         };
         if !is_empty(end) {
@@ -513,7 +545,7 @@ impl Vertical {
     /// Where nothing keeps the end reachable (the route is infeasible) it keeps to the band as long
     /// as it can, and every piece flown outside what is allowed adds its depth times its length
     /// (`VIOLATION_PER_KM`), so a search sees how far a route is from feasible.
-    fn forward(&self, start_altitude: f64, end_altitude: Option<f64>, s: &mut DecodeScratch) -> ProfileTerms {
+    fn forward(&self, start_altitude: f64, end: Option<(f64, f64)>, s: &mut DecodeScratch) -> ProfileTerms {
         let n = s.knots.len();
         s.altitudes.clear();
         let mut terms = ProfileTerms::default();
@@ -553,8 +585,8 @@ impl Vertical {
             z = next;
             s.altitudes.push(z);
         }
-        if let Some(goal) = end_altitude {
-            terms.violation += (z - goal).abs() / 1000.0;
+        if let Some(window) = end {
+            terms.violation += outside(z, window) / 1000.0;
         }
         terms.end_altitude = z;
         terms
