@@ -156,31 +156,14 @@ mod tests {
     use crate::cost::CostWeights;
     use crate::guidance::{Guidance, offset_on_route};
     use crate::termination::Until;
-    use crate::terrain::Ground;
     use crate::world::{Bounds, World};
-    use std::sync::Arc;
 
-    const DEG: f64 = std::f64::consts::PI / 180.0;
-
-    /// The tests' band (30-120 m, 15 degrees) over `z` (0.1 km cells, 100 x 200), ends at 130 m.
+    /// The tests' band (`testing::band_over`) over `z` (100 x 200 cells of 0.1 km).
     fn problem(z: Vec<f64>, start: Point, goal: Point) -> Problem {
-        let ground = Arc::new(Ground::from_elevation(0.0, 0.0, 0.1, 0.1, 100, 200, z).expect("grid"));
         let world = World::new(Bounds::new(0.0, 20.0, 0.0, 10.0).expect("bounds"), vec![], vec![]);
-        let vertical = Vertical {
-            ground,
-            agl_low: 30.0,
-            agl_high: 120.0,
-            climb: (15.0 * DEG).tan(),
-            descent: (15.0 * DEG).tan(),
-            start_altitude: 130.0,
-            goal_altitude: 130.0,
-            vertical_margin: 0.0,
-            volumes: vec![],
-            climb_weight: 1.0,
-        };
         Problem::new(world, start, goal, 0.0, 0.05, 0.0, CostWeights::default())
             .expect("problem")
-            .with_vertical(vertical)
+            .with_vertical(crate::testing::band_over(100, 200, z))
             .expect("3-D problem")
     }
 

@@ -685,24 +685,7 @@ mod tests {
     use crate::world::Bounds;
     use std::sync::Arc;
 
-    const DEG: f64 = std::f64::consts::PI / 180.0;
-
-    /// The tests' band (30-120 m, 15 degrees) over `z` (0.1 km cells), the ends at 130 m.
-    fn over(rows: usize, cols: usize, z: Vec<f64>) -> Vertical {
-        let ground = Arc::new(Ground::from_elevation(0.0, 0.0, 0.1, 0.1, rows, cols, z).expect("grid"));
-        Vertical {
-            ground,
-            agl_low: 30.0,
-            agl_high: 120.0,
-            climb: (15.0 * DEG).tan(),
-            descent: (15.0 * DEG).tan(),
-            start_altitude: 130.0,
-            goal_altitude: 130.0,
-            vertical_margin: 0.0,
-            volumes: vec![],
-            climb_weight: 1.0,
-        }
-    }
+    use crate::testing::band_over as over;
 
     #[test]
     fn knight_moves_make_the_distance_along_their_directions_exact() {

@@ -1,6 +1,30 @@
-//! Helpers shared by the unit tests: one deterministic random stream and one random threat map.
+//! Helpers shared by the unit tests: one deterministic random stream, one random threat map and
+//! one 3-D band.
 
+use std::sync::Arc;
+
+use crate::terrain::Ground;
+use crate::vertical::Vertical;
 use crate::world::Threat;
+
+/// The 3-D tests' band (30-120 m above the ground, climb and descent within 15 degrees, no volumes)
+/// over the ground `z` of `rows` x `cols` cells of 0.1 km from the origin, the ends at 130 m.
+pub fn band_over(rows: usize, cols: usize, z: Vec<f64>) -> Vertical {
+    let ground = Arc::new(Ground::from_elevation(0.0, 0.0, 0.1, 0.1, rows, cols, z).expect("grid"));
+    let grade = 15f64.to_radians().tan();
+    Vertical {
+        ground,
+        agl_low: 30.0,
+        agl_high: 120.0,
+        climb: grade,
+        descent: grade,
+        start_altitude: 130.0,
+        goal_altitude: 130.0,
+        vertical_margin: 0.0,
+        volumes: vec![],
+        climb_weight: 1.0,
+    }
+}
 
 /// A deterministic stream in [0, 1) (a 64-bit LCG, the top 53 bits); the same seed, the same stream.
 pub fn uniform(mut state: u64) -> impl FnMut() -> f64 {
