@@ -243,6 +243,13 @@ impl Ground {
         }
     }
 
+    /// Whether `p` lies within `CELL_TOLERANCE` of a grid line (a cell's edge or corner), where it
+    /// belongs to more than one cell.
+    pub fn on_edge(&self, p: &Point) -> bool {
+        distance_to_integer((p.x - self.x0) / self.dx) * self.dx <= CELL_TOLERANCE
+            || distance_to_integer((p.y - self.y0) / self.dy) * self.dy <= CELL_TOLERANCE
+    }
+
     /// Whether `p` lies within `CELL_TOLERANCE` of a grid line in both directions (a corner's
     /// neighbourhood).
     #[inline]

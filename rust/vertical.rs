@@ -447,21 +447,28 @@ impl Vertical {
                 s.vertex_knots.push(s.knots.len() - 1);
                 continue;
             }
+            let on_edge = |p: &Point| self.ground.on_edge(p);
             let (near, allowed, pieces) = (&s.near, &mut s.allowed, &mut s.pieces);
             let (knots, knot_band, knot_target, knot_ground) =
                 (&mut s.knots, &mut s.knot_band, &mut s.knot_target_agl, &mut s.knot_ground);
             self.ground.walk(&a, &b, &mut |step| match step {
                 Step::Crossing { t: 0.0, top, bottom } => {
                     // The segment's first point is the polyline's last knot: meet its band in.
+                    // (Inside by the slack at an interior vertex on a cell's edge, a crossing
+                    // too; never at the polyline's first point.)
+                    let slack = if knot_band.len() > 1 && on_edge(&a) { BAND_SLACK_M } else { 0.0 };
                     if let Some(last) = knot_band.last_mut() {
-                        *last = meet(*last, self.band_of(top, bottom, 0.0));
+                        *last = meet(*last, self.band_of(top, bottom, slack));
                     }
                 }
                 Step::Crossing { t, top, bottom } => {
                     knots.push(a + d * t);
-                    // A crossing keeps inside the band (`BAND_SLACK_M`); the polyline's own vertices
-                    // (the ends among them, at the band's floor by default) need not.
-                    knot_band.push(self.band_of(top, bottom, if t < 1.0 { BAND_SLACK_M } else { 0.0 }));
+                    // A crossing keeps inside the band (`BAND_SLACK_M`): the exact check reads the
+                    // cells before it a rounding allowance beyond it. So does an interior vertex on
+                    // a cell's edge or corner, a crossing too; the polyline's ends (at the band's
+                    // floor by default) and vertices inside a cell need not.
+                    let slack = if t < 1.0 || (k + 2 < points.len() && on_edge(&b)) { BAND_SLACK_M } else { 0.0 };
+                    knot_band.push(self.band_of(top, bottom, slack));
                     knot_target.push(ga + (gb - ga) * t);
                     knot_ground.push(top);
                 }
@@ -784,6 +791,23 @@ mod tests {
         };
         let ((x0, z0), (x1, z1)) = (at(1.0), at(1.7));
         assert!(((z1 - z0) / (1000.0 * (x1 - x0)) - (15.0 * DEG).tan()).abs() < 1e-6, "{z0} {z1}");
+    }
+
+    #[test]
+    fn a_profile_descending_from_a_vertex_on_a_cell_corner_passes_the_exact_check() {
+        // The polyline runs along a row edge (y = 0.2) and turns on a corner where the ground drops
+        // 10 m: the exact check reads the higher cells a rounding allowance into the next segment,
+        // so a vertex at the band's floor there, descending at once, failed it by nanometres.
+        let z: Vec<f64> = (0..16).map(|k| if k % 4 < 2 { 100.0 } else { 90.0 }).collect();
+        let v = vertical(Arc::new(Ground::from_elevation(0.0, 0.0, 0.1, 0.1, 4, 4, z).expect("grid")));
+        let points = [Point::new(0.05, 0.2), Point::new(0.2, 0.2), Point::new(0.35, 0.25)];
+        let p = v.profile(&points, 130.0, None, &[30.0; 3], 0.0);
+        assert_eq!(p.terms.violation, 0.0);
+        let corner = p.vertex_knots[1];
+        assert!(p.altitudes[corner] > 130.0 && p.altitudes[corner] < 130.01, "{:?}", p.altitudes);
+        assert!(p.altitudes[p.altitudes.len() - 1] < 125.0, "it descends: {:?}", p.altitudes);
+        let check = v.check(&p.points, &p.altitudes, 0.0);
+        assert!(check.first_failure.is_none(), "{check:?}");
     }
 
     #[test]
