@@ -1,7 +1,9 @@
 //! criterion benchmarks of the hot path: one cost evaluation, the distance field, one block search
 //! and full plans of the paper's scenario at the default configuration and in the paper's mode; and
 //! the same map with each circle an ellipse of equal area (aspect 4): one cost evaluation and the
-//! tangent graph, where ellipses are exact ovals.
+//! tangent graph, where ellipses are exact ovals; and in 3-D, over a synthetic 400 x 400 DEM of 75 m
+//! cells (rolling hills and a ridge with a notch, a 30 km crossing in a 30-120 m band, 15 degree
+//! climbs): the terrain field, the whole guidance, a block's profile and a cold plan.
 //! `cargo bench --bench planner`
 
 use std::hint::black_box;
@@ -9,12 +11,17 @@ use std::hint::black_box;
 use criterion::{Criterion, criterion_group, criterion_main};
 use rand::SeedableRng;
 use rand::rngs::Xoshiro256PlusPlus;
+use std::sync::Arc;
 use uavpso_rs::field::DistanceField;
 use uavpso_rs::observe::Observers;
 use uavpso_rs::swarm::{BlockSearch, NoOperator};
+use uavpso_rs::termination::Until;
 use uavpso_rs::termination::{BlockBudget, Termination};
+use uavpso_rs::terrain::Ground;
+use uavpso_rs::terrain_field::TerrainField;
+use uavpso_rs::vertical::{DecodeScratch, Vertical};
 use uavpso_rs::world::CorridorThreats;
-use uavpso_rs::{Evaluator, Frame, PlannerConfig, Point, Problem, Threat, World, plan};
+use uavpso_rs::{Bounds, CostWeights, Evaluator, Frame, Guidance, PlannerConfig, Point, Problem, Threat, World, plan};
 
 /// The straight frame of `problem` at the default configuration, and a fixed wavy path on it (its
 /// 20 control points offset by 10 sin(0.7 i) km).
@@ -139,5 +146,65 @@ fn ellipse_benches(c: &mut Criterion) {
     });
 }
 
-criterion_group!(planner, benches, ellipse_benches);
+/// The synthetic 3-D crossing (see the module docs): rolling hills 250-550 m, a ridge 350 m higher
+/// across x = 13-15 km but for a notch at y = 8-10 km.
+fn terrain_problem() -> Problem {
+    let (n, cell) = (400usize, 0.075);
+    let z: Vec<f64> = (0..n * n)
+        .map(|k| {
+            let (x, y) = (((k % n) as f64 + 0.5) * cell, ((k / n) as f64 + 0.5) * cell);
+            let hills = 400.0 + 100.0 * (x / 2.3).sin() * (y / 3.1).cos() + 50.0 * ((x + y) / 1.7).sin();
+            let ridge = if (13.0..15.0).contains(&x) && !(8.0..10.0).contains(&y) { 350.0 } else { 0.0 };
+            hills + ridge
+        })
+        .collect();
+    let ground = Ground::from_elevation(0.0, 0.0, cell, cell, n, n, z).expect("a valid grid");
+    let (start, goal) = (Point::new(1.0, 15.0), Point::new(29.0, 15.0));
+    let grade = 15f64.to_radians().tan();
+    let floor = |p: &Point| ground.at(p).0 + 30.0;
+    let vertical = Vertical {
+        start_altitude: floor(&start),
+        goal_altitude: floor(&goal),
+        ground: Arc::new(ground),
+        agl_low: 30.0,
+        agl_high: 120.0,
+        climb: grade,
+        descent: grade,
+        vertical_margin: 10.0,
+        volumes: vec![],
+        climb_weight: 1.0,
+    };
+    let world = World::new(Bounds::new(0.0, 30.0, 0.0, 30.0).expect("bounds"), vec![], vec![]);
+    Problem::new(world, start, goal, 0.0, 0.05, 0.0, CostWeights::default())
+        .expect("valid")
+        .with_vertical(vertical)
+        .expect("a valid 3-D problem")
+}
+
+fn terrain_benches(c: &mut Criterion) {
+    let problem = terrain_problem();
+    let v = problem.vertical.as_deref().expect("3-D");
+    let config = PlannerConfig::default();
+    c.bench_function("3-D/terrain field, goal-directed (160,000 cells)", |b| {
+        b.iter(|| TerrainField::build(v, black_box(&problem.world), Some(problem.start), problem.goal, 0.0))
+    });
+    c.bench_function("3-D/guidance (field, departure, string-pulled guide)", |b| {
+        b.iter(|| Guidance::build(black_box(&problem), &config, Until::NEVER))
+    });
+    // A block as the chain scores one: five legs of 1.4 km on a slight zigzag.
+    let block: Vec<Point> = (0..6).map(|i| Point::new(1.0 + 1.4 * i as f64, 15.0 + 0.3 * (i % 2) as f64)).collect();
+    let targets = vec![v.agl_low; block.len()];
+    let mut scratch = DecodeScratch::default();
+    c.bench_function("3-D/profile of a block (five legs, 7 km)", |b| {
+        b.iter(|| v.decode(black_box(&block), v.start_altitude, None, &targets, 0.0, &mut scratch))
+    });
+    let mut group = c.benchmark_group("3-D");
+    group.sample_size(20);
+    group.bench_function("plan, cold (default configuration, seed 1)", |b| {
+        b.iter(|| plan(black_box(&problem), &config, Some(1)).expect("plans"))
+    });
+    group.finish();
+}
+
+criterion_group!(planner, benches, ellipse_benches, terrain_benches);
 criterion_main!(planner);
