@@ -19,8 +19,8 @@
 //! straight distance from its cell to the start, a consistent bound) and stops once the priorities
 //! pass the start's first route: a cell left unlabelled then costs at least
 //! what the sweep reached less its distance from the start, a bound that no path through it can
-//! beat, so the search never prefers one. On a 30 km crossing of Jacksboro it labels a fifth of the
-//! cells a full sweep does.
+//! beat, so the search never prefers one. On a 30 km crossing of Jacksboro it labels 4-10% of the
+//! cells.
 //!
 //! Carrying a couple of intervals per cell is a heuristic (a longer route with a wider interval can be
 //! lost to a shorter, narrower one); it is a guide, and every path is checked exactly. What it
@@ -214,7 +214,7 @@ impl TerrainField {
                     // The start's first route: its priority is its length from the start. Going on
                     // past it (by 1% + 0.5 km until 2026-12-17, for exact labels on the routes a
                     // little off it) labelled twice the cells and gave Jacksboro's crossings the
-                    // same plans: the swarm did not beat the guide either way.
+                    // same plans, bit for bit.
                     stop = label.distance + field.to_start(toward, cell);
                 }
                 field.relax(&sweep, slot, label, &mut queue, &mut covered);
