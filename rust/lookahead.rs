@@ -19,7 +19,7 @@
 
 use crate::cost::{Evaluator, Problem};
 use crate::encoding::Frame;
-use crate::geometry::{Point, point_segment_distance};
+use crate::geometry::{Point, closest_parameter};
 use crate::vertical::{DecodeScratch, Vertical};
 
 /// What is left of the guide after each station (see the module docs).
@@ -44,11 +44,9 @@ struct Ahead {
 fn position_on(route: &[Point], p: &Point) -> (usize, f64) {
     let mut best = (0, 0.0, f64::INFINITY);
     for (k, w) in route.windows(2).enumerate() {
-        let d = point_segment_distance(p, &w[0], &w[1]);
+        let t = closest_parameter(p, &w[0], &w[1]);
+        let d = (w[0] + (w[1] - w[0]) * t - p).norm();
         if d < best.2 {
-            let ab = w[1] - w[0];
-            let len2 = ab.dot(&ab);
-            let t = if len2 > 0.0 { ((p - w[0]).dot(&ab) / len2).clamp(0.0, 1.0) } else { 0.0 };
             best = (k, t, d);
         }
     }
@@ -136,9 +134,9 @@ impl Lookahead {
         self.stations[i].window
     }
 
-    /// The cost to go of a block ending at `end`, altitude `z`, at station `i`: the guide's rest from
-    /// the station plus the way back onto it (`length_weight` per km across, `climb_weight` per km
-    /// of height regained).
+    /// The cost to go of a block ending at `end`, altitude `z`, at station `i`: the least, over that
+    /// station and the later ones, of the guide's rest from there plus the straight way there
+    /// (`length_weight` per km) and the height to regain (`climb_weight` per km).
     pub fn cost_to_go(&self, i: usize, end: &Point, z: f64, length_weight: f64, climb_weight: f64) -> f64 {
         self.stations[i..]
             .iter()
@@ -154,6 +152,7 @@ mod tests {
     use super::*;
     use crate::config::PlannerConfig;
     use crate::cost::CostWeights;
+    use crate::geometry::point_segment_distance;
     use crate::guidance::{Guidance, offset_on_route};
     use crate::termination::Until;
     use crate::world::{Bounds, World};
