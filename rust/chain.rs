@@ -546,6 +546,7 @@ fn search(
             infeasible_from: evaluator.penalty_floor(),
         };
         let corridors = block_corridors(problem, frame, &chain, lo, hi, is_last);
+        let block_end = end_window(is_last, hi);
         let mut scratch: Vec<Point> = Vec::with_capacity(hi - lo + 2);
         let nb = hi - lo;
         let mut objective = |x: &[f64]| {
@@ -567,9 +568,14 @@ fn search(
                 return evaluator.total(&terms, to_go_2d);
             };
             block_targets(v, &chain, &x[nb..], is_last, &mut targets);
-            let end_at = end_window(is_last, hi);
-            let profile =
-                v.decode_within(&scratch, chain.anchor_altitude, end_at, &targets, problem.safety_margin, &mut decode);
+            let profile = v.decode_within(
+                &scratch,
+                chain.anchor_altitude,
+                block_end,
+                &targets,
+                problem.safety_margin,
+                &mut decode,
+            );
             terms.length = profile.length;
             terms.violation += profile.violation;
             terms.add(&chain.prefix);
@@ -596,7 +602,7 @@ fn search(
         effort.block_status.push(out.status);
         chain.fix(problem, frame, &evaluator, lo, &out.best[..nb], is_last);
         if vertical.is_some() {
-            chain.fix_vertical(problem, &out.best[nb..], is_last, end_window(is_last, hi), &mut targets, &mut decode);
+            chain.fix_vertical(problem, &out.best[nb..], is_last, block_end, &mut targets, &mut decode);
         }
         if let Some(g) = guide_offsets.as_deref().filter(|_| fallback_proven && chain.prefix.violation > 0.0) {
             chain.offsets.extend_from_slice(&g[hi..]);
