@@ -425,8 +425,13 @@ fn step_back(
     (here.0 <= here.1).then_some(here)
 }
 
-/// The departure search: altitude layers this far apart (m), within this radius of the start (km).
+/// The departure search: altitude layers at most this far apart (m), within this radius of the start
+/// (km). Closer where one cell's step climbs or descends less (a metre a cell at 60 degrees: 1.7 m),
+/// so that a step can reach the next layer: on coarser layers a departure could never change height.
 const DEPARTURE_LAYER_M: f64 = 5.0;
+/// The states (cells of the window times layers) the departure search may hold: where the climb per
+/// step is so small that its layers would be more, they are coarsened to this many.
+const DEPARTURE_MAX_STATES: f64 = 4_194_304.0;
 /// The radius is at most `DEPARTURE_RADIUS_CELLS` cells: on a fine grid (a metre a cell) a way out
 /// is a few cells long, and a window of kilometres would hold millions of states to search when
 /// none exists.
@@ -471,8 +476,9 @@ impl TerrainField {
 
     /// A way out of a start the field's routes cannot leave at its altitude `z` (the band's floor on
     /// a slope, a cell edge too close to climb over): the shortest path over the cell centres within
-    /// `DEPARTURE_RADIUS_KM` (and `DEPARTURE_RADIUS_CELLS`) of `start`, its altitude on layers `DEPARTURE_LAYER_M` apart, to a
-    /// centre at an altitude one of the field's routes holds from there. Each step keeps the band of
+    /// `DEPARTURE_RADIUS_KM` (and `DEPARTURE_RADIUS_CELLS`) of `start`, its altitude on layers through
+    /// `z` (`DEPARTURE_LAYER_M` apart at most), to a centre at an altitude one of the field's routes
+    /// holds from there. Each step keeps the band of
     /// both cells at the edge it crosses (all four at a corner) and the climb limits, so the polyline
     /// admits a feasible profile. Returns its points (the start first) and the altitude it ends at, or
     /// None when the field's own route leaves the start (no departure needed) or no way out is found.
@@ -493,32 +499,45 @@ impl TerrainField {
                 (top + vertical.agl_low + 1e-3, bottom + vertical.agl_high - 1e-3)
             }
         };
-        let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+        let (mut lo, mut hi, mut highest_floor) = (f64::INFINITY, f64::NEG_INFINITY, f64::NEG_INFINITY);
         for r in r0..=r1 {
             for c in c0..=c1 {
                 let (a, b) = band(r, c);
                 if a <= b {
                     lo = lo.min(a);
                     hi = hi.max(b);
+                    highest_floor = highest_floor.max(a);
                 }
             }
         }
         if lo > hi {
             return None;
         }
-        let base = (lo / DEPARTURE_LAYER_M).ceil();
-        let layers = ((hi / DEPARTURE_LAYER_M).floor() - base) as usize + 1;
-        let altitude = |j: usize| (base + j as f64) * DEPARTURE_LAYER_M;
+        let (up, down) = (vertical.climb * (1.0 - 1e-9), vertical.descent * (1.0 - 1e-9));
+        // Under an unbounded (or very high) ceiling the layers stop where a climb across the window
+        // from the start or the highest floor would: no departure needs more.
+        let span_m = 1000.0 * ((nr as f64 * self.dy).powi(2) + (nc as f64 * self.dx).powi(2)).sqrt();
+        hi = hi.min(highest_floor.max(z) + up * span_m);
+        // The layers: no farther apart than the least a straight step climbs or descends (a hair
+        // less, so that the step reaches the next one), nor than the states allow.
+        let step_m = 1000.0 * self.dx.min(self.dy);
+        let cells = (nr * nc) as f64;
+        let layer_m =
+            (0.999 * up.min(down) * step_m).min(DEPARTURE_LAYER_M).max((hi - lo) * cells / DEPARTURE_MAX_STATES);
+        // Layers through the start's own altitude: from a start on a cell's centre the first state
+        // is that altitude itself (nothing else is reachable over no run).
+        let base = ((lo - z) / layer_m).ceil();
+        let layers = (((hi - z) / layer_m).floor() - base) as usize + 1;
+        let altitude = |j: usize| z + (base + j as f64) * layer_m;
         let layer_range = |(a, b): (f64, f64)| -> Option<(usize, usize)> {
-            let first = ((a / DEPARTURE_LAYER_M).ceil() - base).max(0.0);
-            let last = ((b / DEPARTURE_LAYER_M).floor() - base).min(layers as f64 - 1.0);
+            let first = (((a - z) / layer_m).ceil() - base).max(0.0);
+            let last = (((b - z) / layer_m).floor() - base).min(layers as f64 - 1.0);
             (first <= last).then_some((first as usize, last as usize))
         };
         let n = nr * nc * layers;
         let mut dist = vec![f64::INFINITY; n];
         let mut parent = vec![u32::MAX; n];
         let id = |r: usize, c: usize, j: usize| ((r - r0) * nc + (c - c0)) * layers + j;
-        let (up, down) = (vertical.climb * (1.0 - 1e-9), vertical.descent * (1.0 - 1e-9));
         // A* toward the goal: a state's priority is its distance plus its cell centre's straight
         // distance to the goal, a consistent bound on what any field route from there adds.
         let to_goal = |r: usize, c: usize| (self.centre(r * self.cols + c) - self.goal).norm();
@@ -780,6 +799,49 @@ mod tests {
         let world = World::new(Bounds::new(0.0, 0.9, 0.0, 0.9).expect("bounds"), vec![], vec![]);
         let f = TerrainField::build(&fine, &world, Some(Point::new(0.1, 0.1)), Point::new(0.8, 0.8), 0.0);
         assert_eq!(f.departure_window(450 * 900 + 450), (418, 418, 482, 482));
+    }
+
+    #[test]
+    fn a_start_on_a_fine_grid_climbs_in_a_departure_to_a_step_it_cannot_climb_straight() {
+        // 1 m cells, 60 degree climbs (1.73 m a cell), the band 100-200 m: ground at 0 between
+        // x = 30 and 50 m, 90 m east of it (the edge is crossed only between 190 and 200 m), 300 m
+        // west of it (never crossed). The start, on a cell's centre 4.5 m from the edge at 151.3 m,
+        // can climb 7.8 m before the edge, and no centre of the strip is 23 m from it: it must
+        // first climb in a loop. The search's layers of 5 m held no state at the start's altitude
+        // and could never be reached by a step of 1.73 m: it found no departure.
+        let (rows, cols) = (100, 200);
+        let ground = |c: usize| match c {
+            0..30 => 300.0,
+            30..50 => 0.0,
+            _ => 90.0,
+        };
+        let z = (0..rows * cols).map(|k| ground(k % cols)).collect();
+        let grade = 60f64.to_radians().tan();
+        let v = Vertical {
+            ground: Arc::new(Ground::from_elevation(0.0, 0.0, 0.001, 0.001, rows, cols, z).expect("grid")),
+            agl_low: 100.0,
+            agl_high: 200.0,
+            climb: grade,
+            descent: grade,
+            start_altitude: 151.3,
+            goal_altitude: 240.0,
+            ..over(1, 1, vec![0.0])
+        };
+        let world = World::new(Bounds::new(0.0, 0.2, 0.0, 0.1).expect("bounds"), vec![], vec![]);
+        let (start, goal) = (Point::new(0.0455, 0.0505), Point::new(0.1505, 0.0505));
+        let f = TerrainField::build(&v, &world, None, goal, 0.0);
+        assert!(f.needs_departure(start, 151.3));
+        let (departure, z) = f.departure(&v, start, 151.3).expect("a departure");
+        assert_eq!(departure[0], start);
+        // It ends higher, at a centre of the strip from which the field's route holds.
+        let end = departure[departure.len() - 1];
+        assert!(z > 151.3 + 5.0 && (0.030..0.050).contains(&end.x) && !f.needs_departure(end, z), "{end:?} at {z}");
+        // The departure and the field's route on from its end fly, by the exact check.
+        let route = f.route(end, z).expect("a route");
+        let path: Vec<Point> = departure.iter().chain(route.iter().skip(1)).copied().collect();
+        let p = v.profile(&path, 151.3, Some(240.0), &vec![100.0; path.len()], 0.0);
+        assert_eq!(p.terms.violation, 0.0);
+        assert!(v.check(&p.points, &p.altitudes, 0.0).first_failure.is_none());
     }
 
     #[test]
