@@ -8,7 +8,12 @@ cylinder of radius ``R + drone_size`` (MetaBox's collision radius), the band 100
 ground (MetaBox's node band; here it holds along the whole track, which MetaBox asks only of its
 nodes), start and goal 150 m above the ground as MetaBox puts them, climbs and descents within
 ``--climb-deg``, and the map ``[1, 899]`` m (MetaBox's node bounds, within the grid its terrain test
-reads). One ``plan()`` per instance and seed, default configuration.
+reads), the plan's safety margin MetaBox's ``danger_dist`` (10 m). One ``plan()`` per instance and
+seed, default configuration; where it is infeasible, planned again with what MetaBox does not
+require let go (:func:`relaxations`: MetaBox's collision test reads only the cylinders and the
+ground, while its danger zone and its node band are costs): the ceiling raised to 2,000 m above the
+ground, then the margin to 0, then both, until a plan is feasible (``--no-relax``: the first plan
+only). The cold time counts every plan tried.
 
 Scored three ways, by ``metabox_peer.score`` (MetaBox's ``Terrain.func``, its threat rule and
 ``are_paths_clear``, and the dense 1 m check). MetaBox's cost is SPSO's (its spherical-vector
@@ -26,10 +31,10 @@ penalty J5), so the breakdown reports SPSO's cost terms too.
   by both the dense check's and MetaBox's reading of it. A few legs, each checked, and the nodes the
   planned track's own points (100-200 m above the ground with the default band).
 
-``--ceiling-m`` widens the band's top: MetaBox asks the band of its nodes only, its legs need only
-clear the ground, so where the ground rises faster than a 100 m band can follow, a higher ceiling
-finds the route (its nodes may then lie above 200 m, which MetaBox's encoding clips but its cost
-takes as any node).
+``--ceiling-m`` widens the band's top from the start: MetaBox asks the band of its nodes only, its
+legs need only clear the ground, so where the ground rises faster than a 100 m band can follow, a
+higher ceiling finds the route (its nodes may then lie above 200 m, which MetaBox's encoding clips
+but its cost takes as any node).
 
     make dev && /work/metabox-venv/bin/pip install pymap3d
     PYTHONPATH=python /work/metabox-venv/bin/python benches/metabox_ours.py --seeds 3 \\
@@ -44,6 +49,7 @@ import math
 import statistics
 import sys
 import time
+from collections import Counter
 from pathlib import Path
 
 import numpy as np
@@ -168,15 +174,49 @@ def _scored(inst: mp.Instance, path_abs: np.ndarray) -> dict:
     }
 
 
+def relaxations(margin_m: float, ceiling_m: float) -> list[tuple[float, float]]:
+    """The (margin m, ceiling m above the ground) a plan tries in turn until one is feasible: the
+    danger zone and the node band held, then each let go to what MetaBox itself requires (its
+    collision test reads only the cylinders and the ground; ``danger_dist`` and the band are costs,
+    and the band its nodes' alone): the ceiling raised to :data:`RELAXED_CEILING_M`, then the margin
+    to 0, then both. Without duplicates (a margin of 0 or a ceiling that high asked for is kept)."""
+    out: list[tuple[float, float]] = []
+    for rung in (
+        (margin_m, ceiling_m),
+        (margin_m, max(ceiling_m, RELAXED_CEILING_M)),
+        (0.0, ceiling_m),
+        (0.0, max(ceiling_m, RELAXED_CEILING_M)),
+    ):
+        if rung not in out:
+            out.append(rung)
+    return out
+
+
+#: The ceiling (m above the ground) a relaxed plan may climb to where the node band cannot be held.
+RELAXED_CEILING_M = 2000.0
+
+
 def run(
-    inst: mp.Instance, seed: int, climb_deg: float, ceiling_m: float = BAND_M[1], margin_m: float = 0.0
+    inst: mp.Instance,
+    seed: int,
+    climb_deg: float,
+    ceiling_m: float = BAND_M[1],
+    margin_m: float = 0.0,
+    relax: bool = True,
 ) -> dict:
-    """One plan of one instance, scored (module docstring)."""
-    sc = scenario_of(inst, climb_deg, ceiling_m)
-    config = up.PlannerConfig(safety_margin=margin_m / 1000.0)
-    t0 = time.perf_counter()
-    r = up.plan(sc, config.replace(seed=seed))
-    cold_ms = (time.perf_counter() - t0) * 1e3
+    """One plan of one instance, scored (module docstring); with ``relax``, planned again under
+    each of :func:`relaxations` in turn while the plan is infeasible (the cold time counts them
+    all; the warm one replans the last)."""
+    rungs = relaxations(margin_m, ceiling_m) if relax else [(margin_m, ceiling_m)]
+    cold_ms = 0.0
+    for held_margin_m, held_ceiling_m in rungs:
+        sc = scenario_of(inst, climb_deg, held_ceiling_m)
+        config = up.PlannerConfig(safety_margin=held_margin_m / 1000.0)
+        t0 = time.perf_counter()
+        r = up.plan(sc, config.replace(seed=seed))
+        cold_ms += (time.perf_counter() - t0) * 1e3
+        if r.feasible:
+            break
     t0 = time.perf_counter()
     up.plan(sc, config.replace(seed=seed + 1000))  # the same scenario again: its guidance kept
     warm_ms = (time.perf_counter() - t0) * 1e3
@@ -189,6 +229,8 @@ def run(
         "seed": seed,
         "feasible": bool(r.feasible),
         "status": str(r.status.value),
+        "held": [held_margin_m, held_ceiling_m],
+        "attempts": rungs.index((held_margin_m, held_ceiling_m)) + 1,
         "length_3d_m": r.length_km * 1000.0,
         "cold_ms": cold_ms,
         "warm_ms": warm_ms,
@@ -198,10 +240,15 @@ def run(
     twelve = twelve_points(track)
     out["twelve"] = _scored(inst, twelve)
     out["twelve_path"] = twelve.tolist()
-    pull = pulled(inst, track, margin_m)
+    pull = pulled(inst, track, held_margin_m)
     out["pulled"] = _scored(inst, pull) if len(pull) >= 3 else _scored(inst, twelve_points(pull, 1))
     out["pulled_path"] = pull.tolist()
     return out
+
+
+def _held(rec: dict) -> str:
+    margin_m, ceiling_m = rec.get("held", (math.nan, math.nan))
+    return f"{margin_m:g} / {ceiling_m:g}"
 
 
 def _free(recs: list[dict], part: str) -> str:
@@ -221,9 +268,10 @@ def baseline_medians(path: Path) -> dict[int, dict[str, float]]:
 
 
 HEADER = (
-    "| instance | corridor | feasible | track free (MetaBox / dense) | 12-pt free (MetaBox / dense) "
+    "| instance | corridor | feasible | held (margin / ceiling m) | track free (MetaBox / dense) "
+    "| 12-pt free (MetaBox / dense) "
     "| 12-pt cost median | pulled free (MetaBox / dense) | pulled nodes | pulled cost median "
-    "| best baseline median | lower | cold ms | warm ms |\n" + "|---" * 13 + "|"
+    "| best baseline median | lower | cold ms | warm ms |\n" + "|---" * 14 + "|"
 )
 
 
@@ -241,6 +289,7 @@ def row(index: int, recs: list[dict], medians: dict[int, dict[str, float]]) -> s
         str(index),
         corridor,
         f"{sum(r['feasible'] for r in recs)}/{n}",
+        ", ".join(sorted({_held(r) for r in recs})),
         _free(recs, "track"),
         _free(recs, "twelve"),
         f"{cost:.1f}",
@@ -269,6 +318,8 @@ def summary(rows: list[dict], baselines: Path) -> str:
     def free(part: str, among: list[int]) -> int:
         return sum(all(r[part]["metabox_free"] and r[part]["dense_free"] for r in by[i]) for i in among)
 
+    relaxed = [r for r in flat if r.get("attempts", 1) > 1]
+    held = ", ".join(f"{k} m held on {n}" for k, n in sorted(Counter(map(_held, relaxed)).items()))
     wins = sum(
         statistics.median(r["pulled"]["cost"] for r in rs)
         < min(medians.get(i, {}).values(), default=math.nan)
@@ -280,6 +331,7 @@ def summary(rows: list[dict], baselines: Path) -> str:
         f"track collision-free (MetaBox and dense) on {free('track', routes)} of {len(routes)}; "
         f"pulled on {free('pulled', routes)} of {len(routes)}; 12 points on {free('twelve', routes)}",
         f"pulled cost below the best baseline median on {wins} of {len(by)} instances",
+        f"relaxed (a later plan returned) on {len(relaxed)} of {len(flat)} plans: " + (held or "none"),
         "baseline runs collision-free by MetaBox's test: "
         + ", ".join(
             f"{o} {sum(r['metabox']['collision_free'] for r in runs if r['optimiser'] == o)}"
@@ -324,6 +376,11 @@ def main(argv: list[str] | None = None) -> int:
         type=float,
         help="the plan's safety margin from the threat cylinders, m (default MetaBox's danger_dist)",
     )
+    ap.add_argument(
+        "--no-relax",
+        action="store_true",
+        help="one plan under the margin and ceiling given, never relaxed (see relaxations())",
+    )
     ap.add_argument("--baselines", type=Path, default=mp.DATA_DIR / "baselines.json")
     ap.add_argument("--out", type=Path)
     ap.add_argument(
@@ -350,7 +407,9 @@ def main(argv: list[str] | None = None) -> int:
         corridor = mp.threat_corridor(p)["corridor"]
         try:
             margin = float(inst.model["danger_dist"]) if a.margin_m is None else a.margin_m
-            recs = [run(inst, seed, a.climb_deg, a.ceiling_m, margin) for seed in range(1, a.seeds + 1)]
+            relax = not a.no_relax
+            seeds = range(1, a.seeds + 1)
+            recs = [run(inst, seed, a.climb_deg, a.ceiling_m, margin, relax) for seed in seeds]
         except up.InvalidScenarioError as exc:
             # MetaBox keeps only the start clear of threats: a goal inside one has no path at all.
             recs = [{"instance": inst.index, "refused": str(exc)}]

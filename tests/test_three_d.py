@@ -159,6 +159,37 @@ def test_a_plan_over_terrain_finds_the_pass_and_an_independent_check_passes_it(s
     assert r.altitude_m[-1] == pytest.approx(sc.goal_altitude)
 
 
+@pytest.mark.parametrize("seed", [1, 2, 3])
+def test_a_start_on_a_fine_grid_below_a_step_climbs_before_it_and_plans_feasibly(seed):
+    """1 m cells (MetaBox's), climbs of 60 degrees (1.73 m a cell), the band 100-200 m: a pocket of
+    ground at 0 m, 20 x 12 m, walled by 300 m ground (never crossed) but to the east, where a step
+    to 90 m is crossed only between 190 and 200 m. The start, on a cell's centre 4.5 m before the
+    step at 151.3 m, must first climb in a loop (out west and back): the departure search, whose
+    5 m layers held no state at the start's altitude and could never be reached by a step of
+    1.73 m, found none, and the plan flew the field's route as it was, into the band's floor."""
+    z = np.full((60, 200), 300.0)
+    z[20:32, 30:50], z[:, 50:] = 0.0, 90.0
+    sc = up.Scenario(
+        (0.0455, 0.0255),
+        (0.1805, 0.0255),
+        bounds=(0.0, 0.2, 0.0, 0.06),
+        terrain=terrain.Dem(z, 0.001),
+        agl_limits_m=(100.0, 200.0),
+        start_altitude_m=151.3,
+        goal_altitude_m=240.0,
+        max_climb_deg=60.0,
+        max_descent_deg=60.0,
+        uav_speed=0.05,
+    )
+    r = up.plan(sc, up.PlannerConfig(seed=seed, safety_margin=0.0))
+    assert r.feasible and r.route_known, r
+    rep = reference_check(sc, r.path, r.altitude_m, margin=0.0, vertical_margin=0.0)
+    assert rep.feasible, rep
+    # Out west first, then over the step at 190 m or more.
+    k = int(np.argmax(r.path[:, 0] >= 0.050))
+    assert r.path[:k, 0].min() < 0.040 and r.altitude_m[0] == 151.3 and r.altitude_m[k] >= 190.0 - 1e-6
+
+
 def test_a_zone_is_flown_over_where_shorter_and_never_entered():
     # Flat ground at 0 m, band up to 400 m: a zone from the ground to 200 m across the whole map is
     # flown over (no way round); one that leaves room round it but reaches up to 2 km is gone round.
