@@ -428,7 +428,7 @@ fn step_back(
 /// The departure search: altitude layers at most this far apart (m), within this radius of the start
 /// (km). Closer where one cell's step climbs or descends less (a metre a cell at 60 degrees: 1.7 m),
 /// so that a step can reach the next layer: on coarser layers a departure could never change height.
-const DEPARTURE_LAYER_M: f64 = 5.0;
+const DEPARTURE_LAYER_M: f64 = 2.5;
 /// The states (cells of the window times layers) the departure search may hold: where the climb per
 /// step is so small that its layers would be more, they are coarsened to this many.
 const DEPARTURE_MAX_STATES: f64 = 4_194_304.0;
