@@ -8,7 +8,9 @@ cylinder of radius ``R + drone_size`` (MetaBox's collision radius), the band 100
 ground (MetaBox's node band; here it holds along the whole track, which MetaBox asks only of its
 nodes), start and goal 150 m above the ground as MetaBox puts them, climbs and descents within
 ``--climb-deg``, and the map ``[1, 899]`` m (MetaBox's node bounds, within the grid its terrain test
-reads), the plan's safety margin MetaBox's ``danger_dist`` (10 m). One ``plan()`` per instance and
+reads), the plan's safety margin MetaBox's ``danger_dist`` (10 m), the preferred height above the
+ground 150 m (``--preferred-agl-m``: MetaBox's J3 charges every node its distance from 150 m; without
+it the planner rides the band's floor, where the shortest 3-D routes are). One ``plan()`` per instance and
 seed, default configuration; where it is infeasible, planned again with what MetaBox does not
 require let go (:func:`relaxations`: MetaBox's collision test reads only the cylinders and the
 ground, while its danger zone and its node band are costs): the ceiling raised to 2,000 m above the
@@ -77,7 +79,9 @@ def metabox_xy(points_km: np.ndarray) -> np.ndarray:
     return np.asarray(points_km) * 1000.0 + 0.5
 
 
-def scenario_of(inst: mp.Instance, climb_deg: float, ceiling_m: float = BAND_M[1]) -> up.Scenario:
+def scenario_of(
+    inst: mp.Instance, climb_deg: float, ceiling_m: float = BAND_M[1], preferred_m: float | None = None
+) -> up.Scenario:
     """The instance as a uavpso_rs 3-D scenario (module docstring)."""
     ds = float(inst.model["drone_size"])
     threats = tuple(up.CircleThreat(*local_km(tx, ty), (r + ds) / 1000.0) for tx, ty, _, r in inst.threats)
@@ -95,6 +99,7 @@ def scenario_of(inst: mp.Instance, climb_deg: float, ceiling_m: float = BAND_M[1
         goal_altitude_m=float(ground[1] + g[2]),
         max_climb_deg=climb_deg,
         max_descent_deg=climb_deg,
+        preferred_agl_m=preferred_m,
         uav_speed=0.05,
         name=f"metabox-{inst.index:02d}",
     )
@@ -203,6 +208,8 @@ def run(
     ceiling_m: float = BAND_M[1],
     margin_m: float = 0.0,
     relax: bool = True,
+    preferred_m: float | None = None,
+    weight_height: float = 1.0,
 ) -> dict:
     """One plan of one instance, scored (module docstring); with ``relax``, planned again under
     each of :func:`relaxations` in turn while the plan is infeasible (the cold time counts them
@@ -210,8 +217,8 @@ def run(
     rungs = relaxations(margin_m, ceiling_m) if relax else [(margin_m, ceiling_m)]
     cold_ms = 0.0
     for held_margin_m, held_ceiling_m in rungs:
-        sc = scenario_of(inst, climb_deg, held_ceiling_m)
-        config = up.PlannerConfig(safety_margin=held_margin_m / 1000.0)
+        sc = scenario_of(inst, climb_deg, held_ceiling_m, preferred_m)
+        config = up.PlannerConfig(safety_margin=held_margin_m / 1000.0, weight_height=weight_height)
         t0 = time.perf_counter()
         r = up.plan(sc, config.replace(seed=seed))
         cold_ms += (time.perf_counter() - t0) * 1e3
@@ -381,6 +388,16 @@ def main(argv: list[str] | None = None) -> int:
         action="store_true",
         help="one plan under the margin and ceiling given, never relaxed (see relaxations())",
     )
+    ap.add_argument(
+        "--preferred-agl-m",
+        type=lambda text: None if text == "none" else float(text),
+        default=NODE_ALTITUDE_M,
+        help="the height above the ground the plan prefers (default MetaBox's node altitude, 150 m, "
+        "which its J3 asks of every node; 'none': the band's floor)",
+    )
+    ap.add_argument(
+        "--weight-height", type=float, default=1.0, help="its weight (PlannerConfig.weight_height)"
+    )
     ap.add_argument("--baselines", type=Path, default=mp.DATA_DIR / "baselines.json")
     ap.add_argument("--out", type=Path)
     ap.add_argument(
@@ -409,7 +426,10 @@ def main(argv: list[str] | None = None) -> int:
             margin = float(inst.model["danger_dist"]) if a.margin_m is None else a.margin_m
             relax = not a.no_relax
             seeds = range(1, a.seeds + 1)
-            recs = [run(inst, seed, a.climb_deg, a.ceiling_m, margin, relax) for seed in seeds]
+            recs = [
+                run(inst, seed, a.climb_deg, a.ceiling_m, margin, relax, a.preferred_agl_m, a.weight_height)
+                for seed in seeds
+            ]
         except up.InvalidScenarioError as exc:
             # MetaBox keeps only the start clear of threats: a goal inside one has no path at all.
             recs = [{"instance": inst.index, "refused": str(exc)}]

@@ -173,6 +173,7 @@ fn terrain_problem() -> Problem {
         vertical_margin: 10.0,
         volumes: vec![],
         climb_weight: 1.0,
+        preferred: None,
     };
     let world = World::new(Bounds::new(0.0, 30.0, 0.0, 30.0).expect("bounds"), vec![], vec![]);
     Problem::new(world, start, goal, 0.0, 0.05, 0.0, CostWeights::default())

@@ -35,7 +35,7 @@ use crate::observe::{Convergence, Every, Observer, Observers};
 use crate::restriction::{SideRestriction, restrict_frame};
 use crate::swarm::BlockSearch;
 use crate::termination::{BlockBudget, Cancel, Status, Until};
-use crate::vertical::{DecodeScratch, Profile, Vertical};
+use crate::vertical::{DecodeScratch, OPEN_BAND_SPAN_M, Profile, Vertical};
 use crate::world::CorridorThreats;
 
 /// A finished plan.
@@ -225,14 +225,14 @@ impl Candidate {
         let mut targets = targets;
         if let Some(v) = &problem.vertical {
             if targets.len() != points.len() {
-                targets = vec![v.agl_low; points.len()];
+                targets = vec![v.default_target(); points.len()];
             }
             let p = v.profile(&points, v.start_altitude, Some(v.goal_altitude), &targets, problem.safety_margin);
             let check = v.check(&p.points, &p.altitudes, problem.safety_margin);
             vertical_ok = p.terms.violation == 0.0 && check.first_failure.is_none();
             terms.length = p.terms.length;
             terms.violation += p.terms.violation + if check.first_failure.is_some() { VERTICAL_FAILURE } else { 0.0 };
-            cost = evaluator.total(&terms, 0.0) + v.climb_weight * p.terms.climb;
+            cost = evaluator.total(&terms, 0.0) + v.climb_weight * p.terms.climb + v.deviation_cost(&p.terms);
             profile = Some(p);
         }
         Self {
@@ -257,15 +257,17 @@ impl Candidate {
 /// it never ranks as feasible.
 const VERTICAL_FAILURE: f64 = 1.0;
 
-/// The span of altitudes above the band's floor the swarm's preferences cover (m) when the band has
-/// no ceiling.
-const OPEN_BAND_SPAN_M: f64 = 500.0;
-
 /// A control point's altitude preference `u` in [0, 1] as metres above the ground: the band's floor
 /// to its ceiling (or `OPEN_BAND_SPAN_M` above the floor).
 fn target_agl(v: &Vertical, u: f64) -> f64 {
     let span = (v.agl_high - v.agl_low).min(OPEN_BAND_SPAN_M);
     v.agl_low + u * span
+}
+
+/// The preference `u` whose `target_agl` is `agl` (clamped to [0, 1]).
+fn preference_of(v: &Vertical, agl: f64) -> f64 {
+    let span = (v.agl_high - v.agl_low).min(OPEN_BAND_SPAN_M);
+    ((agl - v.agl_low) / span).clamp(0.0, 1.0)
 }
 
 /// When a plan's guidance gives up: at half of the plan's deadline (the swarm gets the rest, and
@@ -326,7 +328,8 @@ impl Outcome {
 
 /// The fixed part of the route as the chain goes on: the polyline so far (as offsets), its cost
 /// terms, and where, when and heading which way the next block starts; in 3-D also the altitude
-/// there, the targets so far (m above the ground, one per point from the start) and the climb.
+/// there, the targets so far (m above the ground, one per point from the start), the climb and the
+/// deviation from a preferred height.
 struct Chain {
     offsets: Vec<f64>,
     prefix: CostTerms,
@@ -336,6 +339,8 @@ struct Chain {
     anchor_altitude: f64,
     targets: Vec<f64>,
     climb: f64,
+    /// With a preferred height: the prefix's deviation from it (km x km).
+    deviation: f64,
     /// In 3-D: the points of the block just fixed (its anchor first, the goal last if it ends there)
     /// and the goal's altitude above its ground.
     block_points: Vec<Point>,
@@ -380,13 +385,14 @@ impl Chain {
     /// Starts the chain at the end of a fixed departure (`points` from the start, ending at altitude
     /// `z`): its terms are the prefix, its targets those of its profile.
     fn depart(&mut self, problem: &Problem, v: &Vertical, evaluator: &Evaluator<'_>, points: &[Point], z: f64) {
-        let targets = vec![v.agl_low; points.len()];
+        let targets = vec![v.default_target(); points.len()];
         let profile = v.profile(points, v.start_altitude, Some(z), &targets, problem.safety_margin);
         let mut terms = evaluator.terms(points, problem.start_time, None);
         terms.length = profile.terms.length;
         terms.violation += profile.terms.violation;
         self.prefix.add(&terms);
         self.climb += profile.terms.climb;
+        self.deviation += profile.terms.deviation;
         self.anchor_time += terms.length / problem.speed;
         if let [.., before, last] = points {
             self.heading = Some(last - before);
@@ -422,6 +428,7 @@ impl Chain {
         self.prefix.length += profile.length - flat;
         self.prefix.violation += profile.violation;
         self.climb += profile.climb;
+        self.deviation += profile.deviation;
         self.targets.extend_from_slice(&targets[1..]);
         self.anchor_altitude = profile.end_altitude; // the next block starts where this one ends
     }
@@ -431,7 +438,7 @@ impl Chain {
 /// preference, the goal's altitude above its ground when the block ends there.
 fn block_targets(v: &Vertical, chain: &Chain, prefs: &[f64], is_last: bool, out: &mut Vec<f64>) {
     out.clear();
-    out.push(chain.targets.last().copied().unwrap_or(v.agl_low));
+    out.push(chain.targets.last().copied().unwrap_or(v.default_target()));
     out.extend(prefs.iter().map(|&u| target_agl(v, u)));
     if is_last {
         out.push(chain.goal_target);
@@ -482,6 +489,7 @@ fn search(
         anchor_altitude: vertical.map_or(0.0, |v| v.start_altitude),
         targets: vertical.map_or_else(Vec::new, |v| vec![height_above_ground(v, problem.start, v.start_altitude)]),
         climb: 0.0,
+        deviation: 0.0,
         block_points: Vec::new(),
         goal_target: vertical.map_or(0.0, |v| height_above_ground(v, problem.goal, v.goal_altitude)),
     };
@@ -501,7 +509,7 @@ fn search(
         (Some(v), Some(route), Some(offsets))
             if config.cost_to_go != CostToGo::StraightLine && route.first() == Some(&chain.anchor) =>
         {
-            let anchor_target = chain.targets.last().copied().unwrap_or(v.agl_low);
+            let anchor_target = chain.targets.last().copied().unwrap_or(v.default_target());
             let (z, goal_target) = (chain.anchor_altitude, chain.goal_target);
             Lookahead::build(problem, v, route, frame, offsets, z, anchor_target, goal_target)
         }
@@ -528,11 +536,13 @@ fn search(
         let mut seeds = block_seeds(problem, frame, config, &chain, guide_offsets.as_deref(), lo, hi);
         // In 3-D each control point also has an altitude preference in [0, 1] (`target_agl`).
         let (mut lower, mut upper) = (frame.lower[lo..hi].to_vec(), frame.upper[lo..hi].to_vec());
-        if vertical.is_some() {
+        if let Some(v) = vertical {
             lower.extend(std::iter::repeat_n(0.0, hi - lo));
             upper.extend(std::iter::repeat_n(1.0, hi - lo));
+            // The preferred height, or the band's floor (hugging the ground).
+            let seeded = v.preferred.map_or(0.0, |h| preference_of(v, h.agl));
             for s in &mut seeds {
-                s.extend(std::iter::repeat_n(0.0, hi - lo)); // the band's floor: hugging the ground
+                s.extend(std::iter::repeat_n(seeded, hi - lo));
             }
         }
         let block = BlockSearch {
@@ -579,7 +589,10 @@ fn search(
             terms.length = profile.length;
             terms.violation += profile.violation;
             terms.add(&chain.prefix);
-            let climbed = v.climb_weight * (chain.climb + profile.climb);
+            let mut climbed = v.climb_weight * (chain.climb + profile.climb);
+            if let Some(h) = &v.preferred {
+                climbed += h.weight * (chain.deviation + profile.deviation);
+            }
             if let Some(l) = lookahead.as_ref().filter(|_| !is_last) {
                 let rest = l.cost_to_go(hi - 1, &end, profile.end_altitude, problem.weights.length, v.climb_weight);
                 return evaluator.total(&terms, 0.0) + rest + climbed;

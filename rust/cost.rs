@@ -433,6 +433,10 @@ impl<'a> Evaluator<'a> {
             let grade = v.climb.max(v.descent).min(MAX_GRADE);
             max_length *= (1.0 + grade * grade).sqrt();
             climb_bound = v.climb_weight * max_length * v.climb.min(MAX_GRADE);
+            // A preferred height's deviation is counted up to its cap over every km flown.
+            if let Some(h) = &v.preferred {
+                climb_bound += h.weight * max_length * v.deviation_cap(h) / 1000.0;
+            }
         }
         // Exposure is at most 1 per km of path per obstacle, turning at most pi per vertex.
         let feasible_bound = w.length * (max_length + max_cost_to_go)

@@ -88,7 +88,7 @@ impl Lookahead {
             at = here;
         }
         points.extend_from_slice(&route[at.0 + 1..]);
-        let mut targets = vec![v.agl_low; points.len()];
+        let mut targets = vec![v.default_target(); points.len()];
         let last = points.len() - 1;
         (targets[0], targets[last]) = (anchor_target, goal_target);
         let mut scratch = DecodeScratch::default();
@@ -99,7 +99,7 @@ impl Lookahead {
         let evaluator = Evaluator::new(problem, last, 0.0);
         let (knots, altitudes) = scratch.knots();
         // Each leg's cost (leg k from point k to k + 1): its 3-D length and climb from the profile,
-        // its exposure and the turn onto it from the evaluator.
+        // its exposure and the turn onto it from the evaluator, its deviation from a preferred height.
         let mut rest_from = vec![0.0; points.len()];
         for k in (0..last).rev() {
             let (first, end) = (scratch.vertex_knot(k), scratch.vertex_knot(k + 1));
@@ -115,7 +115,8 @@ impl Lookahead {
                 return None;
             }
             leg.length = length;
-            rest_from[k] = rest_from[k + 1] + evaluator.total(&leg, 0.0) + v.climb_weight * climb;
+            let deviation = v.preferred.map_or(0.0, |h| h.weight * v.deviation_between(&scratch, first, end));
+            rest_from[k] = rest_from[k + 1] + evaluator.total(&leg, 0.0) + v.climb_weight * climb + deviation;
         }
         let stations = station_vertex
             .iter()

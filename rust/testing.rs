@@ -23,6 +23,7 @@ pub fn band_over(rows: usize, cols: usize, z: Vec<f64>) -> Vertical {
         vertical_margin: 0.0,
         volumes: vec![],
         climb_weight: 1.0,
+        preferred: None,
     }
 }
 

@@ -51,7 +51,23 @@ pub struct Vertical {
     pub volumes: Vec<Volume>,
     /// Weight of the altitude gained (km), like length: the climb's energy.
     pub climb_weight: f64,
+    /// A height above the ground to fly at where the band leaves room (None: the band's floor, where
+    /// the shortest routes are).
+    pub preferred: Option<HeightPreference>,
 }
+
+/// A preferred height above the ground and what straying from it costs: `weight` per km flown per
+/// km of height away from it (so at weight 1, a kilometre flown 100 m off costs as 100 m of
+/// length). It is also the altitude a profile seeks where nothing else asks for one.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct HeightPreference {
+    pub agl: f64,
+    pub weight: f64,
+}
+
+/// The span of altitudes above the band's floor the swarm's preferences cover (m) when the band has
+/// no ceiling; a preferred height's deviation is counted up to this far.
+pub const OPEN_BAND_SPAN_M: f64 = 500.0;
 
 /// The exact check of a 3-D polyline against the vertical constraints.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -79,6 +95,9 @@ pub struct ProfileTerms {
     pub climb: f64,
     /// How far the profile had to leave what is allowed, km (0 for a feasible profile).
     pub violation: f64,
+    /// With a preferred height: the height away from it integrated over the horizontal distance
+    /// flown, km x km (0 without one).
+    pub deviation: f64,
     /// Altitude at the last knot, m.
     pub end_altitude: f64,
 }
@@ -99,6 +118,8 @@ struct Piece {
     length: f64,
     first: usize,
     count: usize,
+    /// The highest ground under it, m (NaN off the grid).
+    ground: f64,
 }
 
 impl Piece {
@@ -216,6 +237,18 @@ impl Vertical {
         }
         if !(self.climb_weight.is_finite() && self.climb_weight >= 0.0) {
             return Err(PlanError::config("weight_climb", self.climb_weight, "must be finite and >= 0"));
+        }
+        if let Some(h) = &self.preferred {
+            if !(h.agl >= self.agl_low && h.agl <= self.agl_high && h.agl.is_finite()) {
+                return Err(PlanError::input(
+                    "preferred_agl_m",
+                    h.agl,
+                    format!("must lie within agl_limits_m = ({}, {})", self.agl_low, self.agl_high),
+                ));
+            }
+            if !(h.weight.is_finite() && h.weight >= 0.0) {
+                return Err(PlanError::config("weight_height", h.weight, "must be finite and >= 0"));
+            }
         }
         if !(self.vertical_margin.is_finite() && self.vertical_margin >= 0.0) {
             return Err(PlanError::input("vertical_margin_m", self.vertical_margin, "must be finite and >= 0"));
@@ -408,6 +441,56 @@ impl Vertical {
         if top.is_nan() { EMPTY } else { (top + self.agl_low + slack, bottom + self.agl_high - slack) }
     }
 
+    /// The height above the ground a profile seeks where it is given none: the preferred height,
+    /// else the band's floor.
+    pub fn default_target(&self) -> f64 {
+        self.preferred.map_or(self.agl_low, |h| h.agl)
+    }
+
+    /// The cost of a profile's deviation from the preferred height (0 without one), like length.
+    #[inline]
+    pub fn deviation_cost(&self, terms: &ProfileTerms) -> f64 {
+        self.preferred.map_or(0.0, |h| h.weight * terms.deviation)
+    }
+
+    /// The most a deviation counts (m): the farther of the band's limits from the preferred height
+    /// (an open ceiling taken `OPEN_BAND_SPAN_M` above the floor).
+    pub fn deviation_cap(&self, h: &HeightPreference) -> f64 {
+        let top = self.agl_high.min(self.agl_low + OPEN_BAND_SPAN_M);
+        (h.agl - self.agl_low).max(top - h.agl).max(0.0)
+    }
+
+    /// After a `decode` into `s`: the deviation from the preferred height (km x km) of its profile
+    /// between knots `first` and `end` (0 without a preferred height).
+    pub fn deviation_between(&self, s: &DecodeScratch, first: usize, end: usize) -> f64 {
+        let Some(h) = &self.preferred else { return 0.0 };
+        (first..end)
+            .map(|j| {
+                let piece = s.pieces[j];
+                if piece.ground.is_finite() {
+                    piece.length
+                        * self.mean_deviation(h, s.altitudes[j] - piece.ground, s.altitudes[j + 1] - piece.ground)
+                } else {
+                    0.0
+                }
+            })
+            .sum()
+    }
+
+    /// The mean distance (km) from the preferred height over a piece whose height above the ground
+    /// runs linearly from `a` to `b` (m), each end's counted up to `deviation_cap`.
+    #[inline]
+    fn mean_deviation(&self, h: &HeightPreference, a: f64, b: f64) -> f64 {
+        let cap = self.deviation_cap(h);
+        let (a, b) = ((a - h.agl).clamp(-cap, cap) / 1000.0, (b - h.agl).clamp(-cap, cap) / 1000.0);
+        if a * b >= 0.0 {
+            0.5 * (a.abs() + b.abs())
+        } else {
+            // It crosses the preferred height: two triangles.
+            0.5 * (a * a + b * b) / (a.abs() + b.abs())
+        }
+    }
+
     /// The knots (the polyline's vertices and every crossing of a cell edge, in order), the band at
     /// each, the pieces between them and their allowed intervals.
     fn knots(&self, points: &[Point], target_agl: &[f64], margin: f64, s: &mut DecodeScratch) {
@@ -423,12 +506,12 @@ impl Vertical {
         s.vertex_knots.push(0);
         s.knots.push(first);
         s.knot_band.push(self.band_of(top, bottom, 0.0));
-        s.knot_target_agl.push(target_agl.first().copied().unwrap_or(self.agl_low));
+        s.knot_target_agl.push(target_agl.first().copied().unwrap_or(self.default_target()));
         s.knot_ground.push(top);
         for (k, w) in points.windows(2).enumerate() {
             let (a, b) = (w[0], w[1]);
             let (ga, gb) = (target_agl.get(k).copied(), target_agl.get(k + 1).copied());
-            let (ga, gb) = (ga.unwrap_or(self.agl_low), gb.or(ga).unwrap_or(self.agl_low));
+            let (ga, gb) = (ga.unwrap_or(self.default_target()), gb.or(ga).unwrap_or(self.default_target()));
             let (d, len) = (b - a, (b - a).norm());
             s.near.clear();
             for (i, v) in self.volumes.iter().enumerate() {
@@ -439,7 +522,7 @@ impl Vertical {
             if !self.ground.covers(&a, &b) {
                 // Off the grid: nothing is allowed (the profile counts the depth as unknown ground).
                 s.allowed.push(EMPTY);
-                s.pieces.push(Piece { length: len, first: s.allowed.len() - 1, count: 1 });
+                s.pieces.push(Piece { length: len, first: s.allowed.len() - 1, count: 1, ground: f64::NAN });
                 s.knots.push(b);
                 s.knot_band.push(EMPTY);
                 s.knot_target_agl.push(gb);
@@ -482,7 +565,7 @@ impl Vertical {
                             subtract(allowed, first, cut);
                         }
                     }
-                    pieces.push(Piece { length: len * (t1 - t0), first, count: allowed.len() - first });
+                    pieces.push(Piece { length: len * (t1 - t0), first, count: allowed.len() - first, ground: top });
                 }
             });
             // (A zero-length segment adds no knot: its point is the last one.)
@@ -585,6 +668,11 @@ impl Vertical {
             if miss > 0.0 {
                 let depth = if miss.is_finite() { miss / 1000.0 } else { UNKNOWN_DEPTH_KM };
                 terms.violation += depth * piece.length.max(MIN_PIECE_KM) * VIOLATION_PER_KM;
+            }
+            if let Some(h) = &self.preferred
+                && piece.ground.is_finite()
+            {
+                terms.deviation += piece.length * self.mean_deviation(h, z - piece.ground, next - piece.ground);
             }
             let dz = next - z;
             terms.length += (piece.length * piece.length + (dz / 1000.0) * (dz / 1000.0)).sqrt();
@@ -707,6 +795,7 @@ mod tests {
             vertical_margin: 0.0,
             volumes: vec![],
             climb_weight: 1.0,
+            preferred: None,
         }
     }
 
@@ -811,6 +900,53 @@ mod tests {
     }
 
     #[test]
+    fn a_pieces_mean_deviation_from_the_preferred_height_is_its_integral() {
+        let v = Vertical { preferred: Some(HeightPreference { agl: 80.0, weight: 1.0 }), ..vertical(flat(4, 4, 0.0)) };
+        let h = v.preferred.expect("preferred");
+        // Midpoint rule of |agl(t) - 80| (km) along a piece from a to b m above the ground.
+        let numeric = |a: f64, b: f64| {
+            let n = 100_000;
+            (0..n).map(|k| ((a + (b - a) * (k as f64 + 0.5) / n as f64) - 80.0).abs() / 1000.0).sum::<f64>() / n as f64
+        };
+        for (a, b) in [(30.0, 120.0), (80.0, 80.0), (90.0, 110.0), (60.0, 30.0), (120.0, 79.0)] {
+            let got = v.mean_deviation(&h, a, b);
+            assert!((got - numeric(a, b)).abs() < 1e-9, "{a} -> {b}: {got} against {}", numeric(a, b));
+        }
+        // Counted up to the farther limit of the band (here 50 m below 80).
+        assert_eq!(v.deviation_cap(&h), 50.0);
+        assert!((v.mean_deviation(&h, -500.0, -500.0) - 0.05).abs() < 1e-15);
+    }
+
+    #[test]
+    fn a_profile_with_a_preferred_height_climbs_to_it_and_is_charged_its_ramps() {
+        // Flat ground of 0.1 km cells, band 30-120 m, 15 degree limits, ends at 30 m, preferred
+        // 80 m: the profile climbs at the limit from knot to knot (the cell edges at x = 0.1, 0.2:
+        // 43.40 m, 70.19 m), reaches 80 m at x = 0.3, holds it, and descends the same way onto the
+        // goal. Its deviation is that of those pieces, by hand: each side 0.05 km x 43.30 m + 0.1 km
+        // x 23.21 m + 0.1 km x 4.90 m (their mean distances below 80 m). Without the preference it
+        // stays at 30 m.
+        let plain = vertical(flat(10, 10, 0.0));
+        let v = Vertical { preferred: Some(HeightPreference { agl: 80.0, weight: 2.0 }), ..plain.clone() };
+        let pts = [Point::new(0.05, 0.05), Point::new(0.95, 0.05)];
+        let p = v.profile(&pts, 30.0, Some(30.0), &[], 0.0);
+        let g = (15.0 * DEG).tan();
+        let (z1, z2) = (30.0 + 50.0 * g, 30.0 + 150.0 * g);
+        let side =
+            0.05 * (80.0 - 0.5 * (30.0 + z1)) + 0.1 * (80.0 - 0.5 * (z1 + z2)) + 0.1 * (80.0 - 0.5 * (z2 + 80.0));
+        let expected = 2.0 * side / 1000.0;
+        assert!(p.altitudes.iter().filter(|&&z| (z - 80.0).abs() < 1e-6).count() == 5, "{:?}", p.altitudes);
+        assert!((p.terms.deviation - expected).abs() < 1e-9, "{} against {expected}", p.terms.deviation);
+        assert!((v.deviation_cost(&p.terms) - 2.0 * p.terms.deviation).abs() < 1e-15);
+        assert!(v.check(&p.points, &p.altitudes, 0.0).first_failure.is_none());
+        let q = plain.profile(&pts, 30.0, Some(30.0), &[], 0.0);
+        assert!(q.altitudes.iter().all(|&z| (30.0..30.01).contains(&z)) && q.terms.deviation == 0.0);
+        assert_eq!(plain.deviation_cost(&q.terms), 0.0);
+        // Outside the band it is refused, naming the field.
+        let bad = Vertical { preferred: Some(HeightPreference { agl: 150.0, weight: 1.0 }), ..plain };
+        assert!(bad.validate().unwrap_err().to_string().contains("preferred_agl_m"));
+    }
+
+    #[test]
     fn a_volume_is_passed_above_or_below_as_the_target_asks() {
         let mut v = vertical(flat(10, 40, 0.0));
         v.agl_high = 1000.0;
@@ -884,6 +1020,7 @@ mod plan_tests {
             vertical_margin: 0.0,
             volumes: vec![],
             climb_weight: 1.0,
+            preferred: None,
         }
     }
 

@@ -70,12 +70,19 @@ def test_bad_3d_fields_are_refused_naming_the_field():
         ({"start_altitude_m": 50.0}, "start_altitude_m"),  # below the ground's 100 m + 30
         ({"goal_altitude_m": 900.0}, "goal_altitude_m"),  # above the band
         ({"bounds": (0.0, 25.0, 0.0, 10.0)}, "terrain"),  # the map is off the grid
+        ({"preferred_agl_m": 150.0}, "preferred_agl_m"),  # above the band's 120 m
+        ({"preferred_agl_m": math.nan}, "preferred_agl_m"),
+        ({"preferred_agl_m": "high"}, "preferred_agl_m"),
     ]
     for fields, name in cases:
         with pytest.raises(up.InvalidScenarioError, match=name):
             scenario(**fields)
     with pytest.raises(up.InvalidScenarioError, match="needs terrain"):
         up.Scenario((1.0, 2.0), (19.0, 2.0), bounds=(0.0, 20.0, 0.0, 10.0), max_climb_deg=15.0)
+    with pytest.raises(up.InvalidScenarioError, match=r"preferred_agl_m.*needs terrain"):
+        up.Scenario((1.0, 2.0), (19.0, 2.0), bounds=(0.0, 20.0, 0.0, 10.0), preferred_agl_m=90.0)
+    with pytest.raises(up.InvalidConfigError, match="weight_height"):
+        up.PlannerConfig(weight_height=-1.0)
     with pytest.raises(up.InvalidScenarioError, match="floor_m"):
         up.CircleThreat(5.0, 5.0, 1.0, floor_m=300.0, ceiling_m=200.0)
     with pytest.raises(up.InvalidScenarioError, match=r"dem\.elevation"):
@@ -190,6 +197,28 @@ def test_a_start_on_a_fine_grid_below_a_step_climbs_before_it_and_plans_feasibly
     assert r.path[:k, 0].min() < 0.040 and r.altitude_m[0] == 151.3 and r.altitude_m[k] >= 190.0 - 1e-6
 
 
+@pytest.mark.parametrize("seed", [1, 2])
+def test_a_preferred_height_is_flown_where_the_band_allows_and_costs_what_it_strays(seed):
+    """Over the test map's pass (band 30-120 m) with ``preferred_agl_m = 90``: every plan is
+    feasible by the independent check and, but for the climb out of the start and the descent onto
+    the goal (both at the band's floor), flies within 5 m of 90 m above the ground, a little longer
+    than the plan that rides the floor; the same plan without it rides the floor (30 m)."""
+    config = up.PlannerConfig(seed=seed, safety_margin=0.1)
+    low = up.plan(scenario(), config)
+    sc = scenario(preferred_agl_m=90.0)
+    r = up.plan(sc, config)
+    assert r.feasible and reference_check(sc, r.path, r.altitude_m).feasible
+    agl = r.altitude_m - sc.ground_m(r.path)
+    step = np.linalg.norm(np.diff(r.path, axis=0), axis=1)
+    along = np.concatenate([[0.0], np.cumsum(step)])
+    # 60 m at 15 degrees takes 0.22 km each way: beyond 0.5 km from either end it holds 90 m.
+    inner = (along > 0.5) & (along < along[-1] - 0.5)
+    assert np.all(np.abs(agl[inner] - 90.0) <= 5.0), agl[inner].min()
+    low_agl = low.altitude_m - sc.ground_m(low.path)
+    assert np.median(low_agl) == pytest.approx(30.0, abs=1.0)
+    assert low.length_km < r.length_km < low.length_km * 1.01
+
+
 def test_a_zone_is_flown_over_where_shorter_and_never_entered():
     # Flat ground at 0 m, band up to 400 m: a zone from the ground to 200 m across the whole map is
     # flown over (no way round); one that leaves room round it but reaches up to 2 km is gone round.
@@ -226,11 +255,13 @@ def test_a_3d_scenario_goes_through_a_file_and_back(tmp_path):
         ],
         agl_limits_m=(30.0, math.inf),
         goal_altitude_m=200.0,
+        preferred_agl_m=90.0,
     )
     path = sc.to_file(tmp_path / "three_d.toml")
     assert (tmp_path / "three_d.terrain.npz").is_file()
     again = up.Scenario.from_file(path)
     assert again == sc and again.terrain == sc.terrain and again.agl_limits_m == (30.0, math.inf)
+    assert again.preferred_agl_m == 90.0 and sc.replace(preferred_agl_m=None) != sc
     assert "floor_m = 150.0" in path.read_text() and "[terrain]" in path.read_text()
     with pytest.raises(up.InvalidScenarioError, match="terrain"):
         sc.to_text()

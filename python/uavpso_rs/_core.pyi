@@ -166,6 +166,8 @@ class VerticalLimits:
         volumes: World,
         floors: _F64,
         ceilings: _F64,
+        preferred_agl: float | None,
+        height_weight: float,
     ) -> VerticalLimits: ...
     def check(
         self, points: _F64, altitudes: _F64, margin: float

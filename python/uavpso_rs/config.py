@@ -121,10 +121,13 @@ class PlannerConfig:
     weight_turn: float = _D["weight_turn"]
     danger_band: float = _D["danger_band"]
     penalty_slope: float = _D["penalty_slope"]
-    #: In 3-D: metres a path keeps above a zone's ceiling or below its floor, and the weight of the
-    #: altitude gained (km of climb against km of length: the climb's energy).
+    #: In 3-D: metres a path keeps above a zone's ceiling or below its floor, the weight of the
+    #: altitude gained (km of climb against km of length: the climb's energy), and, where the
+    #: scenario has a ``preferred_agl_m``, the weight of straying from it (per km flown per km of
+    #: height away: at 1, a kilometre flown 100 m off costs as 100 m of length).
     vertical_margin_m: float = 10.0
     weight_climb: float = 1.0
+    weight_height: float = 1.0
 
     def __post_init__(self) -> None:
         for name, kind, optional in _field_kinds(type(self)):
@@ -154,7 +157,7 @@ class PlannerConfig:
                 raise InvalidConfigError(
                     f"{name} = {getattr(self, name)!r}: must be one of {', '.join(allowed)}"
                 )
-        for name in ("vertical_margin_m", "weight_climb"):
+        for name in ("vertical_margin_m", "weight_climb", "weight_height"):
             v = getattr(self, name)
             if not (math.isfinite(v) and v >= 0.0):
                 raise InvalidConfigError(f"{name} = {v!r}: must be finite and >= 0")
@@ -228,6 +231,7 @@ class PlannerConfig:
             "penalty_slope",
             "vertical_margin_m",  # the 3-D problem's (the core's VerticalLimits)
             "weight_climb",
+            "weight_height",
         }
         d = {f.name: getattr(self, f.name) for f in dataclasses.fields(self) if f.name not in skip}
         d["lambda"] = d.pop("lambda_")

@@ -295,6 +295,7 @@ def _scenario_guidance(
         config.danger_band,
         config.vertical_margin_m,
         config.weight_climb,
+        config.weight_height,
     )
     if (config.deadline_ms is not None or cancellable) and not scenario.has_derived(key):
         return None

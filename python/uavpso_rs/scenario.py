@@ -92,7 +92,10 @@ class Scenario:
     climbs and descends at most ``max_climb_deg`` and ``max_descent_deg`` (default 89), starts and
     ends at ``start_altitude_m`` and ``goal_altitude_m`` (m AMSL; default the ground there plus the
     band's floor), and passes zones with a floor or a ceiling (``CircleThreat(..., floor_m=,
-    ceiling_m=)``) over or under them. A 2-D scenario (no terrain) treats every zone as unbounded.
+    ceiling_m=)``) over or under them. With ``preferred_agl_m`` (within the band) it flies at that
+    height above the ground where the band leaves room, straying from it at a cost
+    (``PlannerConfig.weight_height``); without one it rides the band's floor, where the shortest
+    routes are. A 2-D scenario (no terrain) treats every zone as unbounded.
 
     Start and goal may be shapely ``Point``s, and threats shapely
     polygons (anything with a ``__geo_interface__``, in km: see
@@ -117,6 +120,7 @@ class Scenario:
     goal_altitude_m: float | None = None
     max_climb_deg: float | None = None
     max_descent_deg: float | None = None
+    preferred_agl_m: float | None = None
 
     def __post_init__(self) -> None:
         if not isinstance(self.simulation, SimulationSettings):
@@ -191,7 +195,14 @@ class Scenario:
     def _check_vertical_fields(self) -> None:
         """The 3-D fields: types and ranges here, the band at the ends and the map on the grid in the
         core (``_core.Problem``)."""
-        vertical = ("agl_limits_m", "start_altitude_m", "goal_altitude_m", "max_climb_deg", "max_descent_deg")
+        vertical = (
+            "agl_limits_m",
+            "start_altitude_m",
+            "goal_altitude_m",
+            "max_climb_deg",
+            "max_descent_deg",
+            "preferred_agl_m",
+        )
         if self.terrain is None:
             for name in vertical:
                 if getattr(self, name) is not None:
@@ -238,6 +249,14 @@ class Scenario:
                         f"{name} = {v!r}: must be in (0, {MAX_GRADIENT_DEG:g}] degrees"
                     )
                 object.__setattr__(self, name, v)
+        if self.preferred_agl_m is not None:
+            v = number("preferred_agl_m", self.preferred_agl_m)
+            low, high = self.band_m
+            if not (math.isfinite(v) and low <= v <= high):
+                raise InvalidScenarioError(
+                    f"preferred_agl_m = {v!r}: must lie within agl_limits_m = ({low:g}, {high:g}) m"
+                )
+            object.__setattr__(self, "preferred_agl_m", v)
 
     @property
     def is_3d(self) -> bool:
@@ -302,6 +321,7 @@ class Scenario:
             config.weights(),
             config.vertical_margin_m,
             config.weight_climb,
+            config.weight_height,
         )
         return self.derived(
             key,
@@ -313,14 +333,18 @@ class Scenario:
                 self.uav_speed,
                 config.safety_margin,
                 config.weights(),
-                self.vertical_limits(config.vertical_margin_m, config.weight_climb) if self.is_3d else None,
+                self.vertical_limits(config.vertical_margin_m, config.weight_climb, config.weight_height)
+                if self.is_3d
+                else None,
             ),
         )
 
-    def vertical_limits(self, vertical_margin_m: float, weight_climb: float) -> _core.VerticalLimits:
-        """The core's vertical part of this 3-D scenario for a plan's vertical margin and climb weight
-        (built once per pair)."""
-        key = (vertical_margin_m, weight_climb)
+    def vertical_limits(
+        self, vertical_margin_m: float, weight_climb: float, weight_height: float = 1.0
+    ) -> _core.VerticalLimits:
+        """The core's vertical part of this 3-D scenario for a plan's vertical margin, climb weight
+        and preferred height's weight (built once per setting)."""
+        key = (vertical_margin_m, weight_climb, weight_height)
         cache = self.__dict__.setdefault("_vertical_cache", {})
         if key not in cache:
             bounded = [t for t in self.threats if t.bounded]
@@ -342,6 +366,8 @@ class Scenario:
                 _world_of(self.bounds, bounded, []),
                 floors,
                 ceilings,
+                self.preferred_agl_m,
+                float(weight_height),
             )
         return cache[key]
 
@@ -366,6 +392,7 @@ class Scenario:
             self.goal_altitude_m,
             self.max_climb_deg,
             self.max_descent_deg,
+            self.preferred_agl_m,
         )
 
     def __eq__(self, other: object) -> bool:
@@ -419,6 +446,7 @@ class Scenario:
             "goal_altitude_m": self.goal_altitude_m,
             "max_climb_deg": self.max_climb_deg,
             "max_descent_deg": self.max_descent_deg,
+            "preferred_agl_m": self.preferred_agl_m,
         }
         values.update(changes)
         return Scenario(**values)

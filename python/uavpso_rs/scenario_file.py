@@ -16,6 +16,7 @@ max_climb_deg = 15.0          # 3-D: climb and descent limits
 max_descent_deg = 15.0
 start_altitude_m = 760.0      # 3-D, optional: AMSL (default: the ground there + the band's floor)
 goal_altitude_m = 430.0
+preferred_agl_m = 90.0        # 3-D, optional: the height above the ground to fly at where it can
 
 [terrain]                     # 3-D: a DEM (.npz or GeoTIFF), relative to this file
 file = "my-map.terrain.npz"
@@ -106,6 +107,7 @@ _TOP = {
     "goal_altitude_m",
     "max_climb_deg",
     "max_descent_deg",
+    "preferred_agl_m",
 }
 #: Keys every threat table may add: its vertical limits (3-D).
 _LIMITS = {"floor_m", "ceiling_m"}
@@ -272,6 +274,7 @@ def from_dict(data: dict[str, Any], default_name: str = "file", base: Path | Non
         goal_altitude_m=_optional(data, "goal_altitude_m"),
         max_climb_deg=_optional(data, "max_climb_deg"),
         max_descent_deg=_optional(data, "max_descent_deg"),
+        preferred_agl_m=_optional(data, "preferred_agl_m"),
     )
 
 
@@ -365,6 +368,7 @@ def text_of(scenario: Scenario, terrain_file: str | None = None) -> str:
         "goal_altitude_m",
         "max_climb_deg",
         "max_descent_deg",
+        "preferred_agl_m",
     ):
         if getattr(scenario, key) is not None:
             lines.append(f"{key} = {_fmt(getattr(scenario, key))}")

@@ -12,7 +12,7 @@ use super::errors::{guarded, to_py};
 use super::world::World;
 use crate::error::PlanError;
 use crate::terrain::Ground;
-use crate::vertical::{Vertical, Volume};
+use crate::vertical::{HeightPreference, Vertical, Volume};
 
 /// A validated ground grid: origin (x0, y0) km of its south-west corner, cell size (dx, dy) km, and
 /// each cell's highest and lowest ground (m AMSL, rows from the south; NaN in both: unknown).
@@ -97,6 +97,8 @@ impl VerticalLimits {
         volumes: &World,
         floors: PyReadonlyArray1<'_, f64>,
         ceilings: PyReadonlyArray1<'_, f64>,
+        preferred_agl: Option<f64>,
+        height_weight: f64,
     ) -> PyResult<Self> {
         let gradient = |field: &str, deg: f64| -> PyResult<f64> {
             if !(deg > 0.0 && deg <= MAX_ANGLE_DEG) {
@@ -132,6 +134,7 @@ impl VerticalLimits {
                 .map(|(t, (&floor, &ceiling))| Volume { threat: t.clone(), floor, ceiling })
                 .collect(),
             climb_weight,
+            preferred: preferred_agl.map(|agl| HeightPreference { agl, weight: height_weight }),
         };
         vertical.validate().map_err(|e| to_py(py, e))?;
         Ok(Self { inner: Arc::new(vertical) })
