@@ -168,6 +168,46 @@ def terrain_table(seeds: int, references: dict[str, float]) -> list[float]:
     return cold_all
 
 
+def preferred_table(seeds: int, preferred_m: float, references: dict[str, float]) -> None:
+    """The crossings with ``preferred_agl_m``: the height above the ground the track holds (mean and
+    share of its length within 5 m of the preference, over the track without its first and last
+    km), its length against the floor-riding reference, and the cold time."""
+    print(
+        "| start -> goal | preferred m | seeds | feasible (plan) | feasible (independent) | median km "
+        "| median gap | mean height m | within 5 m | cold ms |\n|---|---|---|---|---|---|---|---|---|---|"
+    )
+    for start, goal in PAIRS:
+        base = jacksboro(start, goal).replace(preferred_agl_m=preferred_m)
+        lengths, cold, means, within = [], [], [], []
+        feasible = independent = 0
+        for seed in range(seeds):
+            config = up.PlannerConfig(seed=seed)
+            sc = base.replace(name=f"jacksboro-3d-{seed}")
+            began = time.perf_counter()
+            r = up.plan(sc, config)
+            cold.append(time.perf_counter() - began)
+            feasible += r.feasible
+            independent += independent_check(sc, r, config).feasible
+            lengths.append(r.length_km)
+            height = r.altitude_m - sc.ground_m(r.path)
+            step = np.linalg.norm(np.diff(r.path, axis=0), axis=1)
+            along = np.concatenate([[0.0], np.cumsum(step)])
+            inner = (along[:-1] > 1.0) & (along[1:] < along[-1] - 1.0)
+            mid = 0.5 * (height[:-1] + height[1:])
+            means.append(float(np.sum(step[inner] * mid[inner]) / np.sum(step[inner])))
+            within.append(
+                float(np.sum(step[inner] * (np.abs(mid[inner] - preferred_m) <= 5.0)) / np.sum(step[inner]))
+            )
+        reference = references[f"{start}->{goal}"]
+        print(
+            f"| {start} -> {goal} | {preferred_m:g} | {seeds} | {feasible}/{seeds} | {independent}/{seeds} "
+            f"| {statistics.median(lengths):.3f} | {statistics.median(lengths) / reference - 1.0:+.2%} "
+            f"| {statistics.median(means):.1f} | {statistics.median(within):.0%} "
+            f"| {statistics.median(cold) * 1e3:.0f} |",
+            flush=True,
+        )
+
+
 def zone_table(seeds: int) -> None:
     # The middle pair's straight line crosses the fault's high ground; a zone astride it, 4 km wide.
     # TMA: floor 200 m above the highest ground under it; the band tops out below it there, so under it.
@@ -249,7 +289,15 @@ def main() -> None:
         nargs="*",
         help="only the table of the crossings under these turn radii, km",
     )
+    parser.add_argument(
+        "--preferred-agl-m",
+        type=float,
+        help="only the table of the crossings with this preferred height above the ground, m",
+    )
     args = parser.parse_args()
+    if args.preferred_agl_m is not None:
+        preferred_table(args.seeds, args.preferred_agl_m, reference_lengths(False))
+        return
     if args.turn_radius:
         turn_radius_table(args.seeds, reference_lengths(False), tuple(args.turn_radius))
         return
