@@ -478,9 +478,8 @@ impl TerrainField {
     /// a slope, a cell edge too close to climb over): the shortest path over the cell centres within
     /// `DEPARTURE_RADIUS_KM` (and `DEPARTURE_RADIUS_CELLS`) of `start`, its altitude on layers through
     /// `z` (`DEPARTURE_LAYER_M` apart at most), to a centre at an altitude one of the field's routes
-    /// holds from there. Each step keeps the band of
-    /// both cells at the edge it crosses (all four at a corner) and the climb limits, so the polyline
-    /// admits a feasible profile. Returns its points (the start first) and the altitude it ends at, or
+    /// holds from there. Each step keeps the band of both cells at the edge it crosses (all four at a
+    /// corner) and the climb limits, so the polyline admits a feasible profile. Returns its points (the start first) and the altitude it ends at, or
     /// None when the field's own route leaves the start (no departure needed) or no way out is found.
     pub fn departure(&self, vertical: &Vertical, start: Point, z: f64) -> Option<(Vec<Point>, f64)> {
         let k0 = self.cell_of(&start)?;
@@ -807,8 +806,8 @@ mod tests {
         // x = 30 and 50 m, 90 m east of it (the edge is crossed only between 190 and 200 m), 300 m
         // west of it (never crossed). The start, on a cell's centre 4.5 m from the edge at 151.3 m,
         // can climb 7.8 m before the edge, and no centre of the strip is 23 m from it: it must
-        // first climb in a loop. The search's layers of 5 m held no state at the start's altitude
-        // and could never be reached by a step of 1.73 m: it found no departure.
+        // first climb in a loop. The search's layers were multiples of 5 m: none at the start's
+        // altitude, and none a step of 1.73 m could reach from another. It found no departure.
         let (rows, cols) = (100, 200);
         let ground = |c: usize| match c {
             0..30 => 300.0,
