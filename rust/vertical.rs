@@ -178,6 +178,15 @@ const EMPTY: (f64, f64) = (f64::INFINITY, f64::NEG_INFINITY);
 /// rounding allowance, which reads the next cell's band a micrometre beyond a crossing.
 const BAND_SLACK_M: f64 = 1e-3;
 
+/// The lowest altitude (m) an end of a path at `p` should take by default: the highest ground of the
+/// cells it touches plus the band's floor `low`, and `BAND_SLACK_M` more on a cell's edge or corner.
+/// The exact check reads the cells beyond an edge a rounding allowance before it, where a path
+/// climbing onto an end on the floor is a few tenths of a micrometre lower: without the slack such
+/// an end fails it (NaN off the grid).
+pub fn end_floor(ground: &Ground, p: &Point, low: f64) -> f64 {
+    ground.at(p).0 + low + if ground.on_edge(p) { BAND_SLACK_M } else { 0.0 }
+}
+
 /// The profile keeps its altitude over pieces shorter than this (km): the cells' rounding allowance
 /// cuts a segment 2e-9 km either side of every cell edge, and a climb over such a sliver would be
 /// all rounding (its checked gradient off by a relative 1e-7).

@@ -94,7 +94,9 @@ def test_3d_scenarios_are_values_through_replace_and_pickle():
     again = pickle.loads(pickle.dumps(sc))
     assert again == sc and hash(again) == hash(sc) and again.terrain == sc.terrain
     assert sc.replace(name="x").terrain is sc.terrain and sc.replace(name="x").is_3d
-    assert sc.start_altitude == 130.0 and sc.goal_altitude == 130.0  # the ground + the band's floor
+    # The ground + the band's floor, and a millimetre: (1, 2) and (19, 2) lie on cell corners.
+    assert sc.start_altitude == sc.goal_altitude == pytest.approx(130.001, abs=1e-9)
+    assert sc.replace(start=(1.05, 2.05)).start_altitude == 130.0  # inside a cell: the floor itself
     other = scenario(z=wall_with_a_pass() + 1.0)
     assert other != sc and other.terrain != sc.terrain
     assert up.CircleThreat(1, 2, 3, ceiling_m=5.0) != up.CircleThreat(1, 2, 3)
@@ -217,6 +219,23 @@ def test_a_preferred_height_is_flown_where_the_band_allows_and_costs_what_it_str
     low_agl = low.altitude_m - sc.ground_m(low.path)
     assert np.median(low_agl) == pytest.approx(30.0, abs=1.0)
     assert low.length_km < r.length_km < low.length_km * 1.01
+
+
+@pytest.mark.parametrize("seed", [1, 2])
+def test_an_end_on_a_cell_edge_at_the_default_altitude_is_reached_feasibly(seed):
+    """The goal on the edge between rows of 0.1 km cells, the ground 20 m higher beyond it, at its
+    default altitude (the higher ground plus the band's floor): the path climbs onto it. The exact
+    check reads the higher row's band a rounding allowance before the edge, where the climb is a
+    few tenths of a micrometre lower, so the default is a millimetre above the floor there; at the
+    floor itself every plan failed the check by 5e-7 m."""
+    z = np.where(np.mgrid[0:100, 0:200][0] >= 50, 120.0, 100.0)
+    sc = scenario(z=z).replace(start=(1.05, 2.05), goal=(19.05, 5.0))
+    assert sc.goal_altitude == pytest.approx(120.0 + 30.0 + 1e-3, abs=1e-9)
+    assert sc.start_altitude == 100.0 + 30.0  # inside a cell: the floor itself
+    r = up.plan(sc, up.PlannerConfig(seed=seed, safety_margin=0.1))
+    assert r.feasible, r
+    assert reference_check(sc, r.path, r.altitude_m).feasible
+    assert r.altitude_m[-1] == pytest.approx(sc.goal_altitude)
 
 
 def test_a_zone_is_flown_over_where_shorter_and_never_entered():

@@ -284,17 +284,23 @@ class Scenario:
     @property
     def start_altitude(self) -> float:
         """The altitude (m AMSL) a 3-D flight starts at: ``start_altitude_m``, else the ground plus
-        the band's floor."""
+        the band's floor (the highest ground of the cells the start touches, and a millimetre
+        above the floor on a cell's edge, where the exact check reads the next cell's band a
+        rounding allowance early)."""
         if self.start_altitude_m is not None:
             return self.start_altitude_m
-        return float(self.ground_m([self.start])[0]) + self.band_m[0]
+        return self._end_floor(self.start)
 
     @property
     def goal_altitude(self) -> float:
         """The altitude (m AMSL) a 3-D flight ends at (as :attr:`start_altitude`)."""
         if self.goal_altitude_m is not None:
             return self.goal_altitude_m
-        return float(self.ground_m([self.goal])[0]) + self.band_m[0]
+        return self._end_floor(self.goal)
+
+    def _end_floor(self, p: tuple[float, float]) -> float:
+        pts = np.array([p], dtype=np.float64)
+        return float(self.core_terrain.end_floor(pts, self.band_m[0])[0])
 
     def derived(self, key: tuple, build: Callable[[], Any]) -> Any:
         """A value the layers above derive from this scenario alone (a plan's guidance, say), built

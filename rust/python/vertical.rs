@@ -12,7 +12,7 @@ use super::errors::{guarded, to_py};
 use super::world::World;
 use crate::error::PlanError;
 use crate::terrain::Ground;
-use crate::vertical::{HeightPreference, Vertical, Volume};
+use crate::vertical::{HeightPreference, Vertical, Volume, end_floor};
 
 /// A validated ground grid: origin (x0, y0) km of its south-west corner, cell size (dx, dy) km, and
 /// each cell's highest and lowest ground (m AMSL, rows from the south; NaN in both: unknown).
@@ -57,6 +57,19 @@ impl Terrain {
     /// (xmin, xmax, ymin, ymax) of the grid, km.
     fn extent(&self) -> (f64, f64, f64, f64) {
         self.inner.extent()
+    }
+
+    /// The default altitude (m) of a path's end at each point (N, 2): the highest ground of the
+    /// cells it touches plus `low`, and a millimetre more on a cell's edge (see
+    /// `crate::vertical::end_floor`; NaN off the grid).
+    fn end_floor<'py>(
+        &self,
+        py: Python<'py>,
+        points: PyReadonlyArray2<'_, f64>,
+        low: f64,
+    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        let pts = points_from(py, &points, "points")?;
+        Ok(PyArray1::from_vec(py, pts.iter().map(|p| end_floor(&self.inner, p, low)).collect()))
     }
 
     /// The highest ground (m) over the cells holding each point (N, 2) (NaN off the grid or over
