@@ -161,7 +161,8 @@ fn terrain_problem() -> Problem {
     let ground = Ground::from_elevation(0.0, 0.0, cell, cell, n, n, z).expect("a valid grid");
     let (start, goal) = (Point::new(1.0, 15.0), Point::new(29.0, 15.0));
     let grade = 15f64.to_radians().tan();
-    let floor = |p: &Point| ground.at(p).0 + 30.0;
+    // The goal lies on a row edge: its default altitude keeps the millimetre an end there needs.
+    let floor = |p: &Point| uavpso_rs::vertical::end_floor(&ground, p, 30.0);
     let vertical = Vertical {
         start_altitude: floor(&start),
         goal_altitude: floor(&goal),
