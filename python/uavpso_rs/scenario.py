@@ -195,16 +195,8 @@ class Scenario:
     def _check_vertical_fields(self) -> None:
         """The 3-D fields: types and ranges here, the band at the ends and the map on the grid in the
         core (``_core.Problem``)."""
-        vertical = (
-            "agl_limits_m",
-            "start_altitude_m",
-            "goal_altitude_m",
-            "max_climb_deg",
-            "max_descent_deg",
-            "preferred_agl_m",
-        )
         if self.terrain is None:
-            for name in vertical:
+            for name in scenario_file.VERTICAL_KEYS:
                 if getattr(self, name) is not None:
                     raise InvalidScenarioError(
                         f"{name} = {getattr(self, name)!r}: needs terrain (a 3-D scenario)"

@@ -87,6 +87,15 @@ if TYPE_CHECKING:  # for annotations only: the scenario model reads files throug
 
 MAX_FILE_BYTES = 10_000_000
 MAX_POSITIONS = 200_000
+#: A scenario's 3-D fields besides its terrain (each needs one), in the order files write them.
+VERTICAL_KEYS = (
+    "agl_limits_m",
+    "start_altitude_m",
+    "goal_altitude_m",
+    "max_climb_deg",
+    "max_descent_deg",
+    "preferred_agl_m",
+)
 _TOP = {
     "name",
     "start",
@@ -102,12 +111,7 @@ _TOP = {
     "min_turn_radius_km",
     "start_heading_rad",
     "terrain",
-    "agl_limits_m",
-    "start_altitude_m",
-    "goal_altitude_m",
-    "max_climb_deg",
-    "max_descent_deg",
-    "preferred_agl_m",
+    *VERTICAL_KEYS,
 }
 #: Keys every threat table may add: its vertical limits (3-D).
 _LIMITS = {"floor_m", "ceiling_m"}
@@ -359,17 +363,7 @@ def text_of(scenario: Scenario, terrain_file: str | None = None) -> str:
     ]
     if scenario.origin is not None:
         lines.append(f"origin = {_fmt(scenario.origin)}")
-    for key in (
-        "altitude_amsl_m",
-        "min_turn_radius_km",
-        "start_heading_rad",
-        "agl_limits_m",
-        "start_altitude_m",
-        "goal_altitude_m",
-        "max_climb_deg",
-        "max_descent_deg",
-        "preferred_agl_m",
-    ):
+    for key in ("altitude_amsl_m", "min_turn_radius_km", "start_heading_rad", *VERTICAL_KEYS):
         if getattr(scenario, key) is not None:
             lines.append(f"{key} = {_fmt(getattr(scenario, key))}")
     if terrain_file is not None:
