@@ -146,6 +146,23 @@ def test_fly_flies_a_3d_plans_profile_and_fails_a_flight_into_the_ground(tmp_pat
     assert (out / "flight.png").stat().st_size > 10_000
 
 
+def test_plan_holds_a_preferred_height_given_on_the_command_line(tmp_path, capsys):
+    # The hill map (band 30-120 m): at 90 m preferred the track's mean height is far above the
+    # floor-riding plan's; out of the band, or on a 2-D scenario, it is refused naming the field.
+    hill().to_file(tmp_path / "hill.toml")
+    args = ["plan", "--scenario", str(tmp_path / "hill.toml"), "--seed", "1"]
+    assert main([*args, "--preferred-agl-m", "90"]) == 0
+    line = next(t for t in capsys.readouterr().out.splitlines() if t.startswith("height"))
+    mean = float(line.split()[1])
+    assert 80.0 <= mean <= 90.0 and "(preferred 90 m)" in line
+    assert main(args) == 0
+    assert "height " not in capsys.readouterr().out  # no preference: no line
+    assert main([*args, "--preferred-agl-m", "200"]) == 2
+    assert "preferred_agl_m" in capsys.readouterr().err
+    assert main(["plan", "--scenario", "paper", "--preferred-agl-m", "90"]) == 2
+    assert "preferred_agl_m" in capsys.readouterr().err
+
+
 def test_fly_refuses_a_climb_limit_on_a_2d_scenario(capsys):
     assert main(["fly", "--scenario", "paper", "--max-climb-deg", "3"]) == 2
     assert "max_climb_deg" in capsys.readouterr().err

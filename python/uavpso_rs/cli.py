@@ -130,6 +130,12 @@ def _plan_command(args: argparse.Namespace) -> int:
                 f"{result.max_descent_deg:.1f} deg (limits {scenario.max_climb_deg:g}/"
                 f"{scenario.max_descent_deg:g})"
             )
+            if scenario.preferred_agl_m is not None:
+                above = result.altitude_m - scenario.ground_m(result.path)
+                step = np.hypot(*np.diff(result.path, axis=0).T)
+                mean = float(np.sum(step * 0.5 * (above[:-1] + above[1:])) / max(float(np.sum(step)), 1e-12))
+                preferred = scenario.preferred_agl_m
+                print(f"height       {mean:.0f} m above the ground on average (preferred {preferred:g} m)")
         print(f"feasible     {'yes' if result.feasible else 'NO'}")
         print(f"status       {result.status} ({result.reason})")
         print(f"time         {result.elapsed_ms:.2f} ms, {result.evaluations} evaluations")
@@ -281,8 +287,9 @@ def strict_json(value: object, **kw: object) -> str:
 
 
 def _vehicle(scenario: Scenario, args: argparse.Namespace) -> Scenario:
-    """The scenario with the command line's turn radius, climb limit and start heading, where given
-    (a climb limit needs a 3-D scenario: the scenario says so, naming the field)."""
+    """The scenario with the command line's turn radius, climb limit, start heading and preferred
+    height, where given (a climb limit or a preferred height needs a 3-D scenario: the scenario
+    says so, naming the field)."""
     changes: dict[str, float] = {}
     if args.turn_radius_km is not None:
         changes["min_turn_radius_km"] = args.turn_radius_km
@@ -290,6 +297,8 @@ def _vehicle(scenario: Scenario, args: argparse.Namespace) -> Scenario:
         changes["max_climb_deg"] = changes["max_descent_deg"] = args.max_climb_deg
     if args.start_heading_deg is not None:
         changes["start_heading_rad"] = math.radians(args.start_heading_deg)
+    if args.preferred_agl_m is not None:
+        changes["preferred_agl_m"] = args.preferred_agl_m
     return scenario.replace(**changes) if changes else scenario
 
 
@@ -663,6 +672,12 @@ def _vehicle_arguments(p: argparse.ArgumentParser) -> None:
     )
     p.add_argument(
         "--start-heading-deg", type=float, help="heading at the start, degrees counter-clockwise from east"
+    )
+    p.add_argument(
+        "--preferred-agl-m",
+        type=float,
+        help="a height above the ground to hold where the band leaves room (3-D scenarios; default: "
+        "the band's floor)",
     )
 
 
