@@ -35,7 +35,7 @@ use crate::observe::{Convergence, Every, Observer, Observers};
 use crate::restriction::{SideRestriction, restrict_frame};
 use crate::swarm::BlockSearch;
 use crate::termination::{BlockBudget, Cancel, Status, Until};
-use crate::vertical::{DecodeScratch, OPEN_BAND_SPAN_M, Profile, Vertical};
+use crate::vertical::{DecodeScratch, Profile, Vertical};
 use crate::world::CorridorThreats;
 
 /// A finished plan.
@@ -232,7 +232,7 @@ impl Candidate {
             vertical_ok = p.terms.violation == 0.0 && check.first_failure.is_none();
             terms.length = p.terms.length;
             terms.violation += p.terms.violation + if check.first_failure.is_some() { VERTICAL_FAILURE } else { 0.0 };
-            cost = evaluator.total(&terms, 0.0) + v.climb_weight * p.terms.climb + v.deviation_cost(&p.terms);
+            cost = evaluator.total(&terms, 0.0) + v.climb_weight * p.terms.climb + v.deviation_cost(p.terms.deviation);
             profile = Some(p);
         }
         Self {
@@ -258,16 +258,14 @@ impl Candidate {
 const VERTICAL_FAILURE: f64 = 1.0;
 
 /// A control point's altitude preference `u` in [0, 1] as metres above the ground: the band's floor
-/// to its ceiling (or `OPEN_BAND_SPAN_M` above the floor).
+/// to its ceiling (`Vertical::preference_span` above the floor).
 fn target_agl(v: &Vertical, u: f64) -> f64 {
-    let span = (v.agl_high - v.agl_low).min(OPEN_BAND_SPAN_M);
-    v.agl_low + u * span
+    v.agl_low + u * v.preference_span()
 }
 
 /// The preference `u` whose `target_agl` is `agl` (clamped to [0, 1]).
 fn preference_of(v: &Vertical, agl: f64) -> f64 {
-    let span = (v.agl_high - v.agl_low).min(OPEN_BAND_SPAN_M);
-    ((agl - v.agl_low) / span).clamp(0.0, 1.0)
+    ((agl - v.agl_low) / v.preference_span()).clamp(0.0, 1.0)
 }
 
 /// When a plan's guidance gives up: at half of the plan's deadline (the swarm gets the rest, and
@@ -589,10 +587,8 @@ fn search(
             terms.length = profile.length;
             terms.violation += profile.violation;
             terms.add(&chain.prefix);
-            let mut climbed = v.climb_weight * (chain.climb + profile.climb);
-            if let Some(h) = &v.preferred {
-                climbed += h.weight * (chain.deviation + profile.deviation);
-            }
+            let climbed =
+                v.climb_weight * (chain.climb + profile.climb) + v.deviation_cost(chain.deviation + profile.deviation);
             if let Some(l) = lookahead.as_ref().filter(|_| !is_last) {
                 let rest = l.cost_to_go(hi - 1, &end, profile.end_altitude, problem.weights.length, v.climb_weight);
                 return evaluator.total(&terms, 0.0) + rest + climbed;

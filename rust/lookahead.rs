@@ -115,7 +115,7 @@ impl Lookahead {
                 return None;
             }
             leg.length = length;
-            let deviation = v.preferred.map_or(0.0, |h| h.weight * v.deviation_between(&scratch, first, end));
+            let deviation = v.deviation_cost(v.deviation_between(&scratch, first, end));
             rest_from[k] = rest_from[k + 1] + evaluator.total(&leg, 0.0) + v.climb_weight * climb + deviation;
         }
         let stations = station_vertex

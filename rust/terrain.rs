@@ -246,16 +246,14 @@ impl Ground {
     /// Whether `p` lies within `CELL_TOLERANCE` of a grid line (a cell's edge or corner), where it
     /// belongs to more than one cell.
     pub fn on_edge(&self, p: &Point) -> bool {
-        distance_to_integer((p.x - self.x0) / self.dx) * self.dx <= CELL_TOLERANCE
-            || distance_to_integer((p.y - self.y0) / self.dy) * self.dy <= CELL_TOLERANCE
+        on_grid_line(p.x, self.x0, self.dx) || on_grid_line(p.y, self.y0, self.dy)
     }
 
     /// Whether `p` lies within `CELL_TOLERANCE` of a grid line in both directions (a corner's
     /// neighbourhood).
     #[inline]
     fn near_corner(&self, p: &Point) -> bool {
-        let off = |v: f64, origin: f64, size: f64| distance_to_integer((v - origin) / size) * size <= CELL_TOLERANCE;
-        off(p.x, self.x0, self.dx) && off(p.y, self.y0, self.dy)
+        on_grid_line(p.x, self.x0, self.dx) && on_grid_line(p.y, self.y0, self.dy)
     }
 
     /// The highest and lowest ground of cell (r, c) and of the neighbours whose edge (or corner) the
@@ -296,6 +294,13 @@ impl Ground {
         }
         g
     }
+}
+
+/// Whether coordinate `v` lies within `CELL_TOLERANCE` of a grid line of cells `size` wide from
+/// `origin`.
+#[inline]
+fn on_grid_line(v: f64, origin: f64, size: f64) -> bool {
+    distance_to_integer((v - origin) / size) * size <= CELL_TOLERANCE
 }
 
 /// `(u - u.round()).abs()` bit for bit (each subtraction here is exact) without `round`, a libm

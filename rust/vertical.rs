@@ -66,8 +66,8 @@ pub struct HeightPreference {
 }
 
 /// The span of altitudes above the band's floor the swarm's preferences cover (m) when the band has
-/// no ceiling; a preferred height's deviation is counted up to this far.
-pub const OPEN_BAND_SPAN_M: f64 = 500.0;
+/// no ceiling (or a higher one: `Vertical::preference_span`).
+const OPEN_BAND_SPAN_M: f64 = 500.0;
 
 /// The exact check of a 3-D polyline against the vertical constraints.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -456,34 +456,41 @@ impl Vertical {
         self.preferred.map_or(self.agl_low, |h| h.agl)
     }
 
-    /// The cost of a profile's deviation from the preferred height (0 without one), like length.
+    /// The cost of a deviation from the preferred height (km x km, `ProfileTerms::deviation`), like
+    /// length (0 without a preferred height).
     #[inline]
-    pub fn deviation_cost(&self, terms: &ProfileTerms) -> f64 {
-        self.preferred.map_or(0.0, |h| h.weight * terms.deviation)
+    pub fn deviation_cost(&self, deviation: f64) -> f64 {
+        self.preferred.map_or(0.0, |h| h.weight * deviation)
     }
 
-    /// The most a deviation counts (m): the farther of the band's limits from the preferred height
-    /// (an open ceiling taken `OPEN_BAND_SPAN_M` above the floor).
+    /// The heights above the band's floor the swarm's altitude preferences cover (m): up to its
+    /// ceiling, or `OPEN_BAND_SPAN_M` when that is higher or open.
+    pub fn preference_span(&self) -> f64 {
+        (self.agl_high - self.agl_low).min(OPEN_BAND_SPAN_M)
+    }
+
+    /// The most a deviation counts (m): the farther of the preferences' limits from the preferred
+    /// height.
     pub fn deviation_cap(&self, h: &HeightPreference) -> f64 {
-        let top = self.agl_high.min(self.agl_low + OPEN_BAND_SPAN_M);
-        (h.agl - self.agl_low).max(top - h.agl).max(0.0)
+        (h.agl - self.agl_low).max(self.agl_low + self.preference_span() - h.agl).max(0.0)
     }
 
     /// After a `decode` into `s`: the deviation from the preferred height (km x km) of its profile
     /// between knots `first` and `end` (0 without a preferred height).
     pub fn deviation_between(&self, s: &DecodeScratch, first: usize, end: usize) -> f64 {
         let Some(h) = &self.preferred else { return 0.0 };
-        (first..end)
-            .map(|j| {
-                let piece = s.pieces[j];
-                if piece.ground.is_finite() {
-                    piece.length
-                        * self.mean_deviation(h, s.altitudes[j] - piece.ground, s.altitudes[j + 1] - piece.ground)
-                } else {
-                    0.0
-                }
-            })
-            .sum()
+        (first..end).map(|j| self.piece_deviation(h, &s.pieces[j], s.altitudes[j], s.altitudes[j + 1])).sum()
+    }
+
+    /// A piece's deviation from the preferred height (km x km) flown from altitude `z0` to `z1`
+    /// (0 off the grid).
+    #[inline]
+    fn piece_deviation(&self, h: &HeightPreference, piece: &Piece, z0: f64, z1: f64) -> f64 {
+        if piece.ground.is_finite() {
+            piece.length * self.mean_deviation(h, z0 - piece.ground, z1 - piece.ground)
+        } else {
+            0.0
+        }
     }
 
     /// The mean distance (km) from the preferred height over a piece whose height above the ground
@@ -678,10 +685,8 @@ impl Vertical {
                 let depth = if miss.is_finite() { miss / 1000.0 } else { UNKNOWN_DEPTH_KM };
                 terms.violation += depth * piece.length.max(MIN_PIECE_KM) * VIOLATION_PER_KM;
             }
-            if let Some(h) = &self.preferred
-                && piece.ground.is_finite()
-            {
-                terms.deviation += piece.length * self.mean_deviation(h, z - piece.ground, next - piece.ground);
+            if let Some(h) = &self.preferred {
+                terms.deviation += self.piece_deviation(h, &piece, z, next);
             }
             let dz = next - z;
             terms.length += (piece.length * piece.length + (dz / 1000.0) * (dz / 1000.0)).sqrt();
@@ -945,11 +950,11 @@ mod tests {
         let expected = 2.0 * side / 1000.0;
         assert!(p.altitudes.iter().filter(|&&z| (z - 80.0).abs() < 1e-6).count() == 5, "{:?}", p.altitudes);
         assert!((p.terms.deviation - expected).abs() < 1e-9, "{} against {expected}", p.terms.deviation);
-        assert!((v.deviation_cost(&p.terms) - 2.0 * p.terms.deviation).abs() < 1e-15);
+        assert!((v.deviation_cost(p.terms.deviation) - 2.0 * p.terms.deviation).abs() < 1e-15);
         assert!(v.check(&p.points, &p.altitudes, 0.0).first_failure.is_none());
         let q = plain.profile(&pts, 30.0, Some(30.0), &[], 0.0);
         assert!(q.altitudes.iter().all(|&z| (30.0..30.01).contains(&z)) && q.terms.deviation == 0.0);
-        assert_eq!(plain.deviation_cost(&q.terms), 0.0);
+        assert_eq!(plain.deviation_cost(q.terms.deviation), 0.0);
         // Outside the band it is refused, naming the field.
         let bad = Vertical { preferred: Some(HeightPreference { agl: 150.0, weight: 1.0 }), ..plain };
         assert!(bad.validate().unwrap_err().to_string().contains("preferred_agl_m"));
